@@ -1,0 +1,159 @@
+//! Equations of motion in reduced coordinates (eq. 1):
+//! `M_r(q)·q̈ = Tᵀ·F(x, ẋ, t)` with `M_r = Tᵀ·M(x)·T`, `x = T·q + x_fixed`.
+//!
+//! [`accelerations`] is the right-hand side evaluated once per RK4 stage: it
+//! expands the reduced state to nodal coordinates, computes each node's sine
+//! and cosine once, assembles element masses (eqs. 2–4) into the fixed-sparsity
+//! reduced matrix, adds element elastic and damping forces (eqs. 6–14, gradient
+//! form — see [`crate::element`]) and the external loads, factors and solves.
+//! It also returns the external and dissipated powers, integrated beside the
+//! state to close the energy balance. All buffers live in a [`Workspace`]
+//! owned by the run; nothing allocates here.
+
+use crate::element::{global_mass, kinematics_sc, stiffness_and_damping_forces};
+use crate::error::SolverError;
+use crate::linalg::MassMatrix;
+use crate::model::{Model, FIXED};
+
+/// Scratch buffers of one run, sized once from its model.
+#[derive(Debug)]
+pub struct Workspace {
+    /// Reduced mass matrix and its factor.
+    pub mass: MassMatrix,
+    /// Full coordinates.
+    pub x: Vec<f64>,
+    /// Full velocities.
+    pub xd: Vec<f64>,
+    /// (cos θ, sin θ) of each node.
+    pub cs: Vec<(f64, f64)>,
+}
+
+impl Workspace {
+    /// Buffers for `model`.
+    pub fn new(model: &Model) -> Workspace {
+        let n = model.n_red();
+        let nf = model.mesh.n_full();
+        Workspace {
+            mass: MassMatrix::new(model.settings.mass_solver, n, model.reduction.bandwidth),
+            x: vec![0.0; nf],
+            xd: vec![0.0; nf],
+            cs: vec![(1.0, 0.0); model.mesh.nodes.len()],
+        }
+    }
+}
+
+/// Powers that enter the energy balance (W).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Powers {
+    /// Power of the external loads, `F_ext·ẋ`.
+    pub external: f64,
+    /// Power dissipated by Rayleigh damping, `α·ẋᵀ·m·ẋ + β·ḋᵀ·K·ḋ` (≥ 0).
+    pub dissipated: f64,
+}
+
+#[inline(always)]
+fn gather(dofs: &[u32; 6], node_i: usize, node_j: usize, x: &[f64]) -> [f64; 6] {
+    let _ = dofs;
+    [x[3 * node_i], x[3 * node_i + 1], x[3 * node_i + 2], x[3 * node_j], x[3 * node_j + 1], x[3 * node_j + 2]]
+}
+
+/// Fills `ws.x`, `ws.xd` and `ws.cs` from the reduced state.
+#[inline]
+pub fn expand_state(model: &Model, ws: &mut Workspace, q: &[f64], qd: &[f64]) {
+    model.reduction.expand(q, &mut ws.x);
+    model.reduction.expand_rate(qd, &mut ws.xd);
+    for (k, cs) in ws.cs.iter_mut().enumerate() {
+        let (s, c) = ws.x[3 * k + 2].sin_cos();
+        *cs = (c, s);
+    }
+}
+
+/// Reduced accelerations `q̈` at time `t`; returns the powers.
+pub fn accelerations(
+    model: &Model,
+    ws: &mut Workspace,
+    t: f64,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &mut [f64],
+) -> Result<Powers, SolverError> {
+    expand_state(model, ws, q, qd);
+    ws.mass.clear();
+    qdd.iter_mut().for_each(|v| *v = 0.0);
+    let mut dissipated = 0.0;
+    for ((el, dofs), me_local) in model
+        .mesh
+        .elements
+        .iter()
+        .zip(&model.reduction.element_dofs)
+        .zip(&model.local_mass)
+    {
+        let qe = gather(dofs, el.node_i, el.node_j, &ws.x);
+        let qde = gather(dofs, el.node_i, el.node_j, &ws.xd);
+        let (ci, si) = ws.cs[el.node_i];
+        let (cj, sj) = ws.cs[el.node_j];
+        let me = global_mass(me_local, ci, si);
+        ws.mass.add_element(dofs, &me);
+        let kin = kinematics_sc(&el.props, &qe, ci, si, cj, sj);
+        let mut fe = [0.0; 6];
+        let (_, p_beta) = stiffness_and_damping_forces(&el.props, &kin, &qde, &mut fe);
+        dissipated += p_beta;
+        let alpha = el.props.alpha;
+        if alpha != 0.0 {
+            for a in 0..6 {
+                let mv: f64 = (0..6).map(|b| me[a][b] * qde[b]).sum();
+                fe[a] -= alpha * mv;
+                dissipated += alpha * qde[a] * mv;
+            }
+        }
+        for a in 0..6 {
+            let r = dofs[a];
+            if r != FIXED {
+                qdd[r as usize] += fe[a];
+            }
+        }
+    }
+    let mut external = 0.0;
+    for ld in &model.loads {
+        let f = ld.force(t, ws.x[3 * ld.node + 2]);
+        for a in 0..3 {
+            let d = 3 * ld.node + a;
+            external += f[a] * ws.xd[d];
+            let r = model.reduction.full_to_red[d];
+            if r != FIXED {
+                qdd[r as usize] += f[a];
+            }
+        }
+    }
+    ws.mass.factor()?;
+    ws.mass.solve_in_place(qdd);
+    Ok(Powers { external, dissipated })
+}
+
+/// Kinetic energy `½·ẋᵀ·M(x)·ẋ` and strain energy `Σ U_e` (J) of a state.
+pub fn energies(model: &Model, ws: &mut Workspace, q: &[f64], qd: &[f64]) -> (f64, f64) {
+    expand_state(model, ws, q, qd);
+    let mut ke = 0.0;
+    let mut u = 0.0;
+    for ((el, dofs), me_local) in model
+        .mesh
+        .elements
+        .iter()
+        .zip(&model.reduction.element_dofs)
+        .zip(&model.local_mass)
+    {
+        let qe = gather(dofs, el.node_i, el.node_j, &ws.x);
+        let qde = gather(dofs, el.node_i, el.node_j, &ws.xd);
+        let (ci, si) = ws.cs[el.node_i];
+        let (cj, sj) = ws.cs[el.node_j];
+        let me = global_mass(me_local, ci, si);
+        for a in 0..6 {
+            for b in 0..6 {
+                ke += 0.5 * qde[a] * me[a][b] * qde[b];
+            }
+        }
+        let kin = kinematics_sc(&el.props, &qe, ci, si, cj, sj);
+        u += crate::element::strain_energy(&el.props, &kin.d);
+    }
+    (ke, u)
+}

@@ -1,0 +1,342 @@
+//! Element kernels: mass, strain energy, internal and damping forces of one
+//! finite segment with rigid zones at its ends (paper section 2.1–2.3).
+//!
+//! An element joins node *i* (local DOFs 0..3 = `x_i, y_i, θ_i`) to node *j*
+//! (local DOFs 3..6 = `x_j, y_j, θ_j`). Its undeformed length is `L_eo`; a rigid
+//! zone of length `L_ri` is attached to node *i* and one of length `L_rr` to
+//! node *j*, leaving a flexible part `L_f = L_eo − L_ri − L_rr` (eq. 9).
+//! All kernels work on fixed-size arrays and never allocate.
+//!
+//! # Deformation (eq. 6)
+//! `d = (du, dv, dθ)` with
+//! `[du, dv] = R(θ_i)·(r_j − r_i − L_rr·e(θ_j) + L_rr·e(θ_i)) − [L_eo, 0]`,
+//! `dθ = θ_j − θ_i`, where `R(θ) = [[c, s], [−s, c]]` maps global to the
+//! element axes of node *i* and `e(θ) = (cos θ, sin θ)`. This is the position and
+//! rotation of the flexible part's right end relative to its left end, which is
+//! clamped to node *i* through the left rigid zone.
+//!
+//! # Forces: the exact gradient of the strain energy
+//! `U = ½·K_a·du² + ½·[dv dθ]·[[K_b1, −K_b2], [−K_b2, K_b3]]·[dv dθ]ᵀ` with the
+//! constants of eq. (9). With the local generalized forces `g = K·d`
+//! (`g_u = K_a du`, `g_v = K_b1 dv − K_b2 dθ`, `g_θ = −K_b2 dv + K_b3 dθ`,
+//! eq. 7's first three terms) and the Jacobian `J = ∂d/∂q` (3×6), the internal
+//! force on the six nodal coordinates is `f = −Jᵀ·g`. Written out, with
+//! `(w_u, w_v) = R(θ_i)·(r_j − r_i − L_rr e(θ_j))` and `φ = θ_j − θ_i`:
+//!
+//! * forces on node *i*: `R(θ_i)ᵀ·(g_u, g_v)` (eq. 8), on node *j* the opposite;
+//! * moment on node *i*: `M_i = g_θ + g_v·w_u − g_u·w_v`;
+//! * moment on node *j*: `M_j = −g_θ − L_rr·(g_u·sin φ − g_v·cos φ)`.
+//!
+//! In the small-deformation limit (`w_u → L_eo − L_rr`, `w_v, φ → 0`) this is
+//! `M_i = g_θ + g_v·(L_eo − L_rr)` and `M_j = −g_θ + g_v·L_rr`, so that
+//! `M_i + M_j − g_v·L_eo = 0`: moments balance about node *i* (the force on node
+//! *j*, `−g_v` transverse, acts at arm `L_eo`).
+//!
+//! **What we found in the printed eq. (7).** It gives `M_kzi = g_θ − g_v·L_rre`
+//! and `M_kzj = −M_kzi − g_v·(L_eo − L_rre)`. With the forces of eq. (8) the
+//! resultant moment about node *i* is then `M_kzi + M_kzj − g_v·L_eo =
+//! −g_v·(2·L_eo − L_rre)`, not zero, for any `g_v ≠ 0` (even without rigid
+//! zones), so the printed equation cannot be used as is. The gradient form above
+//! agrees with eq. (7) in the terms `g_u, g_v, g_θ` and fixes the lever arms; it
+//! is what this module implements and what the tests check (finite differences
+//! of `U`, equilibrium, rigid-body invariance, the Euler–Bernoulli stiffness).
+//!
+//! # Damping (eqs. 10–14)
+//! Mass-proportional: `f = −α·m·ẋ` on the absolute nodal velocities. Stiffness-
+//! proportional: the deformation rate `ḋ = J·q̇` is eq. (11) exactly; the force
+//! is `f = −β·Jᵀ·K·ḋ` (eqs. 12–14 with the lever arms of the gradient form).
+//!
+//! # Mass (eqs. 2–4)
+//! The consistent two-node beam mass over the whole element length `L_eo`,
+//! rotated by the first node's angle, `m = Rᵀ·m_e·R` (the paper's approximation:
+//! velocity-dependent inertia terms are neglected).
+
+/// Constant properties of one element. Units: m, N, N·m², kg/m, 1/s, s.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ElementProps {
+    /// Undeformed element length `L_eo` (m).
+    pub leo: f64,
+    /// Rigid zone at node *i*, `L_ri` (m).
+    pub lri: f64,
+    /// Rigid zone at node *j*, `L_rr` (m).
+    pub lrr: f64,
+    /// Axial stiffness `K_a = EA / L_f` (N/m).
+    pub ka: f64,
+    /// `K_b1 = 12 EI / L_f³` (N/m).
+    pub kb1: f64,
+    /// `K_b2 = 6 EI / L_f²` (N).
+    pub kb2: f64,
+    /// `K_b3 = 4 EI / L_f` (N·m).
+    pub kb3: f64,
+    /// Mass per unit length ρ (kg/m).
+    pub rho: f64,
+    /// Mass-proportional Rayleigh constant α (1/s).
+    pub alpha: f64,
+    /// Stiffness-proportional Rayleigh constant β (s).
+    pub beta: f64,
+}
+
+impl ElementProps {
+    /// Element of length `leo` with rigid zones `lri`, `lrr` (eq. 9).
+    /// The caller guarantees `leo − lri − lrr > 0`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        leo: f64,
+        lri: f64,
+        lrr: f64,
+        ea: f64,
+        ei: f64,
+        rho: f64,
+        alpha: f64,
+        beta: f64,
+    ) -> Self {
+        let lf = leo - lri - lrr;
+        ElementProps {
+            leo,
+            lri,
+            lrr,
+            ka: ea / lf,
+            kb1: 12.0 * ei / (lf * lf * lf),
+            kb2: 6.0 * ei / (lf * lf),
+            kb3: 4.0 * ei / lf,
+            rho,
+            alpha,
+            beta,
+        }
+    }
+
+    /// Length of the flexible part `L_f` (m).
+    pub fn lf(&self) -> f64 {
+        self.leo - self.lri - self.lrr
+    }
+
+    /// Local generalized forces `g = K·d`.
+    #[inline(always)]
+    pub fn local_forces(&self, d: &[f64; 3]) -> [f64; 3] {
+        [
+            self.ka * d[0],
+            self.kb1 * d[1] - self.kb2 * d[2],
+            -self.kb2 * d[1] + self.kb3 * d[2],
+        ]
+    }
+}
+
+/// Deformation of one element and everything needed to map local forces back.
+#[derive(Clone, Copy, Debug)]
+pub struct Kinematics {
+    /// `(du, dv, dθ)` of eq. (6) (m, m, rad).
+    pub d: [f64; 3],
+    /// `J = ∂d/∂q`, rows du, dv, dθ; columns the six local DOFs.
+    pub jac: [[f64; 6]; 3],
+    /// cos θ_i, sin θ_i.
+    pub ci: f64,
+    /// sin θ_i.
+    pub si: f64,
+    /// `(w_u, w_v) = R(θ_i)·(r_j − r_i − L_rr e(θ_j))`.
+    pub wu: f64,
+    /// See `wu`.
+    pub wv: f64,
+    /// cos(θ_j − θ_i).
+    pub cphi: f64,
+    /// sin(θ_j − θ_i).
+    pub sphi: f64,
+}
+
+/// Eq. (6) and its Jacobian at configuration `q = [x_i, y_i, θ_i, x_j, y_j, θ_j]`.
+#[inline(always)]
+pub fn kinematics(p: &ElementProps, q: &[f64; 6]) -> Kinematics {
+    let (si, ci) = q[2].sin_cos();
+    let (sj, cj) = q[5].sin_cos();
+    kinematics_sc(p, q, ci, si, cj, sj)
+}
+
+/// As [`kinematics`], with the sines and cosines of both node angles given.
+#[inline(always)]
+pub fn kinematics_sc(p: &ElementProps, q: &[f64; 6], ci: f64, si: f64, cj: f64, sj: f64) -> Kinematics {
+    let wx = q[3] - q[0] - p.lrr * cj;
+    let wy = q[4] - q[1] - p.lrr * sj;
+    let wu = ci * wx + si * wy;
+    let wv = -si * wx + ci * wy;
+    let du = wu + p.lrr - p.leo;
+    let dv = wv;
+    let dth = q[5] - q[2];
+    // φ = θj − θi
+    let cphi = ci * cj + si * sj;
+    let sphi = ci * sj - si * cj;
+    let jac = [
+        [-ci, -si, wv, ci, si, p.lrr * sphi],
+        [si, -ci, -wu, -si, ci, -p.lrr * cphi],
+        [0.0, 0.0, -1.0, 0.0, 0.0, 1.0],
+    ];
+    Kinematics { d: [du, dv, dth], jac, ci, si, wu, wv, cphi, sphi }
+}
+
+/// `out = −Jᵀ·g` for local generalized forces `g`.
+#[inline(always)]
+pub fn map_back(k: &Kinematics, g: &[f64; 3], out: &mut [f64; 6]) {
+    for c in 0..6 {
+        out[c] = -(k.jac[0][c] * g[0] + k.jac[1][c] * g[1] + k.jac[2][c] * g[2]);
+    }
+}
+
+/// `ḋ = J·q̇` (eq. 11).
+#[inline(always)]
+pub fn deformation_rate(k: &Kinematics, qd: &[f64; 6]) -> [f64; 3] {
+    let mut r = [0.0; 3];
+    for (row, rr) in k.jac.iter().zip(r.iter_mut()) {
+        *rr = row.iter().zip(qd).map(|(a, b)| a * b).sum();
+    }
+    r
+}
+
+/// Strain energy `U` (J) of a deformation `d`.
+#[inline(always)]
+pub fn strain_energy(p: &ElementProps, d: &[f64; 3]) -> f64 {
+    0.5 * p.ka * d[0] * d[0]
+        + 0.5 * (p.kb1 * d[1] * d[1] - 2.0 * p.kb2 * d[1] * d[2] + p.kb3 * d[2] * d[2])
+}
+
+/// Internal elastic force `f = −∂U/∂q` (N, N, N·m per local DOF); returns `U`.
+pub fn elastic_forces(p: &ElementProps, q: &[f64; 6], out: &mut [f64; 6]) -> f64 {
+    let k = kinematics(p, q);
+    let g = p.local_forces(&k.d);
+    map_back(&k, &g, out);
+    strain_energy(p, &k.d)
+}
+
+/// Elastic plus stiffness-proportional damping force, `−Jᵀ·K·(d + β·ḋ)`.
+/// Returns `(U, P_β)`: strain energy (J) and the power dissipated by the
+/// β-damping, `β·ḋᵀ·K·ḋ ≥ 0` (W).
+#[inline(always)]
+pub fn stiffness_and_damping_forces(
+    p: &ElementProps,
+    k: &Kinematics,
+    qd: &[f64; 6],
+    out: &mut [f64; 6],
+) -> (f64, f64) {
+    let dd = deformation_rate(k, qd);
+    let ge = p.local_forces(&k.d);
+    let gd = p.local_forces(&dd);
+    let g = [
+        ge[0] + p.beta * gd[0],
+        ge[1] + p.beta * gd[1],
+        ge[2] + p.beta * gd[2],
+    ];
+    map_back(k, &g, out);
+    let pdiss = p.beta * (dd[0] * gd[0] + dd[1] * gd[1] + dd[2] * gd[2]);
+    (strain_energy(p, &k.d), pdiss)
+}
+
+/// Tangent stiffness `K_t = ∂(Jᵀ·g)/∂q = Jᵀ·K·J + g_u·∂²du/∂q² + g_v·∂²dv/∂q²`
+/// (symmetric, 6×6): the negative Jacobian of [`elastic_forces`].
+pub fn tangent_stiffness(p: &ElementProps, q: &[f64; 6]) -> [[f64; 6]; 6] {
+    let k = kinematics(p, q);
+    let g = p.local_forces(&k.d);
+    let kl = [
+        [p.ka, 0.0, 0.0],
+        [0.0, p.kb1, -p.kb2],
+        [0.0, -p.kb2, p.kb3],
+    ];
+    let mut kt = [[0.0; 6]; 6];
+    for a in 0..6 {
+        for b in 0..6 {
+            let mut s = 0.0;
+            for r in 0..3 {
+                for c in 0..3 {
+                    s += k.jac[r][a] * kl[r][c] * k.jac[c][b];
+                }
+            }
+            kt[a][b] = s;
+        }
+    }
+    // Second derivatives of (du, dv); dθ is linear in q.
+    let (ci, si) = (k.ci, k.si);
+    let lrr = p.lrr;
+    let mut h = [[[0.0; 6]; 6]; 2];
+    // ∂²/∂θi²  = −(w_u, w_v)
+    h[0][2][2] = -k.wu;
+    h[1][2][2] = -k.wv;
+    // ∂²/∂θi∂x_j = (−s_i, −c_i), ∂²/∂θi∂y_j = (c_i, −s_i); the r_i terms are opposite.
+    let dxj = [-si, -ci];
+    let dyj = [ci, -si];
+    for m in 0..2 {
+        h[m][2][3] = dxj[m];
+        h[m][3][2] = dxj[m];
+        h[m][2][4] = dyj[m];
+        h[m][4][2] = dyj[m];
+        h[m][2][0] = -dxj[m];
+        h[m][0][2] = -dxj[m];
+        h[m][2][1] = -dyj[m];
+        h[m][1][2] = -dyj[m];
+    }
+    // ∂²/∂θi∂θj = −L_rr (cos φ, sin φ); ∂²/∂θj² = L_rr (cos φ, sin φ)
+    let hij = [-lrr * k.cphi, -lrr * k.sphi];
+    for m in 0..2 {
+        h[m][2][5] = hij[m];
+        h[m][5][2] = hij[m];
+        h[m][5][5] = -hij[m];
+    }
+    for a in 0..6 {
+        for b in 0..6 {
+            kt[a][b] += g[0] * h[0][a][b] + g[1] * h[1][a][b];
+        }
+    }
+    kt
+}
+
+/// The consistent mass matrix `[m]_e` of eq. (3) in element axes (kg, kg·m, kg·m²).
+pub fn local_mass(p: &ElementProps) -> [[f64; 6]; 6] {
+    let l = p.leo;
+    let m = p.rho * l;
+    let a = 13.0 / 35.0;
+    let b = 11.0 * l / 210.0;
+    let c = l * l / 105.0;
+    let d = 9.0 / 70.0;
+    let e = 13.0 * l / 420.0;
+    let f = l * l / 140.0;
+    let raw = [
+        [1.0 / 3.0, 0.0, 0.0, 1.0 / 6.0, 0.0, 0.0],
+        [0.0, a, b, 0.0, d, -e],
+        [0.0, b, c, 0.0, e, -f],
+        [1.0 / 6.0, 0.0, 0.0, 1.0 / 3.0, 0.0, 0.0],
+        [0.0, d, e, 0.0, a, -b],
+        [0.0, -e, -f, 0.0, -b, c],
+    ];
+    let mut out = [[0.0; 6]; 6];
+    for r in 0..6 {
+        for c2 in 0..6 {
+            out[r][c2] = m * raw[r][c2];
+        }
+    }
+    out
+}
+
+/// Global element mass `m = Rᵀ·[m]_e·R` (eqs. 2–4) for first-node angle with
+/// cosine `c` and sine `s`. `me` is [`local_mass`] of the element.
+#[inline(always)]
+pub fn global_mass(me: &[[f64; 6]; 6], c: f64, s: f64) -> [[f64; 6]; 6] {
+    // R is block-diagonal with 2×2 rotations [[c, s], [−s, c]] on (x, y) and 1 on θ.
+    // (m R) then Rᵀ (m R); written for the fixed block structure.
+    let mut mr = [[0.0; 6]; 6];
+    for r in 0..6 {
+        for blk in [0usize, 3] {
+            let a = me[r][blk];
+            let b = me[r][blk + 1];
+            // columns of R: col blk = (c, −s), col blk+1 = (s, c) in rows blk, blk+1
+            mr[r][blk] = a * c - b * s;
+            mr[r][blk + 1] = a * s + b * c;
+            mr[r][blk + 2] = me[r][blk + 2];
+        }
+    }
+    let mut out = [[0.0; 6]; 6];
+    for blk in [0usize, 3] {
+        for col in 0..6 {
+            let a = mr[blk][col];
+            let b = mr[blk + 1][col];
+            out[blk][col] = c * a - s * b;
+            out[blk + 1][col] = s * a + c * b;
+            out[blk + 2][col] = mr[blk + 2][col];
+        }
+    }
+    out
+}

@@ -1,0 +1,75 @@
+//! Classic fixed-step fourth-order Runge–Kutta on the first-order form of
+//! eq. (1), `y = (q, q̇, W_ext, W_diss)`, `ẏ = (q̇, M_r⁻¹·F_r, P_ext, P_diss)`.
+//! The two work integrals ride along as extra states so that the energy
+//! balance is integrated to the same order as the motion. Stage buffers are
+//! allocated once in [`Rk4`]; [`Rk4::step`] does not allocate.
+
+use crate::dynamics::{accelerations, Workspace};
+use crate::error::SolverError;
+use crate::model::Model;
+
+/// State of a run in reduced coordinates.
+#[derive(Clone, Debug, PartialEq)]
+pub struct State {
+    /// Time (s).
+    pub t: f64,
+    /// Reduced coordinates.
+    pub q: Vec<f64>,
+    /// Reduced velocities.
+    pub qd: Vec<f64>,
+    /// Work done by external loads since t = 0 (J).
+    pub external_work: f64,
+    /// Energy dissipated by damping since t = 0 (J).
+    pub dissipated: f64,
+}
+
+/// RK4 stage buffers.
+#[derive(Clone, Debug)]
+pub struct Rk4 {
+    qs: Vec<f64>,
+    vs: Vec<f64>,
+    kq: [Vec<f64>; 4],
+    kv: [Vec<f64>; 4],
+}
+
+impl Rk4 {
+    /// Buffers for `n` reduced coordinates.
+    pub fn new(n: usize) -> Rk4 {
+        let z = || vec![0.0; n];
+        Rk4 { qs: z(), vs: z(), kq: [z(), z(), z(), z()], kv: [z(), z(), z(), z()] }
+    }
+
+    /// Advances `s` by one step `h`.
+    pub fn step(&mut self, model: &Model, ws: &mut Workspace, s: &mut State, h: f64) -> Result<(), SolverError> {
+        let t = s.t;
+        let mut pw = [[0.0f64; 2]; 4];
+        let c = [0.0, 0.5, 0.5, 1.0];
+        for stage in 0..4 {
+            if stage == 0 {
+                self.qs.copy_from_slice(&s.q);
+                self.vs.copy_from_slice(&s.qd);
+            } else {
+                let a = c[stage] * h;
+                let (kqp, kvp) = (&self.kq[stage - 1], &self.kv[stage - 1]);
+                for i in 0..s.q.len() {
+                    self.qs[i] = s.q[i] + a * kqp[i];
+                    self.vs[i] = s.qd[i] + a * kvp[i];
+                }
+            }
+            self.kq[stage].copy_from_slice(&self.vs);
+            let p = accelerations(model, ws, t + c[stage] * h, &self.qs, &self.vs, &mut self.kv[stage])?;
+            pw[stage] = [p.external, p.dissipated];
+        }
+        let h6 = h / 6.0;
+        let [k1, k2, k3, k4] = &self.kq;
+        let [v1, v2, v3, v4] = &self.kv;
+        for i in 0..s.q.len() {
+            s.q[i] += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            s.qd[i] += h6 * (v1[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
+        }
+        s.external_work += h6 * (pw[0][0] + 2.0 * pw[1][0] + 2.0 * pw[2][0] + pw[3][0]);
+        s.dissipated += h6 * (pw[0][1] + 2.0 * pw[1][1] + 2.0 * pw[2][1] + pw[3][1]);
+        s.t = t + h;
+        Ok(())
+    }
+}

@@ -1,0 +1,49 @@
+//! # flexlink-solver
+//!
+//! Finite-segment multibody dynamics of planar flexible-link manipulators
+//! whose links have rigid zones at their ends, after *Modeling and simulation
+//! of planar flexible link manipulators with rigid tip connections to revolute
+//! joints* (the "paper"; equation numbers below are its own).
+//!
+//! Data flow, one module each:
+//!
+//! 1. [`scenario`] — the TOML description (serde), validated with errors that
+//!    name the file, the field and the rule;
+//! 2. [`model`] — the immutable model: [`model::mesh`] (nodes with absolute
+//!    coordinates x, y, θ and elements with rigid zones),
+//!    [`model::reduction`] (reduced coordinates `x = T·q + x_fixed`),
+//!    [`model::load`] (nodal loads);
+//! 3. [`element`] — element kernels: consistent mass (eqs. 2–4), deformation
+//!    (eq. 6), elastic forces as the exact gradient of the strain energy
+//!    (eqs. 7–9 corrected), Rayleigh damping (eqs. 10–14);
+//! 4. [`linalg`] — reduced mass matrix storage and Cholesky (faer dense or
+//!    banded);
+//! 5. [`dynamics`] — the right-hand side `M_r(q)·q̈ = F_r` (eq. 1);
+//! 6. [`integrator`] — fixed-step RK4;
+//! 7. [`simulate`] and [`observe`] — the run loop, blow-up detection, the
+//!    sampled history and the [`simulate::Outcome`].
+//!
+//! [`statics`] holds linearized analyses (static solves, natural
+//! frequencies) used for validation.
+//!
+//! Conventions: SI units; full DOFs ordered node by node `(x, y, θ)`, nodes
+//! numbered from 0 along the chain; angles counter-clockwise from global X;
+//! forces are those acting *on* the nodes (`M·ẍ = F`).
+
+#![warn(missing_docs)]
+
+pub mod dynamics;
+pub mod element;
+pub mod error;
+pub mod integrator;
+pub mod linalg;
+pub mod model;
+pub mod observe;
+pub mod scenario;
+pub mod simulate;
+pub mod statics;
+
+pub use error::{ScenarioError, SolverError};
+pub use model::Model;
+pub use scenario::Scenario;
+pub use simulate::{simulate, History, Outcome};

@@ -1,0 +1,124 @@
+//! Model: a validated scenario turned into an immutable description of the
+//! system — mesh, reduced coordinates, loads and run settings — shared by every
+//! run (and thread) that simulates it.
+
+pub mod load;
+pub mod mesh;
+pub mod reduction;
+
+use crate::error::ScenarioError;
+use crate::linalg::MassSolverKind;
+use crate::scenario::{LoadPoint, NamedPoint, Scenario};
+pub use load::NodalLoad;
+pub use mesh::{Element, LinkNodes, Mesh, Node};
+pub use reduction::{Reduction, FIXED};
+
+/// Run settings resolved from the scenario.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunSettings {
+    /// Fixed step (s).
+    pub dt: f64,
+    /// Number of steps; the run ends at `n_steps · dt` ≥ end_time.
+    pub n_steps: u64,
+    /// Steps between output samples (≥ 1).
+    pub sample_every: u64,
+    /// Blow-up bound on nodal displacement (m).
+    pub blowup_bound: f64,
+    /// Factorization of the reduced mass matrix.
+    pub mass_solver: MassSolverKind,
+}
+
+/// An immutable model.
+#[derive(Clone, Debug)]
+pub struct Model {
+    /// The scenario it was built from.
+    pub scenario: Scenario,
+    /// Nodes and elements.
+    pub mesh: Mesh,
+    /// Constraint reduction.
+    pub reduction: Reduction,
+    /// Loads resolved to nodes.
+    pub loads: Vec<NodalLoad>,
+    /// Run settings.
+    pub settings: RunSettings,
+    /// Element mass matrices in element axes (eq. 3), one per element.
+    pub local_mass: Vec<[[f64; 6]; 6]>,
+}
+
+impl Model {
+    /// Validates and builds. `origin` names the scenario's file in errors.
+    pub fn build(sc: &Scenario, origin: &str) -> Result<Model, ScenarioError> {
+        sc.validate(origin)?;
+        let mesh = Mesh::build(sc);
+        let reduction = Reduction::build(sc, &mesh);
+        let loads = sc
+            .load
+            .iter()
+            .map(|l| {
+                let ln = mesh.links[l.link as usize - 1];
+                let node = match l.at {
+                    LoadPoint::Named(NamedPoint::Tip) => ln.last,
+                    LoadPoint::Named(NamedPoint::First) => ln.first,
+                    LoadPoint::Node(k) => ln.first + k as usize,
+                };
+                NodalLoad { node, frame: l.frame, amplitude: [l.fx, l.fy, l.moment], profile: l.profile.clone() }
+            })
+            .collect();
+        let s = &sc.simulation;
+        let dt = s.time_step;
+        let n_steps = ((s.end_time / dt) - 1e-9).ceil().max(1.0) as u64;
+        let si = s.sample_interval.unwrap_or(s.end_time / 500.0);
+        let sample_every = ((si / dt).round() as u64).max(1);
+        let n_red = reduction.n_red();
+        let mass_solver = MassSolverKind::resolve(s.mass_solver, n_red, reduction.bandwidth);
+        let local_mass = mesh.elements.iter().map(|e| crate::element::local_mass(&e.props)).collect();
+        Ok(Model {
+            scenario: sc.clone(),
+            mesh,
+            reduction,
+            loads,
+            settings: RunSettings {
+                dt,
+                n_steps,
+                sample_every,
+                blowup_bound: s.blowup_factor * sc.total_length(),
+                mass_solver,
+            },
+            local_mass,
+        })
+    }
+
+    /// Number of reduced coordinates.
+    pub fn n_red(&self) -> usize {
+        self.reduction.n_red()
+    }
+
+    /// Reduced coordinates of the reference configuration.
+    pub fn reference_q(&self) -> Vec<f64> {
+        let x = self.mesh.reference();
+        self.reduction.red_to_full.iter().map(|&d| x[d]).collect()
+    }
+
+    /// Initial reduced state `(q, q̇)`: the reference configuration, spinning
+    /// rigidly about the base point at `initial.angular_velocity`.
+    pub fn initial_state(&self) -> (Vec<f64>, Vec<f64>) {
+        let q = self.reference_q();
+        let w = self.scenario.initial.angular_velocity;
+        let (bx, by) = (self.scenario.base.x, self.scenario.base.y);
+        let nodes = &self.mesh.nodes;
+        let qd = self
+            .reduction
+            .red_to_full
+            .iter()
+            .map(|&d| {
+                let n = &nodes[d / 3];
+                match d % 3 {
+                    0 => -w * (n.y - by),
+                    1 => w * (n.x - bx),
+                    _ => w,
+                }
+            })
+            .collect();
+        (q, qd)
+    }
+}

@@ -1,0 +1,96 @@
+//! Reduced coordinates: the constant linear map from the reduced coordinates
+//! `q` to the full nodal coordinates, `x = T·q + x_fixed`.
+//!
+//! Supports (and later joints) are linear equality constraints on nodal
+//! coordinates, so `T` has one 1 per free full coordinate and none for a fixed
+//! one: each full DOF is either *free* (it is reduced coordinate `r`) or *fixed*
+//! (it keeps its reference value). The reduced mass matrix `Tᵀ·M·T` and forces
+//! `Tᵀ·F` are then scatter-adds of element contributions through the map, and
+//! the reduced coordinates keep the chain order, so `Tᵀ·M·T` is banded with a
+//! half-bandwidth found once here.
+
+use super::mesh::Mesh;
+use crate::scenario::{Scenario, Support};
+
+/// Marker for a full DOF that is fixed.
+pub const FIXED: u32 = u32::MAX;
+
+/// The map `x = T·q + x_fixed`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reduction {
+    /// For each full DOF, its reduced index or [`FIXED`].
+    pub full_to_red: Vec<u32>,
+    /// Value of each full DOF when fixed (its reference value), else 0.
+    pub fixed_value: Vec<f64>,
+    /// For each reduced coordinate, the full DOF it is.
+    pub red_to_full: Vec<usize>,
+    /// For each element, the reduced indices of its six local DOFs.
+    pub element_dofs: Vec<[u32; 6]>,
+    /// Half-bandwidth of `Tᵀ·M·T` (max |r − s| over coupled pairs).
+    pub bandwidth: usize,
+}
+
+impl Reduction {
+    /// Builds the map from the base support.
+    pub fn build(sc: &Scenario, mesh: &Mesh) -> Reduction {
+        let n_full = mesh.n_full();
+        let reference = mesh.reference();
+        let mut fixed = vec![false; n_full];
+        fixed[0] = true;
+        fixed[1] = true;
+        if sc.base.support == Support::Clamped {
+            fixed[2] = true;
+        }
+        let mut full_to_red = vec![FIXED; n_full];
+        let mut fixed_value = vec![0.0; n_full];
+        let mut red_to_full = Vec::new();
+        for d in 0..n_full {
+            if fixed[d] {
+                fixed_value[d] = reference[d];
+            } else {
+                full_to_red[d] = red_to_full.len() as u32;
+                red_to_full.push(d);
+            }
+        }
+        let element_dofs: Vec<[u32; 6]> = mesh
+            .elements
+            .iter()
+            .map(|e| {
+                let mut ix = [FIXED; 6];
+                for a in 0..3 {
+                    ix[a] = full_to_red[3 * e.node_i + a];
+                    ix[3 + a] = full_to_red[3 * e.node_j + a];
+                }
+                ix
+            })
+            .collect();
+        let mut bandwidth = 0;
+        for ix in &element_dofs {
+            for &a in ix.iter().filter(|&&a| a != FIXED) {
+                for &b in ix.iter().filter(|&&b| b != FIXED) {
+                    bandwidth = bandwidth.max((a as i64 - b as i64).unsigned_abs() as usize);
+                }
+            }
+        }
+        Reduction { full_to_red, fixed_value, red_to_full, element_dofs, bandwidth }
+    }
+
+    /// Number of reduced coordinates.
+    pub fn n_red(&self) -> usize {
+        self.red_to_full.len()
+    }
+
+    /// Full coordinates from reduced ones: `x = T·q + x_fixed`.
+    pub fn expand(&self, q: &[f64], x: &mut [f64]) {
+        for (d, (&r, &f)) in self.full_to_red.iter().zip(&self.fixed_value).enumerate() {
+            x[d] = if r == FIXED { f } else { q[r as usize] };
+        }
+    }
+
+    /// Full velocities from reduced ones: `ẋ = T·q̇`.
+    pub fn expand_rate(&self, qd: &[f64], xd: &mut [f64]) {
+        for (d, &r) in self.full_to_red.iter().enumerate() {
+            xd[d] = if r == FIXED { 0.0 } else { qd[r as usize] };
+        }
+    }
+}

@@ -1,0 +1,64 @@
+//! Observables: the signals sampled into a run's time history, with their
+//! names and units (the column vocabulary of the history table).
+//!
+//! Per node `i` (from 0 along the chain): `node{i}_x`, `node{i}_y` (m),
+//! `node{i}_theta` (rad). Per link `k` (from 1): `link{k}_tip_x`,
+//! `link{k}_tip_y` (m), `link{k}_tip_theta` (rad) and `link{k}_tip_deflection`
+//! (m): the signed transverse distance of the link's last node from the line
+//! through its first node along that node's orientation,
+//! `−sin θ_f·(x_t − x_f) + cos θ_f·(y_t − y_f)`. Then `kinetic_energy`,
+//! `strain_energy`, `external_work` and `dissipated_energy` (J).
+
+use crate::dynamics::{energies, Workspace};
+use crate::integrator::State;
+use crate::model::Model;
+
+/// Name and unit of one sampled signal.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Signal {
+    /// Column name.
+    pub name: String,
+    /// SI unit.
+    pub unit: &'static str,
+}
+
+/// The signals of `model`, in column order (time `t` not included).
+pub fn signals(model: &Model) -> Vec<Signal> {
+    let mut v = Vec::new();
+    let s = |name: String, unit: &'static str| Signal { name, unit };
+    for i in 0..model.mesh.nodes.len() {
+        v.push(s(format!("node{i}_x"), "m"));
+        v.push(s(format!("node{i}_y"), "m"));
+        v.push(s(format!("node{i}_theta"), "rad"));
+    }
+    for k in 1..=model.mesh.links.len() {
+        v.push(s(format!("link{k}_tip_x"), "m"));
+        v.push(s(format!("link{k}_tip_y"), "m"));
+        v.push(s(format!("link{k}_tip_theta"), "rad"));
+        v.push(s(format!("link{k}_tip_deflection"), "m"));
+    }
+    for e in ["kinetic_energy", "strain_energy", "external_work", "dissipated_energy"] {
+        v.push(s(e.to_string(), "J"));
+    }
+    v
+}
+
+/// Transverse deflection of link `k` (0-based) in full coordinates `x`.
+pub fn tip_deflection(model: &Model, k: usize, x: &[f64]) -> f64 {
+    let ln = model.mesh.links[k];
+    let (f, t) = (3 * ln.first, 3 * ln.last);
+    let (s, c) = x[f + 2].sin_cos();
+    -s * (x[t] - x[f]) + c * (x[t + 1] - x[f + 1])
+}
+
+/// Appends the values of [`signals`] for state `s` to `out`.
+pub fn sample(model: &Model, ws: &mut Workspace, s: &State, out: &mut Vec<f64>) {
+    let (ke, u) = energies(model, ws, &s.q, &s.qd);
+    out.extend_from_slice(&ws.x);
+    for (k, ln) in model.mesh.links.iter().enumerate() {
+        let t = 3 * ln.last;
+        out.extend_from_slice(&ws.x[t..t + 3]);
+        out.push(tip_deflection(model, k, &ws.x));
+    }
+    out.extend_from_slice(&[ke, u, s.external_work, s.dissipated]);
+}

@@ -1,0 +1,456 @@
+//! Scenario: the plain-data description of one simulation, read from TOML.
+//!
+//! A scenario file holds the links of the manipulator, the base support, the
+//! nodal loads, the initial state and the run settings. Every field is in SI
+//! units (m, N, N·m, N·m², kg/m, rad, rad/s, s). Unknown fields are refused
+//! (`deny_unknown_fields`), and [`Scenario::validate`] checks every rule before
+//! anything is computed; errors name the file, the field and the rule.
+//!
+//! ```toml
+//! [simulation]
+//! end_time = 0.5          # s
+//! time_step = 2.0e-8      # s
+//! sample_interval = 1e-3  # s, output sampling
+//!
+//! [base]
+//! support = "clamped"     # or "pinned"
+//!
+//! [[link]]
+//! length = 0.8            # m
+//! ea = 1.8e9              # N
+//! ei = 13.5               # N·m²
+//! mass_per_length = 0.72  # kg/m
+//! alpha = 0.1             # 1/s
+//! beta = 1.6e-4           # s
+//! rigid_left = 0.05       # m
+//! rigid_right = 0.05      # m
+//! elements = 4
+//!
+//! [[load]]
+//! link = 1
+//! at = "tip"
+//! fy = 1.0                # N
+//! profile = { kind = "step", t0 = 0.0 }
+//! ```
+
+use crate::error::{ScenarioError, Violation};
+use serde::{Deserialize, Serialize};
+
+/// One simulation: model, loads, initial state and run settings.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Optional free-text title.
+    #[serde(default)]
+    pub title: Option<String>,
+    /// Run settings.
+    pub simulation: Simulation,
+    /// Base support of the first link.
+    #[serde(default)]
+    pub base: Base,
+    /// Links of the serial chain, from the base outwards (`[[link]]`).
+    pub link: Vec<Link>,
+    /// Nodal loads (`[[load]]`).
+    #[serde(default)]
+    pub load: Vec<Load>,
+    /// Initial state; default: at rest in the undeformed configuration.
+    #[serde(default)]
+    pub initial: Initial,
+}
+
+/// Run settings.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Simulation {
+    /// Simulated time (s), > 0.
+    pub end_time: f64,
+    /// Fixed RK4 step (s), 0 < time_step ≤ end_time.
+    pub time_step: f64,
+    /// Output sampling interval (s); rounded to a whole number of steps (≥ 1).
+    /// Default: end_time / 500.
+    #[serde(default)]
+    pub sample_interval: Option<f64>,
+    /// Blow-up bound as a multiple of the total model length: a run is
+    /// "unstable" when a nodal displacement exceeds it. Default 10.
+    #[serde(default = "default_blowup")]
+    pub blowup_factor: f64,
+    /// Linear solver for the reduced mass matrix: "auto", "dense" or "banded".
+    #[serde(default)]
+    pub mass_solver: MassSolverChoice,
+}
+
+fn default_blowup() -> f64 {
+    10.0
+}
+
+/// Choice of factorization for the reduced mass matrix.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum MassSolverChoice {
+    /// Pick by size (see [`crate::linalg`]).
+    #[default]
+    Auto,
+    /// faer dense LLᵀ.
+    Dense,
+    /// Banded Cholesky with the band found once from the mesh.
+    Banded,
+}
+
+/// Base support of the first link's first node.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Base {
+    /// "clamped" (x, y, θ fixed) or "pinned" (x, y fixed, θ free).
+    #[serde(default)]
+    pub support: Support,
+    /// Base point x (m).
+    #[serde(default)]
+    pub x: f64,
+    /// Base point y (m).
+    #[serde(default)]
+    pub y: f64,
+    /// Orientation of the first link at rest (rad).
+    #[serde(default)]
+    pub angle: f64,
+}
+
+impl Default for Base {
+    fn default() -> Self {
+        Base { support: Support::Clamped, x: 0.0, y: 0.0, angle: 0.0 }
+    }
+}
+
+/// Kind of base support.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum Support {
+    /// Position and orientation fixed.
+    #[default]
+    Clamped,
+    /// Position fixed, orientation free.
+    Pinned,
+}
+
+/// One flexible link (Table I vocabulary).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Link {
+    /// Link length `L_bm` (m), > 0.
+    pub length: f64,
+    /// Axial stiffness EA (N), > 0.
+    pub ea: f64,
+    /// Bending stiffness EI (N·m²), > 0.
+    pub ei: f64,
+    /// Mass per unit length ρ (kg/m), > 0.
+    pub mass_per_length: f64,
+    /// Mass-proportional damping α (1/s), ≥ 0.
+    #[serde(default)]
+    pub alpha: f64,
+    /// Stiffness-proportional damping β (s), ≥ 0.
+    #[serde(default)]
+    pub beta: f64,
+    /// Rigid zone at the link's first node `L_rl` (m), ≥ 0.
+    #[serde(default)]
+    pub rigid_left: f64,
+    /// Rigid zone at the link's last node `L_rr` (m), ≥ 0.
+    #[serde(default)]
+    pub rigid_right: f64,
+    /// Number of elements, ≥ 1.
+    pub elements: u32,
+}
+
+/// A force and/or moment applied at a node, scaled by a time profile.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Load {
+    /// Link number, from 1.
+    pub link: u32,
+    /// Where on the link: "tip" (its last node), "first" (its first node) or
+    /// a node index along the link, 0 = first node.
+    #[serde(default)]
+    pub at: LoadPoint,
+    /// Frame of (fx, fy): "global" or "link" (the loaded node's axes, a follower load).
+    #[serde(default)]
+    pub frame: Frame,
+    /// Force x component (N).
+    #[serde(default)]
+    pub fx: f64,
+    /// Force y component (N).
+    #[serde(default)]
+    pub fy: f64,
+    /// Moment about z (N·m).
+    #[serde(default)]
+    pub moment: f64,
+    /// Time profile multiplying (fx, fy, moment). Default: constant 1.
+    #[serde(default)]
+    pub profile: Profile,
+}
+
+/// Point of a link where a load acts.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(untagged)]
+pub enum LoadPoint {
+    /// "tip" or "first".
+    Named(NamedPoint),
+    /// Node index along the link (0 = first node, `elements` = tip).
+    Node(u32),
+}
+
+impl Default for LoadPoint {
+    fn default() -> Self {
+        LoadPoint::Named(NamedPoint::Tip)
+    }
+}
+
+/// Named load points.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum NamedPoint {
+    /// The link's last node.
+    Tip,
+    /// The link's first node.
+    First,
+}
+
+/// Frame of a load's force components.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum Frame {
+    /// Global X, Y.
+    #[default]
+    Global,
+    /// Axes of the loaded node (rotate with it).
+    Link,
+}
+
+/// A scalar time profile `p(t)` (dimensionless multiplier).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum Profile {
+    /// `p = 1`.
+    Constant,
+    /// `p = 0` for t < t0, 1 after.
+    Step {
+        /// Switch time (s).
+        t0: f64,
+    },
+    /// 0 before t0, linear to 1 at t1, 1 after.
+    Ramp {
+        /// Start (s).
+        t0: f64,
+        /// End (s), > t0.
+        t1: f64,
+    },
+    /// Piecewise-linear through (t, value), held constant outside.
+    Table {
+        /// Times (s), strictly increasing, at least one.
+        t: Vec<f64>,
+        /// Values, same length as `t`.
+        value: Vec<f64>,
+    },
+}
+
+impl Default for Profile {
+    fn default() -> Self {
+        Profile::Constant
+    }
+}
+
+impl Profile {
+    /// Value at time `t`.
+    pub fn eval(&self, t: f64) -> f64 {
+        match self {
+            Profile::Constant => 1.0,
+            Profile::Step { t0 } => {
+                if t >= *t0 {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            Profile::Ramp { t0, t1 } => ((t - t0) / (t1 - t0)).clamp(0.0, 1.0),
+            Profile::Table { t: ts, value } => {
+                let n = ts.len();
+                if t <= ts[0] {
+                    return value[0];
+                }
+                if t >= ts[n - 1] {
+                    return value[n - 1];
+                }
+                // ts strictly increasing (validated); binary search the interval.
+                let k = ts.partition_point(|&x| x <= t);
+                let (ta, tb) = (ts[k - 1], ts[k]);
+                let (va, vb) = (value[k - 1], value[k]);
+                va + (vb - va) * (t - ta) / (tb - ta)
+            }
+        }
+    }
+}
+
+/// Initial state.
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Initial {
+    /// Rigid-body angular velocity about the base point (rad/s); must be 0
+    /// with a clamped base.
+    #[serde(default)]
+    pub angular_velocity: f64,
+}
+
+impl Scenario {
+    /// Parses TOML text. `origin` (a file path) prefixes every message.
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
+        let sc: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+            file: origin.to_string(),
+            message: e.to_string(),
+        })?;
+        sc.validate(origin)?;
+        Ok(sc)
+    }
+
+    /// Reads and validates a scenario file.
+    pub fn from_file(path: &std::path::Path) -> Result<Scenario, ScenarioError> {
+        let origin = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Read {
+            file: origin.clone(),
+            message: e.to_string(),
+        })?;
+        Scenario::from_toml_str(&text, &origin)
+    }
+
+    /// Total undeformed length of the chain (m).
+    pub fn total_length(&self) -> f64 {
+        self.link.iter().map(|l| l.length).sum()
+    }
+
+    /// Checks every rule; returns all violations at once.
+    pub fn validate(&self, origin: &str) -> Result<(), ScenarioError> {
+        let mut v = Vec::new();
+        let mut rule = |field: String, r: &str| v.push(Violation { field, rule: r.to_string() });
+        let s = &self.simulation;
+        positive(&mut rule, "simulation.end_time", s.end_time);
+        positive(&mut rule, "simulation.time_step", s.time_step);
+        if s.time_step.is_finite() && s.end_time.is_finite() && s.time_step > s.end_time {
+            rule("simulation.time_step".into(), "must not exceed simulation.end_time");
+        }
+        if let Some(si) = s.sample_interval {
+            positive(&mut rule, "simulation.sample_interval", si);
+        }
+        positive(&mut rule, "simulation.blowup_factor", s.blowup_factor);
+        finite(&mut rule, "base.x", self.base.x);
+        finite(&mut rule, "base.y", self.base.y);
+        finite(&mut rule, "base.angle", self.base.angle);
+        if self.link.is_empty() {
+            rule("link".into(), "at least one [[link]] is required");
+        }
+        if self.link.len() > 1 {
+            rule(
+                "link".into(),
+                "chains of more than one link need joints, which this version does not model yet",
+            );
+        }
+        for (k, l) in self.link.iter().enumerate() {
+            let f = |name: &str| format!("link[{}].{name}", k + 1);
+            positive(&mut rule, &f("length"), l.length);
+            positive(&mut rule, &f("ea"), l.ea);
+            positive(&mut rule, &f("ei"), l.ei);
+            positive(&mut rule, &f("mass_per_length"), l.mass_per_length);
+            non_negative(&mut rule, &f("alpha"), l.alpha);
+            non_negative(&mut rule, &f("beta"), l.beta);
+            non_negative(&mut rule, &f("rigid_left"), l.rigid_left);
+            non_negative(&mut rule, &f("rigid_right"), l.rigid_right);
+            if l.elements == 0 {
+                rule(f("elements"), "must be at least 1");
+            } else if l.length > 0.0 && l.rigid_left >= 0.0 && l.rigid_right >= 0.0 {
+                let le = l.length / l.elements as f64;
+                let (first, last) = if l.elements == 1 {
+                    (le - l.rigid_left - l.rigid_right, le - l.rigid_left - l.rigid_right)
+                } else {
+                    (le - l.rigid_left, le - l.rigid_right)
+                };
+                if !(first > 1e-9 * le) {
+                    rule(
+                        f("rigid_left"),
+                        "rigid zones must leave a flexible part in the first element \
+                         (rigid_left [+ rigid_right if one element] < length / elements)",
+                    );
+                }
+                if l.elements > 1 && !(last > 1e-9 * le) {
+                    rule(
+                        f("rigid_right"),
+                        "rigid zone must leave a flexible part in the last element (rigid_right < length / elements)",
+                    );
+                }
+            }
+        }
+        for (k, ld) in self.load.iter().enumerate() {
+            let f = |name: &str| format!("load[{}].{name}", k + 1);
+            if ld.link == 0 || ld.link as usize > self.link.len() {
+                rule(f("link"), "must name an existing link, numbered from 1");
+            } else if let LoadPoint::Node(n) = ld.at {
+                if n > self.link[ld.link as usize - 1].elements {
+                    rule(f("at"), "node index must be between 0 and the link's element count");
+                }
+            }
+            finite(&mut rule, &f("fx"), ld.fx);
+            finite(&mut rule, &f("fy"), ld.fy);
+            finite(&mut rule, &f("moment"), ld.moment);
+            match &ld.profile {
+                Profile::Constant => {}
+                Profile::Step { t0 } => finite(&mut rule, &f("profile.t0"), *t0),
+                Profile::Ramp { t0, t1 } => {
+                    finite(&mut rule, &f("profile.t0"), *t0);
+                    finite(&mut rule, &f("profile.t1"), *t1);
+                    if t1 <= t0 {
+                        rule(f("profile.t1"), "must be greater than profile.t0");
+                    }
+                }
+                Profile::Table { t, value } => {
+                    if t.is_empty() {
+                        rule(f("profile.t"), "needs at least one point");
+                    }
+                    if t.len() != value.len() {
+                        rule(f("profile.value"), "must have as many entries as profile.t");
+                    }
+                    if t.iter().chain(value).any(|x| !x.is_finite()) {
+                        rule(f("profile"), "table entries must be finite numbers");
+                    }
+                    if t.windows(2).any(|w| !(w[1] > w[0])) {
+                        rule(f("profile.t"), "times must be strictly increasing");
+                    }
+                }
+            }
+        }
+        finite(&mut rule, "initial.angular_velocity", self.initial.angular_velocity);
+        if self.base.support == Support::Clamped && self.initial.angular_velocity != 0.0 {
+            rule("initial.angular_velocity".into(), "must be 0 with a clamped base");
+        }
+        if v.is_empty() {
+            Ok(())
+        } else {
+            Err(ScenarioError::Invalid { file: origin.to_string(), violations: v })
+        }
+    }
+}
+
+fn finite(rule: &mut impl FnMut(String, &str), field: &str, x: f64) {
+    if !x.is_finite() {
+        rule(field.to_string(), "must be a finite number (not NaN or infinite)");
+    }
+}
+
+fn positive(rule: &mut impl FnMut(String, &str), field: &str, x: f64) {
+    if !x.is_finite() {
+        rule(field.to_string(), "must be a finite number (not NaN or infinite)");
+    } else if x <= 0.0 {
+        rule(field.to_string(), "must be > 0");
+    }
+}
+
+fn non_negative(rule: &mut impl FnMut(String, &str), field: &str, x: f64) {
+    if !x.is_finite() {
+        rule(field.to_string(), "must be a finite number (not NaN or infinite)");
+    } else if x < 0.0 {
+        rule(field.to_string(), "must be ≥ 0");
+    }
+}

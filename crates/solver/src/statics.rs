@@ -1,0 +1,139 @@
+//! Linearized and static analyses on the reduced coordinates: tangent
+//! stiffness and mass matrices, the linear static solve, the nonlinear static
+//! equilibrium (Newton) and the natural frequencies of the linearized system.
+//! These are reference tools (tests, stability predictions), not part of the
+//! time-stepping hot path, and they allocate freely.
+
+use crate::dynamics::{expand_state, Workspace};
+use crate::element::{elastic_forces, global_mass, tangent_stiffness};
+use crate::error::SolverError;
+use crate::model::{Model, FIXED};
+use faer::{Mat, Par, Side};
+
+fn element_q(x: &[f64], i: usize, j: usize) -> [f64; 6] {
+    [x[3 * i], x[3 * i + 1], x[3 * i + 2], x[3 * j], x[3 * j + 1], x[3 * j + 2]]
+}
+
+fn scatter_mat(out: &mut Mat<f64>, dofs: &[u32; 6], m: &[[f64; 6]; 6]) {
+    for a in 0..6 {
+        for b in 0..6 {
+            if dofs[a] != FIXED && dofs[b] != FIXED {
+                out[(dofs[a] as usize, dofs[b] as usize)] += m[a][b];
+            }
+        }
+    }
+}
+
+/// Reduced tangent stiffness `Tᵀ·K_t(x)·T` (negative Jacobian of the elastic
+/// forces) at reduced coordinates `q`.
+pub fn tangent_stiffness_matrix(model: &Model, q: &[f64]) -> Mat<f64> {
+    let n = model.n_red();
+    let mut x = vec![0.0; model.mesh.n_full()];
+    model.reduction.expand(q, &mut x);
+    let mut k = Mat::zeros(n, n);
+    for (el, dofs) in model.mesh.elements.iter().zip(&model.reduction.element_dofs) {
+        let kt = tangent_stiffness(&el.props, &element_q(&x, el.node_i, el.node_j));
+        scatter_mat(&mut k, dofs, &kt);
+    }
+    k
+}
+
+/// Reduced mass matrix `Tᵀ·M(x)·T` at `q`, dense.
+pub fn mass_matrix(model: &Model, q: &[f64]) -> Mat<f64> {
+    let n = model.n_red();
+    let mut x = vec![0.0; model.mesh.n_full()];
+    model.reduction.expand(q, &mut x);
+    let mut m = Mat::zeros(n, n);
+    for ((el, dofs), ml) in model.mesh.elements.iter().zip(&model.reduction.element_dofs).zip(&model.local_mass) {
+        let th = x[3 * el.node_i + 2];
+        scatter_mat(&mut m, dofs, &global_mass(ml, th.cos(), th.sin()));
+    }
+    m
+}
+
+/// Reduced elastic plus external force `Tᵀ·(f_int(x) + f_ext(x, t))`.
+pub fn static_residual(model: &Model, q: &[f64], t: f64) -> Vec<f64> {
+    let n = model.n_red();
+    let mut ws = Workspace::new(model);
+    let zero = vec![0.0; n];
+    expand_state(model, &mut ws, q, &zero);
+    let mut r = vec![0.0; n];
+    for (el, dofs) in model.mesh.elements.iter().zip(&model.reduction.element_dofs) {
+        let mut f = [0.0; 6];
+        elastic_forces(&el.props, &element_q(&ws.x, el.node_i, el.node_j), &mut f);
+        for a in 0..6 {
+            if dofs[a] != FIXED {
+                r[dofs[a] as usize] += f[a];
+            }
+        }
+    }
+    for ld in &model.loads {
+        let f = ld.force(t, ws.x[3 * ld.node + 2]);
+        for a in 0..3 {
+            let rr = model.reduction.full_to_red[3 * ld.node + a];
+            if rr != FIXED {
+                r[rr as usize] += f[a];
+            }
+        }
+    }
+    r
+}
+
+fn solve_dense(a: &Mat<f64>, b: &[f64]) -> Result<Vec<f64>, SolverError> {
+    let llt = a.llt(Side::Lower).map_err(|e| SolverError::Numerical(format!("stiffness not positive definite: {e:?}")))?;
+    let mut x = Mat::from_fn(b.len(), 1, |i, _| b[i]);
+    faer::linalg::cholesky::llt::solve::solve_in_place(
+        llt.L(),
+        x.as_mut(),
+        Par::Seq,
+        faer::dyn_stack::MemStack::new(&mut faer::dyn_stack::MemBuffer::new(faer::dyn_stack::StackReq::EMPTY)),
+    );
+    Ok((0..b.len()).map(|i| x[(i, 0)]).collect())
+}
+
+/// Linear static solution: reduced coordinates `q0 + K0⁻¹·F_ext(q0, t)` with
+/// the tangent stiffness at the reference configuration.
+pub fn linear_static(model: &Model, t: f64) -> Result<Vec<f64>, SolverError> {
+    let q0 = model.reference_q();
+    let k = tangent_stiffness_matrix(model, &q0);
+    let f = static_residual(model, &q0, t); // internal force is zero at q0
+    let dq = solve_dense(&k, &f)?;
+    Ok(q0.iter().zip(&dq).map(|(a, b)| a + b).collect())
+}
+
+/// Nonlinear static equilibrium `f_int(x) + f_ext(x, t) = 0` by Newton's
+/// method from the reference configuration. Stops when the step is below
+/// `tol` (in coordinate units) or fails after `max_iter` iterations.
+pub fn nonlinear_static(model: &Model, t: f64, tol: f64, max_iter: usize) -> Result<Vec<f64>, SolverError> {
+    let mut q = model.reference_q();
+    for _ in 0..max_iter {
+        let r = static_residual(model, &q, t);
+        let k = tangent_stiffness_matrix(model, &q);
+        let dq = solve_dense(&k, &r)?;
+        let step = dq.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        q.iter_mut().zip(&dq).for_each(|(a, b)| *a += b);
+        if step < tol {
+            return Ok(q);
+        }
+    }
+    Err(SolverError::Numerical(format!("Newton did not converge in {max_iter} iterations")))
+}
+
+/// Natural angular frequencies (rad/s, ascending) of the undamped system
+/// linearized at reduced coordinates `q`: `K·φ = ω²·M·φ`.
+pub fn natural_frequencies(model: &Model, q: &[f64]) -> Result<Vec<f64>, SolverError> {
+    let k = tangent_stiffness_matrix(model, q);
+    let m = mass_matrix(model, q);
+    let llt = m.llt(Side::Lower).map_err(|e| SolverError::Numerical(format!("mass not positive definite: {e:?}")))?;
+    let l = llt.L();
+    // A = L⁻¹·K·L⁻ᵀ
+    let mut x = k.clone();
+    faer::linalg::triangular_solve::solve_lower_triangular_in_place(l, x.as_mut(), Par::Seq);
+    let mut y = x.transpose().to_owned();
+    faer::linalg::triangular_solve::solve_lower_triangular_in_place(l, y.as_mut(), Par::Seq);
+    let a = Mat::from_fn(y.nrows(), y.ncols(), |i, j| 0.5 * (y[(i, j)] + y[(j, i)]));
+    let ev = a
+        .self_adjoint_eigenvalues(Side::Lower)
+        .map_err(|e| SolverError::Numerical(format!("eigenvalues failed: {e:?}")))?;
+    Ok(ev.into_iter().map(|l| l.max(0.0).sqrt()).collect())
+}
