@@ -54,7 +54,14 @@ pub struct Powers {
 #[inline(always)]
 fn gather(dofs: &[u32; 6], node_i: usize, node_j: usize, x: &[f64]) -> [f64; 6] {
     let _ = dofs;
-    [x[3 * node_i], x[3 * node_i + 1], x[3 * node_i + 2], x[3 * node_j], x[3 * node_j + 1], x[3 * node_j + 2]]
+    [
+        x[3 * node_i],
+        x[3 * node_i + 1],
+        x[3 * node_i + 2],
+        x[3 * node_j],
+        x[3 * node_j + 1],
+        x[3 * node_j + 2],
+    ]
 }
 
 /// Fills `ws.x`, `ws.xd` and `ws.cs` from the reduced state.
@@ -127,7 +134,10 @@ pub fn accelerations(
     }
     ws.mass.factor()?;
     ws.mass.solve_in_place(qdd);
-    Ok(Powers { external, dissipated })
+    Ok(Powers {
+        external,
+        dissipated,
+    })
 }
 
 /// Kinetic energy `½·ẋᵀ·M(x)·ẋ` and strain energy `Σ U_e` (J) of a state.

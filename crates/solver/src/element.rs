@@ -152,7 +152,14 @@ pub fn kinematics(p: &ElementProps, q: &[f64; 6]) -> Kinematics {
 
 /// As [`kinematics`], with the sines and cosines of both node angles given.
 #[inline(always)]
-pub fn kinematics_sc(p: &ElementProps, q: &[f64; 6], ci: f64, si: f64, cj: f64, sj: f64) -> Kinematics {
+pub fn kinematics_sc(
+    p: &ElementProps,
+    q: &[f64; 6],
+    ci: f64,
+    si: f64,
+    cj: f64,
+    sj: f64,
+) -> Kinematics {
     let wx = q[3] - q[0] - p.lrr * cj;
     let wy = q[4] - q[1] - p.lrr * sj;
     let wu = ci * wx + si * wy;
@@ -168,7 +175,16 @@ pub fn kinematics_sc(p: &ElementProps, q: &[f64; 6], ci: f64, si: f64, cj: f64, 
         [si, -ci, -wu, -si, ci, -p.lrr * cphi],
         [0.0, 0.0, -1.0, 0.0, 0.0, 1.0],
     ];
-    Kinematics { d: [du, dv, dth], jac, ci, si, wu, wv, cphi, sphi }
+    Kinematics {
+        d: [du, dv, dth],
+        jac,
+        ci,
+        si,
+        wu,
+        wv,
+        cphi,
+        sphi,
+    }
 }
 
 /// `out = −Jᵀ·g` for local generalized forces `g`.
@@ -232,11 +248,7 @@ pub fn stiffness_and_damping_forces(
 pub fn tangent_stiffness(p: &ElementProps, q: &[f64; 6]) -> [[f64; 6]; 6] {
     let k = kinematics(p, q);
     let g = p.local_forces(&k.d);
-    let kl = [
-        [p.ka, 0.0, 0.0],
-        [0.0, p.kb1, -p.kb2],
-        [0.0, -p.kb2, p.kb3],
-    ];
+    let kl = [[p.ka, 0.0, 0.0], [0.0, p.kb1, -p.kb2], [0.0, -p.kb2, p.kb3]];
     let mut kt = [[0.0; 6]; 6];
     for a in 0..6 {
         for b in 0..6 {

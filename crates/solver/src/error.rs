@@ -42,7 +42,9 @@ pub enum ScenarioError {
 }
 
 fn fmt_violations(v: &[Violation]) -> String {
-    v.iter().map(|x| format!("\n  - {}: {}", x.field, x.rule)).collect()
+    v.iter()
+        .map(|x| format!("\n  - {}: {}", x.field, x.rule))
+        .collect()
 }
 
 /// Failures while advancing a run that are not a numerical blow-up.

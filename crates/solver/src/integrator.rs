@@ -36,11 +36,22 @@ impl Rk4 {
     /// Buffers for `n` reduced coordinates.
     pub fn new(n: usize) -> Rk4 {
         let z = || vec![0.0; n];
-        Rk4 { qs: z(), vs: z(), kq: [z(), z(), z(), z()], kv: [z(), z(), z(), z()] }
+        Rk4 {
+            qs: z(),
+            vs: z(),
+            kq: [z(), z(), z(), z()],
+            kv: [z(), z(), z(), z()],
+        }
     }
 
     /// Advances `s` by one step `h`.
-    pub fn step(&mut self, model: &Model, ws: &mut Workspace, s: &mut State, h: f64) -> Result<(), SolverError> {
+    pub fn step(
+        &mut self,
+        model: &Model,
+        ws: &mut Workspace,
+        s: &mut State,
+        h: f64,
+    ) -> Result<(), SolverError> {
         let t = s.t;
         let mut pw = [[0.0f64; 2]; 4];
         let c = [0.0, 0.5, 0.5, 1.0];
@@ -57,7 +68,14 @@ impl Rk4 {
                 }
             }
             self.kq[stage].copy_from_slice(&self.vs);
-            let p = accelerations(model, ws, t + c[stage] * h, &self.qs, &self.vs, &mut self.kv[stage])?;
+            let p = accelerations(
+                model,
+                ws,
+                t + c[stage] * h,
+                &self.qs,
+                &self.vs,
+                &mut self.kv[stage],
+            )?;
             pw[stage] = [p.external, p.dissipated];
         }
         let h6 = h / 6.0;

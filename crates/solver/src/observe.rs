@@ -37,7 +37,12 @@ pub fn signals(model: &Model) -> Vec<Signal> {
         v.push(s(format!("link{k}_tip_theta"), "rad"));
         v.push(s(format!("link{k}_tip_deflection"), "m"));
     }
-    for e in ["kinetic_energy", "strain_energy", "external_work", "dissipated_energy"] {
+    for e in [
+        "kinetic_energy",
+        "strain_energy",
+        "external_work",
+        "dissipated_energy",
+    ] {
         v.push(s(e.to_string(), "J"));
     }
     v

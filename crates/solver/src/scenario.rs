@@ -116,7 +116,12 @@ pub struct Base {
 
 impl Default for Base {
     fn default() -> Self {
-        Base { support: Support::Clamped, x: 0.0, y: 0.0, angle: 0.0 }
+        Base {
+            support: Support::Clamped,
+            x: 0.0,
+            y: 0.0,
+            angle: 0.0,
+        }
     }
 }
 
@@ -326,12 +331,20 @@ impl Scenario {
     /// Checks every rule; returns all violations at once.
     pub fn validate(&self, origin: &str) -> Result<(), ScenarioError> {
         let mut v = Vec::new();
-        let mut rule = |field: String, r: &str| v.push(Violation { field, rule: r.to_string() });
+        let mut rule = |field: String, r: &str| {
+            v.push(Violation {
+                field,
+                rule: r.to_string(),
+            })
+        };
         let s = &self.simulation;
         positive(&mut rule, "simulation.end_time", s.end_time);
         positive(&mut rule, "simulation.time_step", s.time_step);
         if s.time_step.is_finite() && s.end_time.is_finite() && s.time_step > s.end_time {
-            rule("simulation.time_step".into(), "must not exceed simulation.end_time");
+            rule(
+                "simulation.time_step".into(),
+                "must not exceed simulation.end_time",
+            );
         }
         if let Some(si) = s.sample_interval {
             positive(&mut rule, "simulation.sample_interval", si);
@@ -364,7 +377,10 @@ impl Scenario {
             } else if l.length > 0.0 && l.rigid_left >= 0.0 && l.rigid_right >= 0.0 {
                 let le = l.length / l.elements as f64;
                 let (first, last) = if l.elements == 1 {
-                    (le - l.rigid_left - l.rigid_right, le - l.rigid_left - l.rigid_right)
+                    (
+                        le - l.rigid_left - l.rigid_right,
+                        le - l.rigid_left - l.rigid_right,
+                    )
                 } else {
                     (le - l.rigid_left, le - l.rigid_right)
                 };
@@ -389,7 +405,10 @@ impl Scenario {
                 rule(f("link"), "must name an existing link, numbered from 1");
             } else if let LoadPoint::Node(n) = ld.at {
                 if n > self.link[ld.link as usize - 1].elements {
-                    rule(f("at"), "node index must be between 0 and the link's element count");
+                    rule(
+                        f("at"),
+                        "node index must be between 0 and the link's element count",
+                    );
                 }
             }
             finite(&mut rule, &f("fx"), ld.fx);
@@ -421,27 +440,43 @@ impl Scenario {
                 }
             }
         }
-        finite(&mut rule, "initial.angular_velocity", self.initial.angular_velocity);
+        finite(
+            &mut rule,
+            "initial.angular_velocity",
+            self.initial.angular_velocity,
+        );
         if self.base.support == Support::Clamped && self.initial.angular_velocity != 0.0 {
-            rule("initial.angular_velocity".into(), "must be 0 with a clamped base");
+            rule(
+                "initial.angular_velocity".into(),
+                "must be 0 with a clamped base",
+            );
         }
         if v.is_empty() {
             Ok(())
         } else {
-            Err(ScenarioError::Invalid { file: origin.to_string(), violations: v })
+            Err(ScenarioError::Invalid {
+                file: origin.to_string(),
+                violations: v,
+            })
         }
     }
 }
 
 fn finite(rule: &mut impl FnMut(String, &str), field: &str, x: f64) {
     if !x.is_finite() {
-        rule(field.to_string(), "must be a finite number (not NaN or infinite)");
+        rule(
+            field.to_string(),
+            "must be a finite number (not NaN or infinite)",
+        );
     }
 }
 
 fn positive(rule: &mut impl FnMut(String, &str), field: &str, x: f64) {
     if !x.is_finite() {
-        rule(field.to_string(), "must be a finite number (not NaN or infinite)");
+        rule(
+            field.to_string(),
+            "must be a finite number (not NaN or infinite)",
+        );
     } else if x <= 0.0 {
         rule(field.to_string(), "must be > 0");
     }
@@ -449,7 +484,10 @@ fn positive(rule: &mut impl FnMut(String, &str), field: &str, x: f64) {
 
 fn non_negative(rule: &mut impl FnMut(String, &str), field: &str, x: f64) {
     if !x.is_finite() {
-        rule(field.to_string(), "must be a finite number (not NaN or infinite)");
+        rule(
+            field.to_string(),
+            "must be a finite number (not NaN or infinite)",
+        );
     } else if x < 0.0 {
         rule(field.to_string(), "must be ≥ 0");
     }

@@ -63,7 +63,10 @@ pub struct History {
 impl History {
     /// Column by name.
     pub fn column(&self, name: &str) -> Option<&[f64]> {
-        self.signals.iter().position(|s| s.name == name).map(|i| &self.columns[i][..])
+        self.signals
+            .iter()
+            .position(|s| s.name == name)
+            .map(|i| &self.columns[i][..])
     }
 }
 
@@ -85,10 +88,21 @@ impl<'m> Run<'m> {
     pub fn new(model: &'m Model) -> Run<'m> {
         let (q, qd) = model.initial_state();
         let reference = q.clone();
-        let translational = model.reduction.red_to_full.iter().map(|d| d % 3 != 2).collect();
+        let translational = model
+            .reduction
+            .red_to_full
+            .iter()
+            .map(|d| d % 3 != 2)
+            .collect();
         Run {
             model,
-            state: State { t: 0.0, q, qd, external_work: 0.0, dissipated: 0.0 },
+            state: State {
+                t: 0.0,
+                q,
+                qd,
+                external_work: 0.0,
+                dissipated: 0.0,
+            },
             ws: Workspace::new(model),
             rk4: Rk4::new(model.n_red()),
             reference,
@@ -113,16 +127,29 @@ impl<'m> Run<'m> {
 
     /// Runs `n_steps` steps, calling `on_sample(state, ws)` at t = 0 and every
     /// `sample_every` steps (and at the last step).
-    pub fn run_with(&mut self, n_steps: u64, sample_every: u64, mut on_sample: impl FnMut(&State, &mut Workspace)) -> Outcome {
+    pub fn run_with(
+        &mut self,
+        n_steps: u64,
+        sample_every: u64,
+        mut on_sample: impl FnMut(&State, &mut Workspace),
+    ) -> Outcome {
         let dt = self.model.settings.dt;
         on_sample(&self.state, &mut self.ws);
         for k in 0..n_steps {
             if let Err(e) = self.rk4.step(self.model, &mut self.ws, &mut self.state, dt) {
-                return Outcome::Unstable { t: k as f64 * dt, steps: k, reason: e.to_string() };
+                return Outcome::Unstable {
+                    t: k as f64 * dt,
+                    steps: k,
+                    reason: e.to_string(),
+                };
             }
             self.state.t = (k + 1) as f64 * dt;
             if let Some(reason) = self.blown_up() {
-                return Outcome::Unstable { t: self.state.t, steps: k + 1, reason };
+                return Outcome::Unstable {
+                    t: self.state.t,
+                    steps: k + 1,
+                    reason,
+                };
             }
             if (k + 1) % sample_every == 0 || k + 1 == n_steps {
                 on_sample(&self.state, &mut self.ws);
@@ -145,6 +172,15 @@ pub fn simulate(model: &Model) -> (Outcome, History) {
     });
     let nc = sigs.len();
     let ns = t.len();
-    let columns = (0..nc).map(|c| (0..ns).map(|k| flat[k * nc + c]).collect()).collect();
-    (outcome, History { signals: sigs, t, columns })
+    let columns = (0..nc)
+        .map(|c| (0..ns).map(|k| flat[k * nc + c]).collect())
+        .collect();
+    (
+        outcome,
+        History {
+            signals: sigs,
+            t,
+            columns,
+        },
+    )
 }

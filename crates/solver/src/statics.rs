@@ -8,10 +8,18 @@ use crate::dynamics::{expand_state, Workspace};
 use crate::element::{elastic_forces, global_mass, tangent_stiffness};
 use crate::error::SolverError;
 use crate::model::{Model, FIXED};
+use faer::linalg::solvers::Solve;
 use faer::{Mat, Par, Side};
 
 fn element_q(x: &[f64], i: usize, j: usize) -> [f64; 6] {
-    [x[3 * i], x[3 * i + 1], x[3 * i + 2], x[3 * j], x[3 * j + 1], x[3 * j + 2]]
+    [
+        x[3 * i],
+        x[3 * i + 1],
+        x[3 * i + 2],
+        x[3 * j],
+        x[3 * j + 1],
+        x[3 * j + 2],
+    ]
 }
 
 fn scatter_mat(out: &mut Mat<f64>, dofs: &[u32; 6], m: &[[f64; 6]; 6]) {
@@ -31,7 +39,12 @@ pub fn tangent_stiffness_matrix(model: &Model, q: &[f64]) -> Mat<f64> {
     let mut x = vec![0.0; model.mesh.n_full()];
     model.reduction.expand(q, &mut x);
     let mut k = Mat::zeros(n, n);
-    for (el, dofs) in model.mesh.elements.iter().zip(&model.reduction.element_dofs) {
+    for (el, dofs) in model
+        .mesh
+        .elements
+        .iter()
+        .zip(&model.reduction.element_dofs)
+    {
         let kt = tangent_stiffness(&el.props, &element_q(&x, el.node_i, el.node_j));
         scatter_mat(&mut k, dofs, &kt);
     }
@@ -44,7 +57,13 @@ pub fn mass_matrix(model: &Model, q: &[f64]) -> Mat<f64> {
     let mut x = vec![0.0; model.mesh.n_full()];
     model.reduction.expand(q, &mut x);
     let mut m = Mat::zeros(n, n);
-    for ((el, dofs), ml) in model.mesh.elements.iter().zip(&model.reduction.element_dofs).zip(&model.local_mass) {
+    for ((el, dofs), ml) in model
+        .mesh
+        .elements
+        .iter()
+        .zip(&model.reduction.element_dofs)
+        .zip(&model.local_mass)
+    {
         let th = x[3 * el.node_i + 2];
         scatter_mat(&mut m, dofs, &global_mass(ml, th.cos(), th.sin()));
     }
@@ -58,7 +77,12 @@ pub fn static_residual(model: &Model, q: &[f64], t: f64) -> Vec<f64> {
     let zero = vec![0.0; n];
     expand_state(model, &mut ws, q, &zero);
     let mut r = vec![0.0; n];
-    for (el, dofs) in model.mesh.elements.iter().zip(&model.reduction.element_dofs) {
+    for (el, dofs) in model
+        .mesh
+        .elements
+        .iter()
+        .zip(&model.reduction.element_dofs)
+    {
         let mut f = [0.0; 6];
         elastic_forces(&el.props, &element_q(&ws.x, el.node_i, el.node_j), &mut f);
         for a in 0..6 {
@@ -80,13 +104,17 @@ pub fn static_residual(model: &Model, q: &[f64], t: f64) -> Vec<f64> {
 }
 
 fn solve_dense(a: &Mat<f64>, b: &[f64]) -> Result<Vec<f64>, SolverError> {
-    let llt = a.llt(Side::Lower).map_err(|e| SolverError::Numerical(format!("stiffness not positive definite: {e:?}")))?;
+    let llt = a
+        .llt(Side::Lower)
+        .map_err(|e| SolverError::Numerical(format!("stiffness not positive definite: {e:?}")))?;
     let mut x = Mat::from_fn(b.len(), 1, |i, _| b[i]);
     faer::linalg::cholesky::llt::solve::solve_in_place(
         llt.L(),
         x.as_mut(),
         Par::Seq,
-        faer::dyn_stack::MemStack::new(&mut faer::dyn_stack::MemBuffer::new(faer::dyn_stack::StackReq::EMPTY)),
+        faer::dyn_stack::MemStack::new(&mut faer::dyn_stack::MemBuffer::new(
+            faer::dyn_stack::StackReq::EMPTY,
+        )),
     );
     Ok((0..b.len()).map(|i| x[(i, 0)]).collect())
 }
@@ -101,22 +129,64 @@ pub fn linear_static(model: &Model, t: f64) -> Result<Vec<f64>, SolverError> {
     Ok(q0.iter().zip(&dq).map(|(a, b)| a + b).collect())
 }
 
-/// Nonlinear static equilibrium `f_int(x) + f_ext(x, t) = 0` by Newton's
-/// method from the reference configuration. Stops when the step is below
-/// `tol` (in coordinate units) or fails after `max_iter` iterations.
-pub fn nonlinear_static(model: &Model, t: f64, tol: f64, max_iter: usize) -> Result<Vec<f64>, SolverError> {
+/// Nonlinear static equilibrium `f_int(x) + λ·f_ext(x, t) = 0` by Newton's
+/// method from the reference configuration, the load applied in
+/// [`LOAD_STEPS`] equal increments of λ. Each Newton step solves with the full
+/// tangent stiffness by LU (the tangent may be indefinite away from
+/// equilibrium: the axial force of an overshooting predictor enters the
+/// rotational terms as `−g_u·w_u`). An increment converges when the step is
+/// below `tol` (coordinate units); fails after `max_iter` iterations.
+pub fn nonlinear_static(
+    model: &Model,
+    t: f64,
+    tol: f64,
+    max_iter: usize,
+) -> Result<Vec<f64>, SolverError> {
     let mut q = model.reference_q();
-    for _ in 0..max_iter {
-        let r = static_residual(model, &q, t);
-        let k = tangent_stiffness_matrix(model, &q);
-        let dq = solve_dense(&k, &r)?;
-        let step = dq.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        q.iter_mut().zip(&dq).for_each(|(a, b)| *a += b);
-        if step < tol {
-            return Ok(q);
+    let n = q.len();
+    for inc in 1..=LOAD_STEPS {
+        let lambda = inc as f64 / LOAD_STEPS as f64;
+        let mut converged = false;
+        for _ in 0..max_iter {
+            let ri = static_residual_parts(model, &q, t);
+            let r: Vec<f64> = (0..n).map(|i| ri.0[i] + lambda * ri.1[i]).collect();
+            let k = tangent_stiffness_matrix(model, &q);
+            let rhs = Mat::from_fn(n, 1, |i, _| r[i]);
+            let dq = k.partial_piv_lu().solve(&rhs);
+            let mut step = 0.0f64;
+            for i in 0..n {
+                let d = dq[(i, 0)];
+                if !d.is_finite() {
+                    return Err(SolverError::Numerical("Newton step is not finite".into()));
+                }
+                step = step.max(d.abs());
+                q[i] += d;
+            }
+            if step < tol {
+                converged = true;
+                break;
+            }
+        }
+        if !converged {
+            return Err(SolverError::Numerical(format!(
+                "Newton did not converge in {max_iter} iterations at load factor {lambda}"
+            )));
         }
     }
-    Err(SolverError::Numerical(format!("Newton did not converge in {max_iter} iterations")))
+    Ok(q)
+}
+
+/// Load increments of [`nonlinear_static`].
+pub const LOAD_STEPS: usize = 4;
+
+/// Reduced elastic and external forces, separately.
+fn static_residual_parts(model: &Model, q: &[f64], t: f64) -> (Vec<f64>, Vec<f64>) {
+    let total = static_residual(model, q, t);
+    let mut ext_only = model.clone();
+    ext_only.loads.clear();
+    let int = static_residual(&ext_only, q, t);
+    let ext = total.iter().zip(&int).map(|(a, b)| a - b).collect();
+    (int, ext)
 }
 
 /// Natural angular frequencies (rad/s, ascending) of the undamped system
@@ -124,7 +194,9 @@ pub fn nonlinear_static(model: &Model, t: f64, tol: f64, max_iter: usize) -> Res
 pub fn natural_frequencies(model: &Model, q: &[f64]) -> Result<Vec<f64>, SolverError> {
     let k = tangent_stiffness_matrix(model, q);
     let m = mass_matrix(model, q);
-    let llt = m.llt(Side::Lower).map_err(|e| SolverError::Numerical(format!("mass not positive definite: {e:?}")))?;
+    let llt = m
+        .llt(Side::Lower)
+        .map_err(|e| SolverError::Numerical(format!("mass not positive definite: {e:?}")))?;
     let l = llt.L();
     // A = L⁻¹·K·L⁻ᵀ
     let mut x = k.clone();

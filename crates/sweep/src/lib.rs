@@ -1,1 +1,18 @@
-pub fn x(){}
+//! # flexlink-sweep
+//!
+//! The command-line side of flexlink: reads scenario files, runs them with
+//! [`flexlink_solver`] and writes the results as Parquet.
+//!
+//! * [`cli`] — the `sweep` command line (clap);
+//! * [`output`] — Parquet tables: each table's schema is declared once
+//!   ([`output::history::history_schema`]) and used by the writer, the reader
+//!   in tests and the README; files appear atomically (temporary file, then
+//!   rename), so a refused or failed run leaves nothing behind.
+
+#![warn(missing_docs)]
+
+pub mod cli;
+pub mod error;
+pub mod output;
+
+pub use error::SweepError;

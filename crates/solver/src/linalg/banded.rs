@@ -18,7 +18,12 @@ impl BandLlt {
     /// Zero `n × n` matrix of half-bandwidth `bw`.
     pub fn new(n: usize, bw: usize) -> BandLlt {
         let bw = bw.min(n.saturating_sub(1));
-        BandLlt { n, bw, a: vec![0.0; n * (bw + 1)], inv_diag: vec![0.0; n] }
+        BandLlt {
+            n,
+            bw,
+            a: vec![0.0; n * (bw + 1)],
+            inv_diag: vec![0.0; n],
+        }
     }
 
     /// Size.

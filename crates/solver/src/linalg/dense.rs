@@ -14,7 +14,9 @@ pub struct DenseLlt {
 
 impl std::fmt::Debug for DenseLlt {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("DenseLlt").field("n", &self.a.nrows()).finish()
+        f.debug_struct("DenseLlt")
+            .field("n", &self.a.nrows())
+            .finish()
     }
 }
 
@@ -23,7 +25,10 @@ impl DenseLlt {
     pub fn new(n: usize) -> DenseLlt {
         let req = llt::factor::cholesky_in_place_scratch::<f64>(n, Par::Seq, Default::default())
             .or(llt::solve::solve_in_place_scratch::<f64>(n, 1, Par::Seq));
-        DenseLlt { a: Mat::zeros(n, n), scratch: MemBuffer::new(req) }
+        DenseLlt {
+            a: Mat::zeros(n, n),
+            scratch: MemBuffer::new(req),
+        }
     }
 
     /// Sets every entry to zero.
@@ -40,11 +45,19 @@ impl DenseLlt {
     /// Factors in place.
     pub fn factor(&mut self) -> Result<(), SolverError> {
         let stack = MemStack::new(&mut self.scratch);
-        llt::factor::cholesky_in_place(self.a.as_mut(), Default::default(), Par::Seq, stack, Default::default())
-            .map(|_| ())
-            .map_err(|e| match e {
-                llt::factor::LltError::NonPositivePivot { index } => SolverError::MassNotPositiveDefinite { index },
-            })
+        llt::factor::cholesky_in_place(
+            self.a.as_mut(),
+            Default::default(),
+            Par::Seq,
+            stack,
+            Default::default(),
+        )
+        .map(|_| ())
+        .map_err(|e| match e {
+            llt::factor::LltError::NonPositivePivot { index } => {
+                SolverError::MassNotPositiveDefinite { index }
+            }
+        })
     }
 
     /// Solves `L·Lᵀ·x = b` in place.

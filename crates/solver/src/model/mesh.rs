@@ -71,7 +71,12 @@ impl Mesh {
             let first = nodes.len();
             for e in 0..=n {
                 let r = start + leo * e as f64;
-                nodes.push(Node { x: sc.base.x + r * c, y: sc.base.y + r * s, theta: sc.base.angle, link: k });
+                nodes.push(Node {
+                    x: sc.base.x + r * c,
+                    y: sc.base.y + r * s,
+                    theta: sc.base.angle,
+                    link: k,
+                });
             }
             for e in 0..n {
                 let lri = if e == 0 { l.rigid_left } else { 0.0 };
@@ -80,13 +85,29 @@ impl Mesh {
                     node_i: first + e,
                     node_j: first + e + 1,
                     link: k,
-                    props: ElementProps::new(leo, lri, lrr, l.ea, l.ei, l.mass_per_length, l.alpha, l.beta),
+                    props: ElementProps::new(
+                        leo,
+                        lri,
+                        lrr,
+                        l.ea,
+                        l.ei,
+                        l.mass_per_length,
+                        l.alpha,
+                        l.beta,
+                    ),
                 });
             }
-            links.push(LinkNodes { first, last: first + n });
+            links.push(LinkNodes {
+                first,
+                last: first + n,
+            });
             start += l.length;
         }
-        Mesh { nodes, elements, links }
+        Mesh {
+            nodes,
+            elements,
+            links,
+        }
     }
 
     /// Number of full coordinates (3 per node).
@@ -96,6 +117,9 @@ impl Mesh {
 
     /// Reference full coordinates.
     pub fn reference(&self) -> Vec<f64> {
-        self.nodes.iter().flat_map(|n| [n.x, n.y, n.theta]).collect()
+        self.nodes
+            .iter()
+            .flat_map(|n| [n.x, n.y, n.theta])
+            .collect()
     }
 }

@@ -61,7 +61,12 @@ impl Model {
                     LoadPoint::Named(NamedPoint::First) => ln.first,
                     LoadPoint::Node(k) => ln.first + k as usize,
                 };
-                NodalLoad { node, frame: l.frame, amplitude: [l.fx, l.fy, l.moment], profile: l.profile.clone() }
+                NodalLoad {
+                    node,
+                    frame: l.frame,
+                    amplitude: [l.fx, l.fy, l.moment],
+                    profile: l.profile.clone(),
+                }
             })
             .collect();
         let s = &sc.simulation;
@@ -71,7 +76,11 @@ impl Model {
         let sample_every = ((si / dt).round() as u64).max(1);
         let n_red = reduction.n_red();
         let mass_solver = MassSolverKind::resolve(s.mass_solver, n_red, reduction.bandwidth);
-        let local_mass = mesh.elements.iter().map(|e| crate::element::local_mass(&e.props)).collect();
+        let local_mass = mesh
+            .elements
+            .iter()
+            .map(|e| crate::element::local_mass(&e.props))
+            .collect();
         Ok(Model {
             scenario: sc.clone(),
             mesh,

@@ -72,7 +72,13 @@ impl Reduction {
                 }
             }
         }
-        Reduction { full_to_red, fixed_value, red_to_full, element_dofs, bandwidth }
+        Reduction {
+            full_to_red,
+            fixed_value,
+            red_to_full,
+            element_dofs,
+            bandwidth,
+        }
     }
 
     /// Number of reduced coordinates.

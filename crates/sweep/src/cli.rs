@@ -1,0 +1,134 @@
+//! The `sweep` command line.
+//!
+//! * `sweep simulate SCENARIO.toml [--out FILE.parquet]` — runs one scenario
+//!   and writes its sampled history (default `results/<scenario name>.parquet`).
+//! * `sweep check SCENARIO.toml` — validates a scenario without running it.
+//!
+//! Exit codes: 0 completed; 1 an output could not be written; 2 the input was
+//! refused (nothing is computed or written); 3 the run blew up (the history up
+//! to the blow-up is written and its metadata says so).
+
+use crate::error::SweepError;
+use crate::output::history::{utc_now, write_history};
+use clap::{Parser, Subcommand};
+use flexlink_solver::{simulate, Model, Outcome, Scenario};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Command-line arguments.
+#[derive(Debug, Parser)]
+#[command(
+    name = "sweep",
+    version,
+    about = "flexlink: flexible-link manipulator simulations, TOML in, Parquet out"
+)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run one scenario and write its time history to Parquet.
+    Simulate {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Output Parquet file; default results/<scenario file stem>.parquet.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print nothing but errors.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Validate a scenario file without running it.
+    Check {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+    },
+}
+
+/// Runs a parsed command line; returns the process exit code.
+pub fn run(cli: Cli) -> Result<i32, SweepError> {
+    match cli.command {
+        Command::Check { scenario } => {
+            let sc = Scenario::from_file(&scenario)?;
+            let model = Model::build(&sc, &scenario.display().to_string())?;
+            println!(
+                "{}: valid; {} nodes, {} reduced coordinates (half-bandwidth {}), {} steps of {:e} s",
+                scenario.display(),
+                model.mesh.nodes.len(),
+                model.n_red(),
+                model.reduction.bandwidth,
+                model.settings.n_steps,
+                model.settings.dt
+            );
+            Ok(0)
+        }
+        Command::Simulate {
+            scenario,
+            out,
+            quiet,
+        } => simulate_cmd(&scenario, out, quiet),
+    }
+}
+
+fn simulate_cmd(path: &Path, out: Option<PathBuf>, quiet: bool) -> Result<i32, SweepError> {
+    let origin = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| flexlink_solver::ScenarioError::Read {
+        file: origin.clone(),
+        message: e.to_string(),
+    })?;
+    let sc = Scenario::from_toml_str(&text, &origin)?;
+    let model = Model::build(&sc, &origin)?;
+    let out = out.unwrap_or_else(|| {
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "history".into());
+        PathBuf::from("results").join(format!("{stem}.parquet"))
+    });
+    let start = Instant::now();
+    let (outcome, history) = simulate(&model);
+    let wall = start.elapsed().as_secs_f64();
+    let steps = outcome.steps();
+    let outcome_text = match &outcome {
+        Outcome::Completed { .. } => "completed".to_string(),
+        other => other.describe(),
+    };
+    let meta = vec![
+        ("flexlink.scenario".to_string(), text.clone()),
+        ("flexlink.scenario_path".to_string(), origin.clone()),
+        (
+            "flexlink.version".to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        ),
+        ("flexlink.created".to_string(), utc_now()),
+        ("flexlink.outcome".to_string(), outcome_text),
+        ("flexlink.steps".to_string(), steps.to_string()),
+        (
+            "flexlink.time_step".to_string(),
+            format!("{:e}", model.settings.dt),
+        ),
+    ];
+    write_history(&out, &history, &meta)?;
+    if !quiet {
+        let per_step = if steps > 0 {
+            wall / steps as f64 * 1e6
+        } else {
+            0.0
+        };
+        eprintln!(
+            "{origin}: {} in {wall:.3} s ({per_step:.3} µs/step, {} reduced DOF); {} samples -> {}",
+            outcome.describe(),
+            model.n_red(),
+            history.t.len(),
+            out.display()
+        );
+    }
+    Ok(match outcome {
+        Outcome::Completed { .. } => 0,
+        Outcome::Unstable { .. } => 3,
+    })
+}

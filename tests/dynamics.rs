@@ -1,0 +1,164 @@
+//! Dynamics: natural frequency convergence, energy conservation, RK4 order,
+//! a heavily damped run settling at the static solution, Example 1.
+
+use crate::common::{analytic_tip_deflection, cantilever_toml, model};
+use flexlink_solver::simulate::Run;
+use flexlink_solver::statics::{natural_frequencies, nonlinear_static};
+use flexlink_solver::{simulate, Outcome, Scenario};
+
+const L: f64 = 0.8;
+const EI: f64 = 13.5;
+const RHO: f64 = 0.72;
+
+#[test]
+fn first_bending_frequency_converges_to_euler_bernoulli() {
+    // β₁L = 1.875104068711961 (root of cos x·cosh x = −1)
+    let exact = 1.875104068711961f64.powi(2) * (EI / (RHO * L.powi(4))).sqrt();
+    let mut errs = Vec::new();
+    for &n in &[1u32, 2, 4, 8, 16] {
+        let m = model(&cantilever_toml(0.0, n, 1.8e9, 0.0, 0.0, 1e-6, 1e-3));
+        let w = natural_frequencies(&m, &m.reference_q()).unwrap();
+        let err = (w[0] - exact) / exact;
+        eprintln!(
+            "elements {n:2}: ω1 = {:.9} rad/s, relative error {err:.3e}",
+            w[0]
+        );
+        assert!(err > 0.0, "consistent mass converges from above");
+        errs.push(err);
+    }
+    // the asymptotic rate h⁴ shows from two elements on
+    for k in 1..4 {
+        let rate = (errs[k] / errs[k + 1]).log2();
+        eprintln!(
+            "observed order between {} and {} elements: {rate:.2}",
+            1 << k,
+            2 << k
+        );
+        assert!((3.5..4.5).contains(&rate), "rate {rate}");
+    }
+    assert!(errs[4] < 1e-6);
+}
+
+#[test]
+fn undamped_step_response_conserves_energy() {
+    for &ratio in &[0.0, 0.0625] {
+        let m = model(&cantilever_toml(ratio * L, 4, 1.8e7, 0.0, 0.0, 1e-5, 0.5));
+        let (out, h) = simulate(&m);
+        assert!(matches!(out, Outcome::Completed { .. }), "{out:?}");
+        let (ke, u, w, d) = (
+            h.column("kinetic_energy").unwrap(),
+            h.column("strain_energy").unwrap(),
+            h.column("external_work").unwrap(),
+            h.column("dissipated_energy").unwrap(),
+        );
+        let umax = u.iter().cloned().fold(0.0, f64::max);
+        let drift = (0..h.t.len())
+            .map(|k| (ke[k] + u[k] - w[k] + d[k]).abs())
+            .fold(0.0, f64::max);
+        eprintln!("ratio {ratio}: max |KE + U − W| = {drift:.3e} J, max U = {umax:.3e} J, relative {:.3e}", drift / umax);
+        assert!(umax > 0.01, "the beam deflects");
+        assert!(d.iter().all(|&v| v == 0.0));
+        assert!(drift / umax < 1e-6, "energy drift {drift}");
+    }
+}
+
+#[test]
+fn rk4_global_error_is_fourth_order() {
+    let tip = |dt: f64| {
+        // undamped, step large enough for the truncation error to dominate rounding
+        let m = model(&cantilever_toml(0.05, 4, 1.8e5, 0.0, 0.0, dt, 0.05));
+        let (out, h) = simulate(&m);
+        assert!(matches!(out, Outcome::Completed { .. }));
+        *h.column("link1_tip_y").unwrap().last().unwrap()
+    };
+    let (a, b, c) = (tip(4e-5), tip(2e-5), tip(1e-5));
+    let ratio = (a - b) / (b - c);
+    eprintln!("tip y at 0.05 s: {a:.15e} {b:.15e} {c:.15e}; error ratio {ratio:.2}");
+    assert!(
+        (12.0..20.0).contains(&ratio),
+        "ratio {ratio}, expected ≈ 16"
+    );
+}
+
+#[test]
+fn heavily_damped_run_settles_at_the_static_deflection() {
+    let r = 0.0625 * L;
+    let exact = analytic_tip_deflection(L, r, r, EI, 1.0);
+    let m = model(&cantilever_toml(r, 4, 1.8e7, 50.0, 0.0, 1e-5, 1.5));
+    let (out, h) = simulate(&m);
+    assert!(matches!(out, Outcome::Completed { .. }));
+    let settled = *h.column("link1_tip_deflection").unwrap().last().unwrap();
+    let q = nonlinear_static(&m, 0.0, 1e-14, 50).unwrap();
+    let mut x = vec![0.0; m.mesh.n_full()];
+    m.reduction.expand(&q, &mut x);
+    let nonlinear = x[3 * m.mesh.links[0].last + 1];
+    eprintln!(
+        "settled {settled:.9e}, nonlinear static {nonlinear:.9e}, linear analytic {exact:.9e}"
+    );
+    assert!(((settled - exact) / exact).abs() < 1e-3);
+    assert!(((settled - nonlinear) / nonlinear).abs() < 1e-6);
+    // energy balance with damping: KE + U − W + D ≈ 0
+    let k = h.t.len() - 1;
+    let bal = h.column("kinetic_energy").unwrap()[k] + h.column("strain_energy").unwrap()[k]
+        - h.column("external_work").unwrap()[k]
+        + h.column("dissipated_energy").unwrap()[k];
+    assert!(
+        bal.abs() < 1e-8 * h.column("external_work").unwrap()[k],
+        "balance {bal}"
+    );
+}
+
+#[test]
+fn example1_step_response_overshoots_to_twice_the_static_value() {
+    // Table I with EA = 1.8e7 (see README): lightly damped, so the first peak of
+    // a step response is close to twice the static deflection (single mode:
+    // 1 + exp(−ζπ/√(1−ζ²)) with ζ ≈ 0.004).
+    for &ratio in &[0.0, 0.0625] {
+        let r = ratio * L;
+        let m = model(&cantilever_toml(r, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 0.5));
+        let (out, h) = simulate(&m);
+        assert!(matches!(out, Outcome::Completed { .. }));
+        let peak = h
+            .column("link1_tip_deflection")
+            .unwrap()
+            .iter()
+            .cloned()
+            .fold(0.0, f64::max);
+        let stat = analytic_tip_deflection(L, r, r, EI, 1.0);
+        eprintln!(
+            "ratio {ratio}: peak {peak:.6e} m, static {stat:.6e} m, ratio {:.4}",
+            peak / stat
+        );
+        assert!(
+            (1.9..2.05).contains(&(peak / stat)),
+            "peak/static {}",
+            peak / stat
+        );
+    }
+}
+
+#[test]
+fn shipped_example1_is_table_one_and_runs() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/sweeps/example1.toml");
+    let sc = Scenario::from_file(std::path::Path::new(path)).unwrap();
+    let l = &sc.link[0];
+    assert_eq!(
+        (l.length, l.ea, l.ei, l.mass_per_length, l.alpha, l.beta),
+        (0.8, 1.8e9, 13.5, 0.72, 0.1, 1.6e-4)
+    );
+    assert_eq!((l.rigid_left, l.rigid_right, l.elements), (0.05, 0.05, 4));
+    assert_eq!(sc.simulation.end_time, 0.5);
+    assert_eq!(sc.load[0].fy, 1.0);
+    // its time step is stable: the first 2e-4 s complete and stay bounded
+    let m = flexlink_solver::Model::build(&sc, path).unwrap();
+    let mut run = Run::new(&m);
+    let steps = (2e-4 / m.settings.dt) as u64;
+    let out = run.run_with(steps, steps, |_, _| {});
+    assert_eq!(out, Outcome::Completed { steps });
+    // and 2.5e-8 s is not: the outcome says unstable, no panic
+    let mut sc2 = sc.clone();
+    sc2.simulation.time_step = 2.5e-8;
+    let m2 = flexlink_solver::Model::build(&sc2, path).unwrap();
+    let out2 = Run::new(&m2).run_with(8000, 8000, |_, _| {});
+    assert!(matches!(out2, Outcome::Unstable { .. }), "{out2:?}");
+}

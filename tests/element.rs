@@ -1,0 +1,348 @@
+//! Element kernel tests: every expected number is derived independently of
+//! the kernel (finite differences, rigid-body motion, statics of a free body,
+//! the textbook Euler–Bernoulli stiffness carried through rigid offsets).
+
+use crate::common::Rng;
+use flexlink_solver::element::*;
+
+fn random_props(rng: &mut Rng) -> ElementProps {
+    let leo = rng.range(0.05, 0.4);
+    let lri = rng.range(0.0, 0.3) * leo;
+    let lrr = rng.range(0.0, 0.3) * leo;
+    ElementProps::new(
+        leo,
+        lri,
+        lrr,
+        rng.range(1e6, 1e8),
+        rng.range(1.0, 50.0),
+        0.72,
+        0.0,
+        1e-4,
+    )
+}
+
+/// Reference configuration of an element rotated by `psi` and translated.
+fn rigid_config(p: &ElementProps, x0: f64, y0: f64, psi: f64) -> [f64; 6] {
+    [
+        x0,
+        y0,
+        psi,
+        x0 + p.leo * psi.cos(),
+        y0 + p.leo * psi.sin(),
+        psi,
+    ]
+}
+
+fn random_deformed(rng: &mut Rng, p: &ElementProps) -> [f64; 6] {
+    let psi = rng.range(-3.0, 3.0);
+    let mut q = rigid_config(p, rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), psi);
+    // large deformations: 20 % of the length, ±0.8 rad
+    for k in [0, 1, 3, 4] {
+        q[k] += rng.range(-0.2, 0.2) * p.leo;
+    }
+    q[2] += rng.range(-0.8, 0.8);
+    q[5] += rng.range(-0.8, 0.8);
+    q
+}
+
+#[test]
+fn rigid_body_motion_gives_no_force_and_no_energy() {
+    let mut rng = Rng::new(1);
+    for _ in 0..200 {
+        let p = random_props(&mut rng);
+        let q = rigid_config(
+            &p,
+            rng.range(-5.0, 5.0),
+            rng.range(-5.0, 5.0),
+            rng.range(-10.0, 10.0),
+        );
+        let mut f = [0.0; 6];
+        let u = elastic_forces(&p, &q, &mut f);
+        let scale = p.ka * p.leo; // a force of the size a 100 % strain would make
+        assert!(u.abs() < 1e-24 * scale * p.leo, "U = {u}");
+        for v in f {
+            assert!(v.abs() < 1e-12 * scale, "force {v} vs scale {scale}");
+        }
+        // A rigid-body velocity (translation + rotation about any point) has zero deformation rate.
+        let (vx, vy, w) = (
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+            rng.range(-2.0, 2.0),
+        );
+        let (cx, cy) = (rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
+        let qd = [
+            vx - w * (q[1] - cy),
+            vy + w * (q[0] - cx),
+            w,
+            vx - w * (q[4] - cy),
+            vy + w * (q[3] - cx),
+            w,
+        ];
+        let dd = deformation_rate(&kinematics(&p, &q), &qd);
+        for v in dd {
+            assert!(v.abs() < 1e-12, "deformation rate {v} for a rigid velocity");
+        }
+    }
+}
+
+#[test]
+fn forces_are_the_gradient_of_the_strain_energy() {
+    let mut rng = Rng::new(2);
+    for _ in 0..200 {
+        let p = random_props(&mut rng);
+        let q = random_deformed(&mut rng, &p);
+        let mut f = [0.0; 6];
+        elastic_forces(&p, &q, &mut f);
+        let fmax = f.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let energy = |q: &[f64; 6]| strain_energy(&p, &kinematics(&p, q).d);
+        for k in 0..6 {
+            let h = 1e-6 * if k % 3 == 2 { 1.0 } else { p.leo };
+            let (mut qp, mut qm) = (q, q);
+            qp[k] += h;
+            qm[k] -= h;
+            let fd = -(energy(&qp) - energy(&qm)) / (2.0 * h);
+            let scale = if k % 3 == 2 { fmax * p.leo } else { fmax };
+            assert!(
+                (fd - f[k]).abs() <= 1e-6 * scale,
+                "dof {k}: fd {fd} vs {}",
+                f[k]
+            );
+        }
+    }
+}
+
+#[test]
+fn internal_forces_are_in_equilibrium() {
+    let mut rng = Rng::new(3);
+    for _ in 0..200 {
+        let p = random_props(&mut rng);
+        let q = random_deformed(&mut rng, &p);
+        let mut f = [0.0; 6];
+        elastic_forces(&p, &q, &mut f);
+        let fmax = f.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!((f[0] + f[3]).abs() < 1e-12 * fmax);
+        assert!((f[1] + f[4]).abs() < 1e-12 * fmax);
+        let moment = q[0] * f[1] - q[1] * f[0] + f[2] + q[3] * f[4] - q[4] * f[3] + f[5];
+        let arm = q.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+        assert!(
+            moment.abs() < 1e-11 * fmax * arm,
+            "moment about the origin {moment}"
+        );
+    }
+}
+
+#[test]
+fn tangent_stiffness_is_the_jacobian_of_the_forces() {
+    let mut rng = Rng::new(4);
+    for _ in 0..100 {
+        let p = random_props(&mut rng);
+        let q = random_deformed(&mut rng, &p);
+        let kt = tangent_stiffness(&p, &q);
+        let kmax = kt.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+        for b in 0..6 {
+            let h = 1e-7 * if b % 3 == 2 { 1.0 } else { p.leo };
+            let (mut qp, mut qm) = (q, q);
+            qp[b] += h;
+            qm[b] -= h;
+            let (mut fp, mut fm) = ([0.0; 6], [0.0; 6]);
+            elastic_forces(&p, &qp, &mut fp);
+            elastic_forces(&p, &qm, &mut fm);
+            for a in 0..6 {
+                let fd = -(fp[a] - fm[a]) / (2.0 * h);
+                assert!(
+                    (fd - kt[a][b]).abs() < 1e-6 * kmax * 10.0,
+                    "K[{a}][{b}] = {} vs fd {fd}",
+                    kt[a][b]
+                );
+                assert!(
+                    (kt[a][b] - kt[b][a]).abs() < 1e-9 * kmax,
+                    "K_t not symmetric"
+                );
+            }
+        }
+    }
+}
+
+/// Textbook Euler–Bernoulli element stiffness of length `l` in local
+/// (u_i, v_i, φ_i, u_j, v_j, φ_j).
+fn euler_bernoulli(ea: f64, ei: f64, l: f64) -> [[f64; 6]; 6] {
+    let (a, b, c, d) = (ea / l, 12.0 * ei / l.powi(3), 6.0 * ei / l.powi(2), ei / l);
+    [
+        [a, 0.0, 0.0, -a, 0.0, 0.0],
+        [0.0, b, c, 0.0, -b, c],
+        [0.0, c, 4.0 * d, 0.0, -c, 2.0 * d],
+        [-a, 0.0, 0.0, a, 0.0, 0.0],
+        [0.0, -b, -c, 0.0, b, -c],
+        [0.0, c, 2.0 * d, 0.0, -c, 4.0 * d],
+    ]
+}
+
+#[test]
+fn linear_stiffness_is_euler_bernoulli_through_rigid_offsets() {
+    let mut rng = Rng::new(5);
+    for _ in 0..50 {
+        let (leo, ea, ei) = (
+            rng.range(0.05, 0.4),
+            rng.range(1e6, 1e9),
+            rng.range(1.0, 50.0),
+        );
+        let (lri, lrr) = (rng.range(0.0, 0.3) * leo, rng.range(0.0, 0.3) * leo);
+        let p = ElementProps::new(leo, lri, lrr, ea, ei, 1.0, 0.0, 0.0);
+        let psi = rng.range(-3.0, 3.0);
+        let kt = tangent_stiffness(&p, &rigid_config(&p, 0.3, -0.2, psi));
+        // Flexible part's end displacements in element axes from nodal ones
+        // (small rotations): left end = node i + lri·θ_i transverse, right end =
+        // node j − lrr·θ_j transverse. B maps local nodal (u, v, θ) to them; Q
+        // rotates global to element axes.
+        let mut bm = [[0.0; 6]; 6];
+        for k in 0..6 {
+            bm[k][k] = 1.0;
+        }
+        bm[1][2] = lri;
+        bm[4][5] = -lrr;
+        let (c, s) = (psi.cos(), psi.sin());
+        let mut qm = [[0.0; 6]; 6];
+        for blk in [0, 3] {
+            qm[blk][blk] = c;
+            qm[blk][blk + 1] = s;
+            qm[blk + 1][blk] = -s;
+            qm[blk + 1][blk + 1] = c;
+            qm[blk + 2][blk + 2] = 1.0;
+        }
+        let keb = euler_bernoulli(ea, ei, leo - lri - lrr);
+        let mul = |a: &[[f64; 6]; 6], b: &[[f64; 6]; 6]| {
+            let mut r = [[0.0; 6]; 6];
+            for i in 0..6 {
+                for j in 0..6 {
+                    r[i][j] = (0..6).map(|k| a[i][k] * b[k][j]).sum();
+                }
+            }
+            r
+        };
+        let tr = |a: &[[f64; 6]; 6]| {
+            let mut r = [[0.0; 6]; 6];
+            for i in 0..6 {
+                for j in 0..6 {
+                    r[i][j] = a[j][i];
+                }
+            }
+            r
+        };
+        let t = mul(&bm, &qm);
+        let expected = mul(&tr(&t), &mul(&keb, &t));
+        let kmax = expected
+            .iter()
+            .flatten()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        for i in 0..6 {
+            for j in 0..6 {
+                assert!(
+                    (kt[i][j] - expected[i][j]).abs() < 1e-10 * kmax,
+                    "K[{i}][{j}] {} vs {}",
+                    kt[i][j],
+                    expected[i][j]
+                );
+            }
+        }
+    }
+}
+
+/// The printed eq. (7) violates moment equilibrium; the gradient form does not.
+/// Small deformation of an element along X: the kernel's moments equal
+/// `g_θ + g_v·(L_eo − L_rr)` and `−g_θ + g_v·L_rr`, the printed ones leave a
+/// resultant moment `−g_v·(2·L_eo − L_rre)` about node i.
+#[test]
+fn printed_eq7_fails_moment_equilibrium_gradient_form_holds() {
+    let p = ElementProps::new(0.2, 0.05, 0.04, 1.8e7, 13.5, 0.72, 0.0, 0.0);
+    let eps = 1e-7;
+    let q = [0.0, 0.0, 0.0, p.leo, eps, 0.5 * eps];
+    let k = kinematics(&p, &q);
+    let g = p.local_forces(&k.d);
+    let mut f = [0.0; 6];
+    elastic_forces(&p, &q, &mut f);
+    let tol = 1e-9 * g[1].abs().max(g[2].abs());
+    assert!((f[2] - (g[2] + g[1] * (p.leo - p.lrr))).abs() < tol);
+    assert!((f[5] - (-g[2] + g[1] * p.lrr)).abs() < tol);
+    // resultant moment about node i with the kernel's forces: zero
+    let kernel = f[2] + f[5] + p.leo * f[4];
+    assert!(kernel.abs() < tol);
+    // with the printed eq. (7)
+    let mi = -p.kb2 * k.d[1] + p.kb3 * k.d[2] - g[1] * p.lrr;
+    let mj = -mi - g[1] * (p.leo - p.lrr);
+    let printed = mi + mj + p.leo * f[4];
+    assert!((printed - (-g[1] * (2.0 * p.leo - p.lrr))).abs() < tol);
+    assert!(printed.abs() > 1e3 * tol);
+}
+
+#[test]
+fn consistent_mass_has_the_element_mass_for_any_orientation() {
+    let mut rng = Rng::new(6);
+    for _ in 0..50 {
+        let p = random_props(&mut rng);
+        let th = rng.range(-4.0, 4.0);
+        let m = global_mass(&local_mass(&p), th.cos(), th.sin());
+        let (vx, vy) = (rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
+        let v = [vx, vy, 0.0, vx, vy, 0.0];
+        let e: f64 = (0..6)
+            .map(|a| (0..6).map(|b| v[a] * m[a][b] * v[b]).sum::<f64>())
+            .sum();
+        let expected = p.rho * p.leo * (vx * vx + vy * vy);
+        assert!((e - expected).abs() < 1e-12 * expected);
+        for a in 0..6 {
+            for b in 0..6 {
+                assert!((m[a][b] - m[b][a]).abs() < 1e-15);
+            }
+        }
+    }
+    // eq. (3) entries against the textbook ρL/420 · [156, 22L, 54, −13L; …]
+    let p = ElementProps::new(0.25, 0.0, 0.0, 1.0, 1.0, 2.0, 0.0, 0.0);
+    let m = local_mass(&p);
+    let c = p.rho * p.leo / 420.0;
+    let l = p.leo;
+    let tb = [
+        [156.0, 22.0 * l, 54.0, -13.0 * l],
+        [22.0 * l, 4.0 * l * l, 13.0 * l, -3.0 * l * l],
+    ];
+    for (r, row) in [1usize, 2].iter().zip(tb) {
+        for (cc, v) in [1usize, 2, 4, 5].iter().zip(row) {
+            assert!((m[*r][*cc] - c * v).abs() < 1e-14, "m[{r}][{cc}]");
+        }
+    }
+}
+
+#[test]
+fn stiffness_damping_is_beta_times_stiffness_on_the_deformation_rate() {
+    let mut rng = Rng::new(7);
+    for _ in 0..50 {
+        let p = random_props(&mut rng);
+        let q = random_deformed(&mut rng, &p);
+        let qd: [f64; 6] = std::array::from_fn(|_| rng.range(-1.0, 1.0));
+        // deformation rate equals the finite-difference time derivative of d along q + s·qd
+        let k = kinematics(&p, &q);
+        let dd = deformation_rate(&k, &qd);
+        let h = 1e-6;
+        let qp: [f64; 6] = std::array::from_fn(|i| q[i] + h * qd[i]);
+        let qm: [f64; 6] = std::array::from_fn(|i| q[i] - h * qd[i]);
+        let (dp, dm) = (kinematics(&p, &qp).d, kinematics(&p, &qm).d);
+        for r in 0..3 {
+            let fd = (dp[r] - dm[r]) / (2.0 * h);
+            assert!(
+                (fd - dd[r]).abs() < 1e-7 * (1.0 + fd.abs()),
+                "eq. 11 row {r}: {} vs {fd}",
+                dd[r]
+            );
+        }
+        // damping force = elastic force of the deformation d + β·ḋ, power ≥ 0
+        let mut f = [0.0; 6];
+        let (_, pw) = stiffness_and_damping_forces(&p, &k, &qd, &mut f);
+        let mut fe = [0.0; 6];
+        elastic_forces(&p, &q, &mut fe);
+        let fdamp: [f64; 6] = std::array::from_fn(|i| f[i] - fe[i]);
+        let power: f64 = -(0..6).map(|i| fdamp[i] * qd[i]).sum::<f64>();
+        assert!(pw >= 0.0);
+        assert!(
+            (power - pw).abs() < 1e-9 * (1.0 + pw.abs()),
+            "dissipated power {pw} vs −f·q̇ {power}"
+        );
+    }
+}

@@ -1,0 +1,254 @@
+//! Every invalid scenario is refused before any computation, with a message
+//! naming the file, the field and the rule; the CLI writes no output for it.
+
+use crate::common::cantilever_toml;
+use clap::Parser;
+use flexlink_sweep::cli::{run, Cli};
+
+fn valid() -> String {
+    cantilever_toml(0.05, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 1e-3)
+}
+
+/// Writes `text` to a fresh file, runs `sweep simulate` on it and checks that
+/// it is refused with exit code 2, that the message holds every `needle`, and
+/// that no output file appears.
+fn refused(name: &str, text: &str, needles: &[&str]) {
+    let dir = std::env::temp_dir().join(format!("flexlink-bad-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join(format!("{name}.toml"));
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join("out.parquet");
+    let cli = Cli::try_parse_from([
+        "sweep",
+        "simulate",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ])
+    .unwrap();
+    let err = run(cli).expect_err("must be refused");
+    let msg = err.to_string();
+    assert_eq!(err.exit_code(), 2, "{msg}");
+    assert!(
+        msg.contains(file.to_str().unwrap()),
+        "message lacks the file: {msg}"
+    );
+    for n in needles {
+        assert!(msg.contains(n), "message lacks {n:?}: {msg}");
+    }
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left.len(), 1, "files left behind: {left:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn replace(from: &str, to: &str) -> String {
+    let v = valid();
+    assert!(v.contains(from), "{from}");
+    v.replacen(from, to, 1)
+}
+
+#[test]
+fn unknown_field() {
+    refused(
+        "unknown",
+        &replace("ei = 13.5", "ei = 13.5\nyoung = 2e11"),
+        &["unknown field", "young"],
+    );
+}
+
+#[test]
+fn missing_field() {
+    refused(
+        "missing",
+        &replace("ei = 13.5\n", ""),
+        &["missing field", "ei"],
+    );
+}
+
+#[test]
+fn wrong_type() {
+    refused(
+        "type",
+        &replace("elements = 4", "elements = \"four\""),
+        &["elements", "invalid type"],
+    );
+}
+
+#[test]
+fn syntax_error() {
+    refused("syntax", &replace("ei = 13.5", "ei = = 13.5"), &["ei"]);
+}
+
+#[test]
+fn non_positive_values() {
+    for (from, to, field) in [
+        ("length = 0.8", "length = 0.0", "link[1].length"),
+        ("ea = 1.8e7", "ea = -1.0", "link[1].ea"),
+        ("ei = 13.5", "ei = 0.0", "link[1].ei"),
+        (
+            "mass_per_length = 0.72",
+            "mass_per_length = -0.72",
+            "link[1].mass_per_length",
+        ),
+    ] {
+        refused(
+            &field.replace(['[', ']', '.'], "_"),
+            &replace(from, to),
+            &[field, "must be > 0"],
+        );
+    }
+}
+
+#[test]
+fn zero_elements() {
+    refused(
+        "elements",
+        &replace("elements = 4", "elements = 0"),
+        &["link[1].elements", "at least 1"],
+    );
+}
+
+#[test]
+fn negative_elements_is_a_type_error() {
+    refused(
+        "negelements",
+        &replace("elements = 4", "elements = -2"),
+        &["elements"],
+    );
+}
+
+#[test]
+fn negative_damping() {
+    refused(
+        "alpha",
+        &replace("alpha = 1e-1", "alpha = -0.1"),
+        &["link[1].alpha", "must be ≥ 0"],
+    );
+    refused(
+        "beta",
+        &replace("beta = 1.6e-4", "beta = -1e-4"),
+        &["link[1].beta", "must be ≥ 0"],
+    );
+}
+
+#[test]
+fn rigid_zones_leaving_no_flexible_part() {
+    let t = replace("rigid_left = 5e-2", "rigid_left = 0.2");
+    refused("rigidleft", &t, &["link[1].rigid_left", "flexible part"]);
+    let t = replace("rigid_right = 5e-2", "rigid_right = 0.25");
+    refused("rigidright", &t, &["link[1].rigid_right", "flexible part"]);
+    let t = replace("elements = 4", "elements = 1")
+        .replace("rigid_left = 5e-2", "rigid_left = 0.4")
+        .replace("rigid_right = 5e-2", "rigid_right = 0.4");
+    refused("rigidboth", &t, &["link[1].rigid_left", "flexible part"]);
+}
+
+#[test]
+fn bad_time_steps() {
+    refused(
+        "dtzero",
+        &replace("time_step = 1e-6", "time_step = 0.0"),
+        &["simulation.time_step", "must be > 0"],
+    );
+    refused(
+        "dtneg",
+        &replace("time_step = 1e-6", "time_step = -1e-6"),
+        &["simulation.time_step", "must be > 0"],
+    );
+    refused(
+        "dtbig",
+        &replace("time_step = 1e-6", "time_step = 1.0"),
+        &["simulation.time_step", "must not exceed"],
+    );
+}
+
+#[test]
+fn nan_and_infinity() {
+    refused(
+        "nan",
+        &replace("ei = 13.5", "ei = nan"),
+        &["link[1].ei", "finite"],
+    );
+    refused(
+        "inf",
+        &replace("end_time = 1e-3", "end_time = inf"),
+        &["simulation.end_time", "finite"],
+    );
+    refused(
+        "loadnan",
+        &replace("fy = 1.0", "fy = nan"),
+        &["load[1].fy", "finite"],
+    );
+}
+
+#[test]
+fn bad_load_references() {
+    refused(
+        "loadlink",
+        &replace("link = 1", "link = 2"),
+        &["load[1].link", "existing link"],
+    );
+    refused(
+        "loadnode",
+        &replace("at = \"tip\"", "at = 9"),
+        &["load[1].at", "node index"],
+    );
+    refused(
+        "ramp",
+        &replace(
+            "{ kind = \"step\", t0 = 0.0 }",
+            "{ kind = \"ramp\", t0 = 1.0, t1 = 0.5 }",
+        ),
+        &["load[1].profile.t1"],
+    );
+    refused(
+        "table",
+        &replace(
+            "{ kind = \"step\", t0 = 0.0 }",
+            "{ kind = \"table\", t = [0.0, 0.0], value = [1.0] }",
+        ),
+        &[
+            "load[1].profile.value",
+            "load[1].profile.t",
+            "strictly increasing",
+        ],
+    );
+}
+
+#[test]
+fn clamped_base_cannot_spin() {
+    refused(
+        "spin",
+        &format!("{}\n[initial]\nangular_velocity = 1.0\n", valid()),
+        &["initial.angular_velocity", "clamped"],
+    );
+}
+
+#[test]
+fn unreadable_file() {
+    let dir = std::env::temp_dir().join(format!("flexlink-missing-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("does-not-exist.toml");
+    let out = dir.join("out.parquet");
+    let cli = Cli::try_parse_from([
+        "sweep",
+        "simulate",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ])
+    .unwrap();
+    let err = run(cli).unwrap_err();
+    assert_eq!(err.exit_code(), 2);
+    let msg = err.to_string();
+    assert!(
+        msg.contains("does-not-exist.toml") && msg.contains("cannot read"),
+        "{msg}"
+    );
+    assert!(!out.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
