@@ -7,8 +7,8 @@
 //!   is found once from the mesh ([`crate::model::Reduction::bandwidth`]),
 //!   O(n·b²).
 //!
-//! [`MassSolverKind::resolve`] picks one by size (see `benches/factor.rs` for the
-//! measurement behind the rule). Nothing here allocates after construction.
+//! [`MassSolverKind::resolve`] turns the scenario's choice into one (`auto` is the
+//! band kernel: see `benches/factor.rs` for the measurement behind the rule). Nothing here allocates after construction.
 
 pub mod banded;
 pub mod dense;
@@ -26,23 +26,20 @@ pub enum MassSolverKind {
     Banded,
 }
 
-/// Largest reduced size for which `auto` picks the dense factorization when
-/// the matrix is effectively full (bandwidth ≥ n/2); chain meshes always have a
-/// narrow band and get the banded kernel (see `benches/factor.rs`).
-pub const DENSE_AUTO_MAX: usize = 8;
-
 impl MassSolverKind {
     /// Resolves the scenario's choice for size `n` and half-bandwidth `bw`.
     pub fn resolve(choice: MassSolverChoice, n: usize, bw: usize) -> MassSolverKind {
         match choice {
             MassSolverChoice::Dense => MassSolverKind::Dense,
             MassSolverChoice::Banded => MassSolverKind::Banded,
+            // Measured by benches/factor.rs and benches/step.rs (2026-12-12, 2-core
+            // x86-64): the band kernel beats faer's dense LLᵀ at every size,
+            // from 1.8× at n = 3 (where the band is the whole matrix) to 12× at
+            // n = 192, so `auto` always picks it; n and bw are kept in the
+            // signature for meshes (joints, later) whose band may be wide.
             MassSolverChoice::Auto => {
-                if n <= DENSE_AUTO_MAX && 2 * bw >= n {
-                    MassSolverKind::Dense
-                } else {
-                    MassSolverKind::Banded
-                }
+                let _ = (n, bw);
+                MassSolverKind::Banded
             }
         }
     }

@@ -1,0 +1,60 @@
+//! Shared timing helper for the benches: batches of calls, median of batches.
+
+use std::time::Instant;
+
+/// Median over `batches` of the mean time per call (ns) of `f`, each batch
+/// sized to take roughly `target_ms`.
+pub fn time_ns(mut f: impl FnMut(), batches: usize, target_ms: f64) -> (f64, f64) {
+    // calibrate
+    let mut n = 1u64;
+    loop {
+        let t = Instant::now();
+        for _ in 0..n {
+            f();
+        }
+        let e = t.elapsed().as_secs_f64() * 1e3;
+        if e > target_ms / 4.0 || n > 1 << 30 {
+            n = ((n as f64) * target_ms / e.max(1e-6)).max(1.0) as u64;
+            break;
+        }
+        n *= 4;
+    }
+    let mut per: Vec<f64> = (0..batches)
+        .map(|_| {
+            let t = Instant::now();
+            for _ in 0..n {
+                f();
+            }
+            t.elapsed().as_secs_f64() * 1e9 / n as f64
+        })
+        .collect();
+    per.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    (per[0], per[per.len() / 2])
+}
+
+/// Table I cantilever (EA = 1.8e7 N, step 1e-10 s: stable at every size) with `n` elements and 6.25 % rigid zones (40 % of an
+/// element when the element is shorter than that).
+pub fn cantilever(n: u32, solver: &str) -> String {
+    let rigid = (0.05f64).min(0.4 * 0.8 / n as f64);
+    format!(
+        r#"
+[simulation]
+end_time = 1.0
+time_step = 1e-10
+mass_solver = "{solver}"
+[[link]]
+length = 0.8
+ea = 1.8e7
+ei = 13.5
+mass_per_length = 0.72
+alpha = 0.1
+beta = 1.6e-4
+rigid_left = {rigid}
+rigid_right = {rigid}
+elements = {n}
+[[load]]
+link = 1
+fy = 1.0
+"#
+    )
+}

@@ -1,0 +1,29 @@
+"""Reads a `sweep simulate` history with pyarrow and checks it independently:
+documented columns and units, the scenario in the metadata, 501 rows, and the
+energy balance KE + U - W + D = 0 recomputed from the file's columns."""
+import sys
+import pyarrow.parquet as pq
+
+path = sys.argv[1]
+table = pq.read_table(path)
+meta = {k.decode(): v.decode() for k, v in pq.ParquetFile(path).metadata.metadata.items()}
+assert meta["flexlink.outcome"] == "completed", meta["flexlink.outcome"]
+assert "[[link]]" in meta["flexlink.scenario"]
+names = table.column_names
+expected = ["t"] + [f"node{i}_{c}" for i in range(5) for c in ("x", "y", "theta")] \
+    + [f"link1_tip_{c}" for c in ("x", "y", "theta", "deflection")] \
+    + ["kinetic_energy", "strain_energy", "external_work", "dissipated_energy"]
+assert names == expected, names
+units = {f.name: f.metadata[b"unit"].decode() for f in table.schema}
+assert units["t"] == "s" and units["node2_theta"] == "rad" and units["link1_tip_deflection"] == "m"
+assert units["kinetic_energy"] == "J"
+assert table.num_rows == 501, table.num_rows
+d = table.to_pydict()
+worst = max(abs(k + u - w + q) for k, u, w, q in zip(d["kinetic_energy"], d["strain_energy"],
+                                                      d["external_work"], d["dissipated_energy"]))
+scale = max(d["external_work"])
+assert worst < 1e-6 * scale, (worst, scale)
+peak = max(d["link1_tip_deflection"])
+assert 0.01 < peak < 0.03, peak
+print(f"python: {path}: {table.num_rows} rows, {len(names)} columns, "
+      f"peak tip deflection {peak:.6e} m, energy balance {worst:.2e} J of {scale:.2e} J: 1 passed, 0 failed")
