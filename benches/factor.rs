@@ -11,7 +11,10 @@ use flexlink_solver::statics::mass_matrix;
 use flexlink_solver::{Model, Scenario};
 
 fn main() {
-    println!("{:>8} {:>6} {:>4} {:>16} {:>16} {:>8}", "elements", "dof", "bw", "dense ns", "banded ns", "ratio");
+    println!(
+        "{:>8} {:>6} {:>4} {:>16} {:>16} {:>8}",
+        "elements", "dof", "bw", "dense ns", "banded ns", "ratio"
+    );
     for n in [1u32, 2, 4, 8, 12, 16, 32, 64] {
         let sc = Scenario::from_toml_str(&common::cantilever(n, "auto"), "bench").unwrap();
         let model = Model::build(&sc, "bench").unwrap();
@@ -40,6 +43,11 @@ fn main() {
             );
             times.push(med);
         }
-        println!("{n:>8} {dof:>6} {bw:>4} {:>16.1} {:>16.1} {:>8.2}", times[0], times[1], times[0] / times[1]);
+        println!(
+            "{n:>8} {dof:>6} {bw:>4} {:>16.1} {:>16.1} {:>8.2}",
+            times[0],
+            times[1],
+            times[0] / times[1]
+        );
     }
 }

@@ -10,7 +10,10 @@ use flexlink_solver::simulate::Run;
 use flexlink_solver::{Model, Scenario};
 
 fn main() {
-    println!("{:>8} {:>6} {:>4} {:>14} {:>14} {:>16}", "elements", "dof", "bw", "dense ns/step", "banded ns/step", "banded ns/step/dof");
+    println!(
+        "{:>8} {:>6} {:>4} {:>14} {:>14} {:>16}",
+        "elements", "dof", "bw", "dense ns/step", "banded ns/step", "banded ns/step/dof"
+    );
     for n in [2u32, 4, 8, 12, 16, 32, 64] {
         let mut row = Vec::new();
         let mut dof = 0;
@@ -25,13 +28,21 @@ fn main() {
             let (_, med) = common::time_ns(
                 || {
                     let out = run.run_with(100, u64::MAX, |_, _| {});
-                    assert!(matches!(out, flexlink_solver::Outcome::Completed { .. }), "{out:?}");
+                    assert!(
+                        matches!(out, flexlink_solver::Outcome::Completed { .. }),
+                        "{out:?}"
+                    );
                 },
                 7,
                 60.0,
             );
             row.push(med / 100.0);
         }
-        println!("{n:>8} {dof:>6} {bw:>4} {:>14.1} {:>14.1} {:>16.2}", row[0], row[1], row[1] / dof as f64);
+        println!(
+            "{n:>8} {dof:>6} {bw:>4} {:>14.1} {:>14.1} {:>16.2}",
+            row[0],
+            row[1],
+            row[1] / dof as f64
+        );
     }
 }

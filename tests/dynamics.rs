@@ -162,3 +162,36 @@ fn shipped_example1_is_table_one_and_runs() {
     let out2 = Run::new(&m2).run_with(8000, 8000, |_, _| {});
     assert!(matches!(out2, Outcome::Unstable { .. }), "{out2:?}");
 }
+
+#[test]
+fn free_vibration_from_the_static_shape_conserves_energy() {
+    // Start at the nonlinear static shape under a unit tip force, at rest,
+    // with the load removed: undamped free vibration, KE + U constant. (The
+    // linear static shape would stretch the elements to second order and
+    // excite the axial modes, which RK4 damps numerically near its limit.)
+    let text = cantilever_toml(0.05, 4, 1.8e7, 0.0, 0.0, 2e-6, 0.5);
+    let loaded = model(&text);
+    let q0 = nonlinear_static(&loaded, 0.0, 1e-14, 50).unwrap();
+    let mut free = loaded.clone();
+    free.loads.clear();
+    let mut run = Run::new(&free);
+    run.state.q.copy_from_slice(&q0);
+    let mut e = Vec::new();
+    let out = run.run_with(free.settings.n_steps, 500, |s, ws| {
+        let (ke, u) = flexlink_solver::dynamics::energies(&free, ws, &s.q, &s.qd);
+        e.push((ke, u));
+    });
+    assert!(matches!(out, Outcome::Completed { .. }));
+    let e0 = e[0].0 + e[0].1;
+    let drift = e
+        .iter()
+        .map(|(k, u)| (k + u - e0).abs())
+        .fold(0.0, f64::max);
+    let kmax = e.iter().map(|p| p.0).fold(0.0, f64::max);
+    eprintln!("free vibration: E0 = {e0:.6e} J, max |E − E0| = {drift:.3e} J (relative {:.3e}), max KE {kmax:.3e} J", drift / e0);
+    assert!(
+        kmax > 0.5 * e0,
+        "energy is exchanged between strain and motion"
+    );
+    assert!(drift / e0 < 1e-6);
+}

@@ -1,9 +1,11 @@
 //! Integration tests of flexlink: one binary, one module per subject.
 
+mod architecture;
 mod cli;
 mod common;
 mod dynamics;
 mod element;
 mod linalg;
+mod loads;
 mod scenario_errors;
 mod statics;

@@ -6,21 +6,22 @@ use std::io;
 use std::path::{Path, PathBuf};
 
 /// Writes `path` through `write`; on any error the temporary file is removed
-/// and `path` is left untouched.
-pub fn write_atomically<E: From<io::Error>>(
+/// and `path` is left untouched. `io_err` turns I/O failures into `E`.
+pub fn write_atomically<E>(
     path: &Path,
+    io_err: impl Fn(io::Error) -> E,
     write: impl FnOnce(File) -> Result<File, E>,
 ) -> Result<(), E> {
     let tmp = temp_path(path);
     let result = (|| {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir)?;
+            std::fs::create_dir_all(dir).map_err(&io_err)?;
         }
-        let file = File::create(&tmp)?;
+        let file = File::create(&tmp).map_err(&io_err)?;
         let file = write(file)?;
-        file.sync_all()?;
+        file.sync_all().map_err(&io_err)?;
         drop(file);
-        std::fs::rename(&tmp, path)?;
+        std::fs::rename(&tmp, path).map_err(&io_err)?;
         Ok(())
     })();
     if result.is_err() {

@@ -68,11 +68,16 @@ pub fn write_history(
         .set_max_row_group_row_count(Some(ROW_GROUP_ROWS))
         .set_key_value_metadata(Some(kv))
         .build();
-    write_atomically(path, |file| {
-        let mut w = ArrowWriter::try_new(file, schema.clone(), Some(props)).map_err(|e| err(&e))?;
-        w.write(&batch).map_err(|e| err(&e))?;
-        w.into_inner().map_err(|e| err(&e))
-    })
+    write_atomically(
+        path,
+        |e| err(&e),
+        |file| {
+            let mut w =
+                ArrowWriter::try_new(file, schema.clone(), Some(props)).map_err(|e| err(&e))?;
+            w.write(&batch).map_err(|e| err(&e))?;
+            w.into_inner().map_err(|e| err(&e))
+        },
+    )
     .map_err(|e: SweepError| e)
 }
 
