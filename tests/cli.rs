@@ -62,6 +62,7 @@ fn simulate_writes_the_documented_history() {
         "strain_energy",
         "external_work",
         "dissipated_energy",
+        "neglected_inertia_work",
     ] {
         expected.push(e.into());
     }

@@ -42,23 +42,32 @@ fn first_bending_frequency_converges_to_euler_bernoulli() {
 #[test]
 fn undamped_step_response_conserves_energy() {
     for &ratio in &[0.0, 0.0625] {
-        let m = model(&cantilever_toml(ratio * L, 4, 1.8e7, 0.0, 0.0, 1e-5, 0.5));
+        let m = model(&cantilever_toml(ratio * L, 4, 1.8e7, 0.0, 0.0, 5e-6, 0.5));
         let (out, h) = simulate(&m);
         assert!(matches!(out, Outcome::Completed { .. }), "{out:?}");
-        let (ke, u, w, d) = (
-            h.column("kinetic_energy").unwrap(),
-            h.column("strain_energy").unwrap(),
-            h.column("external_work").unwrap(),
-            h.column("dissipated_energy").unwrap(),
+        let col = |n: &str| h.column(n).unwrap();
+        let (ke, u, w, d, wm) = (
+            col("kinetic_energy"),
+            col("strain_energy"),
+            col("external_work"),
+            col("dissipated_energy"),
+            col("neglected_inertia_work"),
         );
         let umax = u.iter().cloned().fold(0.0, f64::max);
-        let drift = (0..h.t.len())
-            .map(|k| (ke[k] + u[k] - w[k] + d[k]).abs())
-            .fold(0.0, f64::max);
-        eprintln!("ratio {ratio}: max |KE + U − W| = {drift:.3e} J, max U = {umax:.3e} J, relative {:.3e}", drift / umax);
+        let worst =
+            |f: &dyn Fn(usize) -> f64| (0..h.t.len()).map(|k| f(k).abs()).fold(0.0, f64::max);
+        let drift = worst(&|k| ke[k] + u[k] - w[k] + d[k]);
+        let closed = worst(&|k| ke[k] + u[k] - w[k] + d[k] - wm[k]);
+        eprintln!(
+            "ratio {ratio}: max |KE + U − W| = {drift:.3e} J ({:.3e} of max U = {umax:.3e} J); \
+             with the neglected-inertia work {closed:.3e} J ({:.3e})",
+            drift / umax,
+            closed / umax
+        );
         assert!(umax > 0.01, "the beam deflects");
         assert!(d.iter().all(|&v| v == 0.0));
-        assert!(drift / umax < 1e-6, "energy drift {drift}");
+        assert!(drift / umax < 1e-5, "energy drift {drift}");
+        assert!(closed / umax < 1e-8, "energy balance with W_M: {closed}");
     }
 }
 
@@ -101,7 +110,8 @@ fn heavily_damped_run_settles_at_the_static_deflection() {
     let k = h.t.len() - 1;
     let bal = h.column("kinetic_energy").unwrap()[k] + h.column("strain_energy").unwrap()[k]
         - h.column("external_work").unwrap()[k]
-        + h.column("dissipated_energy").unwrap()[k];
+        + h.column("dissipated_energy").unwrap()[k]
+        - h.column("neglected_inertia_work").unwrap()[k];
     assert!(
         bal.abs() < 1e-8 * h.column("external_work").unwrap()[k],
         "balance {bal}"
@@ -166,9 +176,10 @@ fn shipped_example1_is_table_one_and_runs() {
 #[test]
 fn free_vibration_from_the_static_shape_conserves_energy() {
     // Start at the nonlinear static shape under a unit tip force, at rest,
-    // with the load removed: undamped free vibration, KE + U constant. (The
-    // linear static shape would stretch the elements to second order and
-    // excite the axial modes, which RK4 damps numerically near its limit.)
+    // with the load removed: undamped free vibration, KE + U constant up to the
+    // neglected-inertia work. (The linear static shape would stretch the
+    // elements to second order and excite the axial modes, which RK4 damps
+    // numerically near its limit.)
     let text = cantilever_toml(0.05, 4, 1.8e7, 0.0, 0.0, 2e-6, 0.5);
     let loaded = model(&text);
     let q0 = nonlinear_static(&loaded, 0.0, 1e-14, 50).unwrap();
@@ -179,19 +190,29 @@ fn free_vibration_from_the_static_shape_conserves_energy() {
     let mut e = Vec::new();
     let out = run.run_with(free.settings.n_steps, 500, |s, ws| {
         let (ke, u) = flexlink_solver::dynamics::energies(&free, ws, &s.q, &s.qd);
-        e.push((ke, u));
+        e.push((ke, u, s.neglected_inertia_work));
     });
     assert!(matches!(out, Outcome::Completed { .. }));
     let e0 = e[0].0 + e[0].1;
     let drift = e
         .iter()
-        .map(|(k, u)| (k + u - e0).abs())
+        .map(|(k, u, _)| (k + u - e0).abs())
+        .fold(0.0, f64::max);
+    let closed = e
+        .iter()
+        .map(|(k, u, m)| (k + u - m - e0).abs())
         .fold(0.0, f64::max);
     let kmax = e.iter().map(|p| p.0).fold(0.0, f64::max);
-    eprintln!("free vibration: E0 = {e0:.6e} J, max |E − E0| = {drift:.3e} J (relative {:.3e}), max KE {kmax:.3e} J", drift / e0);
+    eprintln!(
+        "free vibration: E0 = {e0:.6e} J, max |KE + U − E0| = {drift:.3e} J ({:.3e}); \
+         minus the neglected-inertia work {closed:.3e} J ({:.3e})",
+        drift / e0,
+        closed / e0
+    );
     assert!(
         kmax > 0.5 * e0,
         "energy is exchanged between strain and motion"
     );
-    assert!(drift / e0 < 1e-6);
+    assert!(drift / e0 < 1e-5);
+    assert!(closed / e0 < 1e-10, "energy balance with W_M: {closed}");
 }

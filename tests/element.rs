@@ -275,6 +275,38 @@ fn printed_eq7_fails_moment_equilibrium_gradient_form_holds() {
 }
 
 #[test]
+fn global_mass_is_the_rotated_consistent_mass() {
+    let mut rng = Rng::new(8);
+    for _ in 0..50 {
+        let p = random_props(&mut rng);
+        let th = rng.range(-4.0, 4.0);
+        let (c, s) = (th.cos(), th.sin());
+        let me = local_mass(&p);
+        let mut r = [[0.0; 6]; 6];
+        for blk in [0, 3] {
+            r[blk][blk] = c;
+            r[blk][blk + 1] = s;
+            r[blk + 1][blk] = -s;
+            r[blk + 1][blk + 1] = c;
+            r[blk + 2][blk + 2] = 1.0;
+        }
+        let got = global_mass(&me, c, s);
+        for i in 0..6 {
+            for j in 0..6 {
+                let want: f64 = (0..6)
+                    .map(|k| (0..6).map(|l| r[k][i] * me[k][l] * r[l][j]).sum::<f64>())
+                    .sum();
+                assert!(
+                    (got[i][j] - want).abs() < 1e-15 * (1.0 + want.abs()),
+                    "m[{i}][{j}] {} vs {want}",
+                    got[i][j]
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn consistent_mass_has_the_element_mass_for_any_orientation() {
     let mut rng = Rng::new(6);
     for _ in 0..50 {
@@ -344,5 +376,26 @@ fn stiffness_damping_is_beta_times_stiffness_on_the_deformation_rate() {
             (power - pw).abs() < 1e-9 * (1.0 + pw.abs()),
             "dissipated power {pw} vs −f·q̇ {power}"
         );
+    }
+}
+
+#[test]
+fn mass_derivative_form_is_the_angle_derivative_of_the_rotated_mass() {
+    let mut rng = Rng::new(9);
+    for _ in 0..50 {
+        let p = random_props(&mut rng);
+        let me = local_mass(&p);
+        let th = rng.range(-4.0, 4.0);
+        let qd: [f64; 6] = std::array::from_fn(|_| rng.range(-1.0, 1.0));
+        let form = |t: f64| {
+            let m = global_mass(&me, t.cos(), t.sin());
+            (0..6)
+                .map(|a| (0..6).map(|b| qd[a] * m[a][b] * qd[b]).sum::<f64>())
+                .sum::<f64>()
+        };
+        let h = 1e-6;
+        let fd = (form(th + h) - form(th - h)) / (2.0 * h);
+        let got = mass_derivative_form(&me, th.cos(), th.sin(), &qd);
+        assert!((fd - got).abs() < 1e-8 * p.rho * p.leo, "{got} vs fd {fd}");
     }
 }

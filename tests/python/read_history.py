@@ -1,6 +1,6 @@
 """Reads a `sweep simulate` history with pyarrow and checks it independently:
 documented columns and units, the scenario in the metadata, 501 rows, and the
-energy balance KE + U - W + D = 0 recomputed from the file's columns."""
+energy balance KE + U - W + D - W_M = 0 recomputed from the file's columns."""
 import sys
 import pyarrow.parquet as pq
 
@@ -12,17 +12,18 @@ assert "[[link]]" in meta["flexlink.scenario"]
 names = table.column_names
 expected = ["t"] + [f"node{i}_{c}" for i in range(5) for c in ("x", "y", "theta")] \
     + [f"link1_tip_{c}" for c in ("x", "y", "theta", "deflection")] \
-    + ["kinetic_energy", "strain_energy", "external_work", "dissipated_energy"]
+    + ["kinetic_energy", "strain_energy", "external_work", "dissipated_energy", "neglected_inertia_work"]
 assert names == expected, names
 units = {f.name: f.metadata[b"unit"].decode() for f in table.schema}
 assert units["t"] == "s" and units["node2_theta"] == "rad" and units["link1_tip_deflection"] == "m"
 assert units["kinetic_energy"] == "J"
 assert table.num_rows == 501, table.num_rows
 d = table.to_pydict()
-worst = max(abs(k + u - w + q) for k, u, w, q in zip(d["kinetic_energy"], d["strain_energy"],
-                                                      d["external_work"], d["dissipated_energy"]))
+worst = max(abs(k + u - w + q - m) for k, u, w, q, m in zip(
+    d["kinetic_energy"], d["strain_energy"], d["external_work"], d["dissipated_energy"],
+    d["neglected_inertia_work"]))
 scale = max(d["external_work"])
-assert worst < 1e-6 * scale, (worst, scale)
+assert worst < 1e-9 * scale, (worst, scale)
 peak = max(d["link1_tip_deflection"])
 assert 0.01 < peak < 0.03, peak
 print(f"python: {path}: {table.num_rows} rows, {len(names)} columns, "

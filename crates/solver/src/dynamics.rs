@@ -6,11 +6,13 @@
 //! and cosine once, assembles element masses (eqs. 2–4) into the fixed-sparsity
 //! reduced matrix, adds element elastic and damping forces (eqs. 6–14, gradient
 //! form — see [`crate::element`]) and the external loads, factors and solves.
-//! It also returns the external and dissipated powers, integrated beside the
-//! state to close the energy balance. All buffers live in a [`Workspace`]
+//! It also returns the external, dissipated and neglected-inertia powers,
+//! integrated beside the state to close the energy balance. All buffers live in a [`Workspace`]
 //! owned by the run; nothing allocates here.
 
-use crate::element::{global_mass, kinematics_sc, stiffness_and_damping_forces};
+use crate::element::{
+    global_mass, kinematics_sc, mass_derivative_form, stiffness_and_damping_forces,
+};
 use crate::error::SolverError;
 use crate::linalg::MassMatrix;
 use crate::model::{Model, FIXED};
@@ -34,7 +36,12 @@ impl Workspace {
         let n = model.n_red();
         let nf = model.mesh.n_full();
         Workspace {
-            mass: MassMatrix::new(model.settings.mass_solver, n, model.reduction.bandwidth),
+            mass: MassMatrix::for_elements(
+                model.settings.mass_solver,
+                n,
+                model.reduction.bandwidth,
+                &model.reduction.element_dofs,
+            ),
             x: vec![0.0; nf],
             xd: vec![0.0; nf],
             cs: vec![(1.0, 0.0); model.mesh.nodes.len()],
@@ -49,6 +56,9 @@ pub struct Powers {
     pub external: f64,
     /// Power dissipated by Rayleigh damping, `α·ẋᵀ·m·ẋ + β·ḋᵀ·K·ḋ` (≥ 0).
     pub dissipated: f64,
+    /// Power of the neglected velocity-dependent inertia, `½·ẋᵀ·Ṁ·ẋ`
+    /// (see [`crate::element::mass_derivative_form`]).
+    pub neglected_inertia: f64,
 }
 
 #[inline(always)]
@@ -88,19 +98,22 @@ pub fn accelerations(
     ws.mass.clear();
     qdd.iter_mut().for_each(|v| *v = 0.0);
     let mut dissipated = 0.0;
-    for ((el, dofs), me_local) in model
+    let mut neglected_inertia = 0.0;
+    for (e, ((el, dofs), me_local)) in model
         .mesh
         .elements
         .iter()
         .zip(&model.reduction.element_dofs)
         .zip(&model.local_mass)
+        .enumerate()
     {
         let qe = gather(dofs, el.node_i, el.node_j, &ws.x);
         let qde = gather(dofs, el.node_i, el.node_j, &ws.xd);
         let (ci, si) = ws.cs[el.node_i];
         let (cj, sj) = ws.cs[el.node_j];
         let me = global_mass(me_local, ci, si);
-        ws.mass.add_element(dofs, &me);
+        ws.mass.add_element(e, dofs, &me);
+        neglected_inertia += 0.5 * qde[2] * mass_derivative_form(me_local, ci, si, &qde);
         let kin = kinematics_sc(&el.props, &qe, ci, si, cj, sj);
         let mut fe = [0.0; 6];
         let (_, p_beta) = stiffness_and_damping_forces(&el.props, &kin, &qde, &mut fe);
@@ -137,6 +150,7 @@ pub fn accelerations(
     Ok(Powers {
         external,
         dissipated,
+        neglected_inertia,
     })
 }
 

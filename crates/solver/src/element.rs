@@ -325,30 +325,59 @@ pub fn local_mass(p: &ElementProps) -> [[f64; 6]; 6] {
 
 /// Global element mass `m = Rᵀ·[m]_e·R` (eqs. 2–4) for first-node angle with
 /// cosine `c` and sine `s`. `me` is [`local_mass`] of the element.
+///
+/// `R` is block-diagonal with the 2×2 rotation `[[c, s], [−s, c]]` on each
+/// node's (x, y) and 1 on θ. Written in closed form for the sparsity of eq. (3)
+/// (no u–v, u–θ coupling): a node pair's translational block
+/// `diag(p, q)` becomes `[[p c² + q s², (p − q) c s], [(p − q) c s, p s² + q c²]]`
+/// and a v–θ entry `w` becomes `(−s w, c w)` on (x, y). About 40 flops
+/// instead of the ~430 of the two dense products (checked against them in
+/// `tests/element.rs`).
 #[inline(always)]
 pub fn global_mass(me: &[[f64; 6]; 6], c: f64, s: f64) -> [[f64; 6]; 6] {
-    // R is block-diagonal with 2×2 rotations [[c, s], [−s, c]] on (x, y) and 1 on θ.
-    // (m R) then Rᵀ (m R); written for the fixed block structure.
-    let mut mr = [[0.0; 6]; 6];
-    for r in 0..6 {
-        for blk in [0usize, 3] {
-            let a = me[r][blk];
-            let b = me[r][blk + 1];
-            // columns of R: col blk = (c, −s), col blk+1 = (s, c) in rows blk, blk+1
-            mr[r][blk] = a * c - b * s;
-            mr[r][blk + 1] = a * s + b * c;
-            mr[r][blk + 2] = me[r][blk + 2];
-        }
-    }
+    let (cc, ss, cs) = (c * c, s * s, c * s);
     let mut out = [[0.0; 6]; 6];
-    for blk in [0usize, 3] {
-        for col in 0..6 {
-            let a = mr[blk][col];
-            let b = mr[blk + 1][col];
-            out[blk][col] = c * a - s * b;
-            out[blk + 1][col] = s * a + c * b;
-            out[blk + 2][col] = mr[blk + 2][col];
+    for a in [0usize, 3] {
+        for b in [0usize, 3] {
+            let (p, q) = (me[a][b], me[a + 1][b + 1]);
+            let pq = (p - q) * cs;
+            out[a][b] = p * cc + q * ss;
+            out[a][b + 1] = pq;
+            out[a + 1][b] = pq;
+            out[a + 1][b + 1] = p * ss + q * cc;
+            let w = me[a + 1][b + 2];
+            out[a][b + 2] = -s * w;
+            out[a + 1][b + 2] = c * w;
+            let w = me[a + 2][b + 1];
+            out[a + 2][b] = -s * w;
+            out[a + 2][b + 1] = c * w;
+            out[a + 2][b + 2] = me[a + 2][b + 2];
         }
     }
     out
+}
+
+/// `ẋᵀ·(∂m/∂θ_i)·ẋ` for the element mass of [`global_mass`] and element
+/// velocities `qd`. Because `m` depends on the first node's angle and the
+/// paper neglects the velocity-dependent inertia terms, the kinetic energy
+/// obeys `d(½ẋᵀmẋ)/dt = ẋᵀ·F + ½·θ̇_i·ẋᵀ(∂m/∂θ_i)ẋ`: this is the power of that
+/// second term, integrated as `neglected_inertia_work` to close the energy
+/// balance. Closed form for the sparsity of eq. (3) (see [`global_mass`]).
+#[inline(always)]
+pub fn mass_derivative_form(me: &[[f64; 6]; 6], c: f64, s: f64, qd: &[f64; 6]) -> f64 {
+    let (c2s2, cs2) = (c * c - s * s, 2.0 * c * s);
+    let mut e = 0.0;
+    for a in [0usize, 3] {
+        for b in [0usize, 3] {
+            let (p, q) = (me[a][b], me[a + 1][b + 1]);
+            let (dxx, dxy, dyy) = ((q - p) * cs2, (p - q) * c2s2, (p - q) * cs2);
+            e += qd[a] * (dxx * qd[b] + dxy * qd[b + 1])
+                + qd[a + 1] * (dxy * qd[b] + dyy * qd[b + 1]);
+            let w = me[a + 1][b + 2];
+            e += (-c * w * qd[a] - s * w * qd[a + 1]) * qd[b + 2];
+            let w = me[a + 2][b + 1];
+            e += qd[a + 2] * (-c * w * qd[b] - s * w * qd[b + 1]);
+        }
+    }
+    e
 }

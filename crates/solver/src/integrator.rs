@@ -1,6 +1,6 @@
 //! Classic fixed-step fourth-order Runge–Kutta on the first-order form of
-//! eq. (1), `y = (q, q̇, W_ext, W_diss)`, `ẏ = (q̇, M_r⁻¹·F_r, P_ext, P_diss)`.
-//! The two work integrals ride along as extra states so that the energy
+//! eq. (1), `y = (q, q̇, W_ext, W_diss, W_M)`,
+//! `ẏ = (q̇, M_r⁻¹·F_r, P_ext, P_diss, P_M)`. The three work integrals ride along as extra states so that the energy
 //! balance is integrated to the same order as the motion. Stage buffers are
 //! allocated once in [`Rk4`]; [`Rk4::step`] does not allocate.
 
@@ -21,6 +21,9 @@ pub struct State {
     pub external_work: f64,
     /// Energy dissipated by damping since t = 0 (J).
     pub dissipated: f64,
+    /// Work of the neglected velocity-dependent inertia since t = 0 (J):
+    /// `KE + U − W_ext + W_diss − W_M` is constant.
+    pub neglected_inertia_work: f64,
 }
 
 /// RK4 stage buffers.
@@ -53,7 +56,7 @@ impl Rk4 {
         h: f64,
     ) -> Result<(), SolverError> {
         let t = s.t;
-        let mut pw = [[0.0f64; 2]; 4];
+        let mut pw = [[0.0f64; 3]; 4];
         let c = [0.0, 0.5, 0.5, 1.0];
         for stage in 0..4 {
             if stage == 0 {
@@ -76,7 +79,7 @@ impl Rk4 {
                 &self.vs,
                 &mut self.kv[stage],
             )?;
-            pw[stage] = [p.external, p.dissipated];
+            pw[stage] = [p.external, p.dissipated, p.neglected_inertia];
         }
         let h6 = h / 6.0;
         let [k1, k2, k3, k4] = &self.kq;
@@ -87,6 +90,7 @@ impl Rk4 {
         }
         s.external_work += h6 * (pw[0][0] + 2.0 * pw[1][0] + 2.0 * pw[2][0] + pw[3][0]);
         s.dissipated += h6 * (pw[0][1] + 2.0 * pw[1][1] + 2.0 * pw[2][1] + pw[3][1]);
+        s.neglected_inertia_work += h6 * (pw[0][2] + 2.0 * pw[1][2] + 2.0 * pw[2][2] + pw[3][2]);
         s.t = t + h;
         Ok(())
     }

@@ -7,7 +7,12 @@
 //! (m): the signed transverse distance of the link's last node from the line
 //! through its first node along that node's orientation,
 //! `−sin θ_f·(x_t − x_f) + cos θ_f·(y_t − y_f)`. Then `kinetic_energy`,
-//! `strain_energy`, `external_work` and `dissipated_energy` (J).
+//! `strain_energy`, `external_work`, `dissipated_energy` and
+//! `neglected_inertia_work` (J): the energy balance
+//! `kinetic + strain − external_work + dissipated − neglected_inertia_work = 0`
+//! holds to integration accuracy. The last term is the work of the
+//! velocity-dependent inertia that the paper's mass matrix neglects
+//! (`∫½·ẋᵀ·Ṁ·ẋ dt`); it measures the approximation.
 
 use crate::dynamics::{energies, Workspace};
 use crate::integrator::State;
@@ -42,6 +47,7 @@ pub fn signals(model: &Model) -> Vec<Signal> {
         "strain_energy",
         "external_work",
         "dissipated_energy",
+        "neglected_inertia_work",
     ] {
         v.push(s(e.to_string(), "J"));
     }
@@ -65,5 +71,11 @@ pub fn sample(model: &Model, ws: &mut Workspace, s: &State, out: &mut Vec<f64>) 
         out.extend_from_slice(&ws.x[t..t + 3]);
         out.push(tip_deflection(model, k, &ws.x));
     }
-    out.extend_from_slice(&[ke, u, s.external_work, s.dissipated]);
+    out.extend_from_slice(&[
+        ke,
+        u,
+        s.external_work,
+        s.dissipated,
+        s.neglected_inertia_work,
+    ]);
 }

@@ -102,6 +102,7 @@ impl<'m> Run<'m> {
                 qd,
                 external_work: 0.0,
                 dissipated: 0.0,
+                neglected_inertia_work: 0.0,
             },
             ws: Workspace::new(model),
             rk4: Rk4::new(model.n_red()),
@@ -172,6 +173,11 @@ pub fn simulate(model: &Model) -> (Outcome, History) {
     });
     let nc = sigs.len();
     let ns = t.len();
+    assert_eq!(
+        flat.len(),
+        ns * nc,
+        "observe::sample and observe::signals disagree"
+    );
     let columns = (0..nc)
         .map(|c| (0..ns).map(|k| flat[k * nc + c]).collect())
         .collect();

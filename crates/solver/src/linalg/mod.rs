@@ -51,16 +51,50 @@ impl MassSolverKind {
 pub enum MassMatrix {
     /// Dense storage.
     Dense(dense::DenseLlt),
-    /// Band storage.
-    Banded(banded::BandLlt),
+    /// Band storage, with each element's scatter precomputed.
+    Banded(banded::BandLlt, ElementScatter),
 }
 
 impl MassMatrix {
-    /// Storage for an `n × n` matrix with half-bandwidth `bw`.
+    /// Storage for an `n × n` matrix with half-bandwidth `bw`, without
+    /// element offsets (use [`MassMatrix::add`]).
     pub fn new(kind: MassSolverKind, n: usize, bw: usize) -> MassMatrix {
+        MassMatrix::for_elements(kind, n, bw, &[])
+    }
+
+    /// Storage for an `n × n` matrix with half-bandwidth `bw` that
+    /// [`MassMatrix::add_element`] fills from elements with these reduced DOFs.
+    pub fn for_elements(
+        kind: MassSolverKind,
+        n: usize,
+        bw: usize,
+        element_dofs: &[[u32; 6]],
+    ) -> MassMatrix {
         match kind {
             MassSolverKind::Dense => MassMatrix::Dense(dense::DenseLlt::new(n)),
-            MassSolverKind::Banded => MassMatrix::Banded(banded::BandLlt::new(n, bw)),
+            MassSolverKind::Banded => {
+                let band = banded::BandLlt::new(n, bw);
+                let mut sc = ElementScatter {
+                    entries: Vec::new(),
+                    ranges: Vec::new(),
+                };
+                for dofs in element_dofs {
+                    let start = sc.entries.len() as u32;
+                    for a in 0..6 {
+                        for b in 0..6 {
+                            let (ra, rb) = (dofs[a], dofs[b]);
+                            if ra != FIXED && rb != FIXED && rb <= ra {
+                                sc.entries.push((
+                                    band.offset(ra as usize, rb as usize) as u32,
+                                    (6 * a + b) as u32,
+                                ));
+                            }
+                        }
+                    }
+                    sc.ranges.push((start, sc.entries.len() as u32));
+                }
+                MassMatrix::Banded(band, sc)
+            }
         }
     }
 
@@ -68,17 +102,25 @@ impl MassMatrix {
     pub fn clear(&mut self) {
         match self {
             MassMatrix::Dense(m) => m.clear(),
-            MassMatrix::Banded(m) => m.clear(),
+            MassMatrix::Banded(m, _) => m.clear(),
         }
     }
 
-    /// Scatter-adds a 6×6 element block through the element's reduced indices
-    /// (fixed DOFs skipped); only the lower triangle is stored.
+    /// Scatter-adds the 6×6 block of element `e` (of the `element_dofs`
+    /// given to [`MassMatrix::for_elements`]) through its reduced indices
+    /// `dofs`; fixed DOFs are skipped, only the lower triangle is stored.
     #[inline]
-    pub fn add_element(&mut self, dofs: &[u32; 6], m: &[[f64; 6]; 6]) {
+    pub fn add_element(&mut self, e: usize, dofs: &[u32; 6], m: &[[f64; 6]; 6]) {
         match self {
             MassMatrix::Dense(d) => scatter(dofs, m, |i, j, v| d.add(i, j, v)),
-            MassMatrix::Banded(b) => scatter(dofs, m, |i, j, v| b.add(i, j, v)),
+            MassMatrix::Banded(b, sc) => {
+                let (s, t) = sc.ranges[e];
+                let a = b.storage_mut();
+                let m = m.as_flattened();
+                for &(off, k) in &sc.entries[s as usize..t as usize] {
+                    a[off as usize] += m[k as usize];
+                }
+            }
         }
     }
 
@@ -86,7 +128,7 @@ impl MassMatrix {
     pub fn add(&mut self, i: usize, j: usize, v: f64) {
         match self {
             MassMatrix::Dense(d) => d.add(i, j, v),
-            MassMatrix::Banded(b) => b.add(i, j, v),
+            MassMatrix::Banded(b, _) => b.add(i, j, v),
         }
     }
 
@@ -94,7 +136,7 @@ impl MassMatrix {
     pub fn factor(&mut self) -> Result<(), SolverError> {
         match self {
             MassMatrix::Dense(d) => d.factor(),
-            MassMatrix::Banded(b) => b.factor(),
+            MassMatrix::Banded(b, _) => b.factor(),
         }
     }
 
@@ -102,7 +144,7 @@ impl MassMatrix {
     pub fn solve_in_place(&mut self, rhs: &mut [f64]) {
         match self {
             MassMatrix::Dense(d) => d.solve_in_place(rhs),
-            MassMatrix::Banded(b) => b.solve_in_place(rhs),
+            MassMatrix::Banded(b, _) => b.solve_in_place(rhs),
         }
     }
 
@@ -110,9 +152,18 @@ impl MassMatrix {
     pub fn to_dense(&self) -> Vec<f64> {
         match self {
             MassMatrix::Dense(d) => d.to_dense(),
-            MassMatrix::Banded(b) => b.to_dense(),
+            MassMatrix::Banded(b, _) => b.to_dense(),
         }
     }
+}
+
+/// Precomputed scatter of element blocks into band storage: for element `e`,
+/// `entries[ranges[e].0 .. ranges[e].1]` are (storage offset, flat index
+/// `6·a + b` into the element block) for the free lower-triangle entries.
+#[derive(Debug, Clone)]
+pub struct ElementScatter {
+    entries: Vec<(u32, u32)>,
+    ranges: Vec<(u32, u32)>,
 }
 
 #[inline(always)]
