@@ -149,8 +149,9 @@ fn tangent_stiffness_is_the_jacobian_of_the_forces() {
             elastic_forces(&p, &qm, &mut fm);
             for a in 0..6 {
                 let fd = -(fp[a] - fm[a]) / (2.0 * h);
+                let scale = (kt[a][a].abs() * kt[b][b].abs()).sqrt().max(1e-6 * kmax);
                 assert!(
-                    (fd - kt[a][b]).abs() < 1e-6 * kmax * 10.0,
+                    (fd - kt[a][b]).abs() < 1e-5 * scale,
                     "K[{a}][{b}] = {} vs fd {fd}",
                     kt[a][b]
                 );
@@ -326,18 +327,40 @@ fn consistent_mass_has_the_element_mass_for_any_orientation() {
             }
         }
     }
-    // eq. (3) entries against the textbook ρL/420 · [156, 22L, 54, −13L; …]
+    // eq. (3) against the textbook consistent mass: axial ρL/6·[2, 1; 1, 2],
+    // bending ρL/420·[156, 22L, 54, −13L; 22L, 4L², 13L, −3L²; …]
     let p = ElementProps::new(0.25, 0.0, 0.0, 1.0, 1.0, 2.0, 0.0, 0.0);
     let m = local_mass(&p);
-    let c = p.rho * p.leo / 420.0;
-    let l = p.leo;
-    let tb = [
+    let (rl, l) = (p.rho * p.leo, p.leo);
+    let ax = [[2.0, 1.0], [1.0, 2.0]];
+    let bend = [
         [156.0, 22.0 * l, 54.0, -13.0 * l],
         [22.0 * l, 4.0 * l * l, 13.0 * l, -3.0 * l * l],
+        [54.0, 13.0 * l, 156.0, -22.0 * l],
+        [-13.0 * l, -3.0 * l * l, -22.0 * l, 4.0 * l * l],
     ];
-    for (r, row) in [1usize, 2].iter().zip(tb) {
-        for (cc, v) in [1usize, 2, 4, 5].iter().zip(row) {
-            assert!((m[*r][*cc] - c * v).abs() < 1e-14, "m[{r}][{cc}]");
+    let (u, b) = ([0usize, 3], [1usize, 2, 4, 5]);
+    for r in 0..6 {
+        for c in 0..6 {
+            let want = match (
+                u.iter().position(|&x| x == r),
+                u.iter().position(|&x| x == c),
+            ) {
+                (Some(i), Some(j)) => rl / 6.0 * ax[i][j],
+                (None, None) => {
+                    let (i, j) = (
+                        b.iter().position(|&x| x == r).unwrap(),
+                        b.iter().position(|&x| x == c).unwrap(),
+                    );
+                    rl / 420.0 * bend[i][j]
+                }
+                _ => 0.0,
+            };
+            assert!(
+                (m[r][c] - want).abs() < 1e-15,
+                "m[{r}][{c}] = {} vs {want}",
+                m[r][c]
+            );
         }
     }
 }

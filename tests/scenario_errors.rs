@@ -280,3 +280,23 @@ fn an_output_that_cannot_be_written_fails_cleanly() {
     assert_eq!(left.len(), 1, "{left:?}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn sizes_that_would_exhaust_memory_or_time() {
+    refused(
+        "manyelements",
+        &replace("elements = 4", "elements = 4000000000"),
+        &["link[1].elements", "at most"],
+    );
+    refused(
+        "manysteps",
+        &replace("time_step = 1e-6", "time_step = 1e-20"),
+        &["simulation.time_step", "steps"],
+    );
+    refused(
+        "manysamples",
+        &replace("time_step = 1e-6", "time_step = 1e-12")
+            .replace("sample_interval = 5e-6", "sample_interval = 1e-12"),
+        &["simulation.sample_interval", "samples"],
+    );
+}

@@ -60,3 +60,36 @@ fn nonlinear_equilibrium_is_within_1e3_of_linear() {
         );
     }
 }
+
+/// Large-deflection limit: for a tip load P on an inextensible elastica the
+/// tip deflection is `δ = δ_lin·(1 − (4/35)·(P·L²/EI)² + O(P⁴))` (perturbation
+/// of the elastica). The finite-segment model's nonlinear static solution
+/// converges to that correction as elements are added.
+#[test]
+fn nonlinear_static_converges_to_the_elastica_correction() {
+    let lambda = 1.0 * L * L / EI;
+    let elastica = -4.0 / 35.0 * lambda * lambda;
+    let mut rels = Vec::new();
+    for &n in &[4u32, 8, 16, 32] {
+        let m = model(&cantilever_toml(0.0, n, 1.8e9, 0.0, 0.0, 1e-6, 1e-3));
+        let q = nonlinear_static(&m, 0.0, 1e-15, 50).unwrap();
+        let want = analytic_tip_deflection(L, 0.0, 0.0, EI, 1.0);
+        let rel = (tip_y(&m, &q) - want) / want;
+        eprintln!(
+            "elements {n:2}: relative correction {rel:.6e} (elastica {elastica:.6e}, ratio {:.5})",
+            rel / elastica
+        );
+        rels.push(rel);
+    }
+    let last = *rels.last().unwrap();
+    assert!(
+        ((last - elastica) / elastica).abs() < 0.01,
+        "{last} vs {elastica}"
+    );
+    for w in rels.windows(2) {
+        assert!(
+            (w[1] - elastica).abs() < (w[0] - elastica).abs(),
+            "no convergence: {rels:?}"
+        );
+    }
+}

@@ -33,13 +33,18 @@
 //! *j*, `−g_v` transverse, acts at arm `L_eo`).
 //!
 //! **What we found in the printed eq. (7).** It gives `M_kzi = g_θ − g_v·L_rre`
-//! and `M_kzj = −M_kzi − g_v·(L_eo − L_rre)`. With the forces of eq. (8) the
-//! resultant moment about node *i* is then `M_kzi + M_kzj − g_v·L_eo =
-//! −g_v·(2·L_eo − L_rre)`, not zero, for any `g_v ≠ 0` (even without rigid
-//! zones), so the printed equation cannot be used as is. The gradient form above
-//! agrees with eq. (7) in the terms `g_u, g_v, g_θ` and fixes the lever arms; it
-//! is what this module implements and what the tests check (finite differences
-//! of `U`, equilibrium, rigid-body invariance, the Euler–Bernoulli stiffness).
+//! and `M_kzj = −M_kzi − g_v·(L_eo − L_rre)`. Read literally, as the moments
+//! on nodes *i* and *j* that go with the forces of eq. (8), the resultant
+//! moment about node *i* is `M_kzi + M_kzj − g_v·L_eo = −g_v·(2·L_eo − L_rre)`,
+//! not zero, for any `g_v ≠ 0`, even without rigid zones. Read instead as the
+//! reactions (negated, with *i* and *j* swapped: `M_i = −M_kzj`,
+//! `M_j = −M_kzi`), it is right when `L_rre = 0` and still wrong by `g_v·L_rre`
+//! with a rigid zone: its lever arm `L_eo − L_rre` should be `L_eo`. Either
+//! way the printed equation cannot be used as is. The gradient form above
+//! agrees with eq. (7) in the terms `g_u, g_v, g_θ` and fixes the lever arms;
+//! it is what this module implements and what the tests check (finite
+//! differences of `U`, equilibrium, rigid-body invariance, the Euler–Bernoulli
+//! stiffness).
 //!
 //! # Damping (eqs. 10–14)
 //! Mass-proportional: `f = −α·m·ẋ` on the absolute nodal velocities. Stiffness-

@@ -36,6 +36,13 @@
 use crate::error::{ScenarioError, Violation};
 use serde::{Deserialize, Serialize};
 
+/// Largest element count of one link.
+pub const MAX_ELEMENTS_PER_LINK: u32 = 100_000;
+/// Largest number of RK4 steps of one run (about a day at 1 µs per step).
+pub const MAX_STEPS: f64 = 1e11;
+/// Largest number of output samples of one run.
+pub const MAX_SAMPLES: u64 = 10_000_000;
+
 /// One simulation: model, loads, initial state and run settings.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -349,6 +356,30 @@ impl Scenario {
         if let Some(si) = s.sample_interval {
             positive(&mut rule, "simulation.sample_interval", si);
         }
+        if s.end_time.is_finite()
+            && s.time_step.is_finite()
+            && s.end_time > 0.0
+            && s.time_step > 0.0
+        {
+            let steps = s.end_time / s.time_step;
+            if steps > MAX_STEPS {
+                rule(
+                    "simulation.time_step".into(),
+                    &format!("gives more than {MAX_STEPS:e} steps over end_time"),
+                );
+            }
+            let si = s
+                .sample_interval
+                .filter(|v| v.is_finite() && *v > 0.0)
+                .unwrap_or(s.end_time / 500.0);
+            let samples = s.end_time / si.max(s.time_step);
+            if samples > MAX_SAMPLES as f64 {
+                rule(
+                    "simulation.sample_interval".into(),
+                    &format!("gives more than {MAX_SAMPLES} output samples over end_time"),
+                );
+            }
+        }
         positive(&mut rule, "simulation.blowup_factor", s.blowup_factor);
         finite(&mut rule, "base.x", self.base.x);
         finite(&mut rule, "base.y", self.base.y);
@@ -374,6 +405,11 @@ impl Scenario {
             non_negative(&mut rule, &f("rigid_right"), l.rigid_right);
             if l.elements == 0 {
                 rule(f("elements"), "must be at least 1");
+            } else if l.elements > MAX_ELEMENTS_PER_LINK {
+                rule(
+                    f("elements"),
+                    &format!("must be at most {MAX_ELEMENTS_PER_LINK}"),
+                );
             } else if l.length > 0.0 && l.rigid_left >= 0.0 && l.rigid_right >= 0.0 {
                 let le = l.length / l.elements as f64;
                 let (first, last) = if l.elements == 1 {
