@@ -73,42 +73,52 @@ impl BandLlt {
     }
 
     /// Factors in place; the strict lower band then holds L, the diagonal L_ii.
-    ///
-    /// Row-oriented: `L_ij = (A_ij − Σ_k L_ik·L_jk) / L_jj` over
-    /// `k = i − b .. j`. The storage slots of columns `k < 0` in the first rows
-    /// exist and stay zero, so every sum has a fixed length (`b − (i − j)`)
-    /// and, for the bandwidths dispatched below, a compile-time one.
     pub fn factor(&mut self) -> Result<(), SolverError> {
-        let (a, inv, n) = (&mut self.a[..], &mut self.inv_diag[..], self.n);
-        match self.bw {
-            0 => factor_impl(a, inv, n, 0),
-            1 => factor_impl(a, inv, n, 1),
-            2 => factor_impl(a, inv, n, 2),
-            3 => factor_impl(a, inv, n, 3),
-            4 => factor_impl(a, inv, n, 4),
-            5 => factor_impl(a, inv, n, 5),
-            6 => factor_impl(a, inv, n, 6),
-            7 => factor_impl(a, inv, n, 7),
-            8 => factor_impl(a, inv, n, 8),
-            b => factor_impl(a, inv, n, b),
+        let (n, bw) = (self.n, self.bw);
+        let w = bw + 1;
+        let a = &mut self.a[..];
+        for i in 0..n {
+            let j0 = i.saturating_sub(bw);
+            for j in j0..=i {
+                let k0 = j0.max(j.saturating_sub(bw));
+                let mut s = a[i * w + (j + bw - i)];
+                for k in k0..j {
+                    s -= a[i * w + (k + bw - i)] * a[j * w + (k + bw - j)];
+                }
+                if j == i {
+                    if !(s > 0.0) {
+                        return Err(SolverError::MassNotPositiveDefinite { index: i });
+                    }
+                    let d = s.sqrt();
+                    a[i * w + bw] = d;
+                    self.inv_diag[i] = 1.0 / d;
+                } else {
+                    a[i * w + (j + bw - i)] = s * self.inv_diag[j];
+                }
+            }
         }
+        Ok(())
     }
 
     /// Solves `L·Lᵀ·x = b` in place.
     pub fn solve_in_place(&self, x: &mut [f64]) {
-        let (a, inv, n) = (&self.a[..], &self.inv_diag[..], self.n);
+        let (n, bw) = (self.n, self.bw);
+        let w = bw + 1;
+        let a = &self.a[..];
         let x = &mut x[..n];
-        match self.bw {
-            0 => solve_impl(a, inv, x, 0),
-            1 => solve_impl(a, inv, x, 1),
-            2 => solve_impl(a, inv, x, 2),
-            3 => solve_impl(a, inv, x, 3),
-            4 => solve_impl(a, inv, x, 4),
-            5 => solve_impl(a, inv, x, 5),
-            6 => solve_impl(a, inv, x, 6),
-            7 => solve_impl(a, inv, x, 7),
-            8 => solve_impl(a, inv, x, 8),
-            b => solve_impl(a, inv, x, b),
+        for i in 0..n {
+            let mut s = x[i];
+            for k in i.saturating_sub(bw)..i {
+                s -= a[i * w + (k + bw - i)] * x[k];
+            }
+            x[i] = s * self.inv_diag[i];
+        }
+        for i in (0..n).rev() {
+            let mut s = x[i];
+            for k in i + 1..(i + bw + 1).min(n) {
+                s -= a[k * w + (i + bw - k)] * x[k];
+            }
+            x[i] = s * self.inv_diag[i];
         }
     }
 
@@ -124,75 +134,5 @@ impl BandLlt {
             }
         }
         d
-    }
-}
-
-/// Band factorization with half-bandwidth `bw`; inlined so that a constant
-/// `bw` unrolls the inner loops. Row `i`, slot `t` holds column `i − bw + t`.
-#[inline(always)]
-fn factor_impl(a: &mut [f64], inv: &mut [f64], n: usize, bw: usize) -> Result<(), SolverError> {
-    let w = bw + 1;
-    for i in 0..n {
-        let (done, rest) = a.split_at_mut(i * w);
-        let ri = &mut rest[..w];
-        // d = i − j; peeled so that full rows (i ≥ bw) have a constant trip count
-        let dmax = if i >= bw { bw } else { i };
-        for d in (1..=dmax).rev() {
-            let j = i - d;
-            let rj = &done[j * w..j * w + w];
-            let mut s = ri[bw - d];
-            for t in 0..bw - d {
-                s -= ri[t] * rj[t + d];
-            }
-            ri[bw - d] = s * inv[j];
-        }
-        let mut s = ri[bw];
-        for t in 0..bw {
-            s -= ri[t] * ri[t];
-        }
-        if !(s > 0.0) {
-            return Err(SolverError::MassNotPositiveDefinite { index: i });
-        }
-        let d = s.sqrt();
-        ri[bw] = d;
-        inv[i] = 1.0 / d;
-    }
-    Ok(())
-}
-
-/// Forward and back substitution with the factor of [`factor_impl`].
-#[inline(always)]
-fn solve_impl(a: &[f64], inv: &[f64], x: &mut [f64], bw: usize) {
-    let n = x.len();
-    let w = bw + 1;
-    for i in 0..n {
-        let row = &a[i * w..i * w + w];
-        let mut s = x[i];
-        if i >= bw {
-            let xs = &x[i - bw..i];
-            for t in 0..bw {
-                s -= row[t] * xs[t];
-            }
-        } else {
-            for t in bw - i..bw {
-                s -= row[t] * x[i + t - bw];
-            }
-        }
-        x[i] = s * inv[i];
-    }
-    for i in (0..n).rev() {
-        let xi = x[i] * inv[i];
-        x[i] = xi;
-        let row = &a[i * w..i * w + w];
-        if i >= bw {
-            let xs = &mut x[i - bw..i];
-            for t in 0..bw {
-                xs[t] -= row[t] * xi;
-            }
-        } else {
-            for t in bw - i..bw {
-                x[i + t - bw] -= row[t] * xi;
-            }
-        }
     }
 }
