@@ -216,3 +216,46 @@ fn free_vibration_from_the_static_shape_conserves_energy() {
     assert!(drift / e0 < 1e-5);
     assert!(closed / e0 < 1e-10, "energy balance with W_M: {closed}");
 }
+
+#[test]
+fn pinned_stiff_link_under_a_hub_moment_turns_as_a_rigid_body() {
+    // J·θ̈ = M with J = ρL³/3 about the pin (the consistent mass represents a
+    // rigid rotation exactly): θ(t) = M·t²/(2J).
+    let text = cantilever_toml(0.0, 4, 1.8e9, 0.0, 0.0, 2e-6, 0.2)
+        .replace("support = \"clamped\"", "support = \"pinned\"")
+        .replace("ei = 13.5", "ei = 1.35e5")
+        .replace("at = \"tip\"\nfy = 1.0", "at = \"first\"\nmoment = 0.1");
+    let m = model(&text);
+    let (out, h) = simulate(&m);
+    assert!(matches!(out, Outcome::Completed { .. }), "{out:?}");
+    let j = RHO * L.powi(3) / 3.0;
+    let t = *h.t.last().unwrap();
+    let want = 0.1 * t * t / (2.0 * j);
+    let hub = *h.column("node0_theta").unwrap().last().unwrap();
+    let tip = *h.column("link1_tip_theta").unwrap().last().unwrap();
+    eprintln!("pinned: hub {hub:.9e}, tip {tip:.9e}, rigid {want:.9e} rad");
+    assert!(((hub - want) / want).abs() < 1e-3, "hub {hub} vs {want}");
+    assert!(((tip - want) / want).abs() < 1e-3, "tip {tip} vs {want}");
+}
+
+#[test]
+fn pinned_link_spinning_freely_keeps_its_rate() {
+    let text = cantilever_toml(0.05, 4, 1.8e7, 0.0, 0.0, 2e-6, 0.2)
+        .replace("support = \"clamped\"", "support = \"pinned\"")
+        .replace("fy = 1.0", "fy = 0.0")
+        + "\n[initial]\nangular_velocity = 2.0\n";
+    let m = model(&text);
+    let (out, h) = simulate(&m);
+    assert!(matches!(out, Outcome::Completed { .. }), "{out:?}");
+    let t = *h.t.last().unwrap();
+    let tip = *h.column("link1_tip_theta").unwrap().last().unwrap();
+    let x = *h.column("link1_tip_x").unwrap().last().unwrap();
+    let y = *h.column("link1_tip_y").unwrap().last().unwrap();
+    eprintln!(
+        "spin: tip angle {tip:.9e} vs {:.9e}; radius {:.9e}",
+        2.0 * t,
+        x.hypot(y)
+    );
+    assert!((tip - 2.0 * t).abs() < 1e-3 * 2.0 * t);
+    assert!((x.hypot(y) - L).abs() < 1e-5 * L, "tip stays on its circle");
+}

@@ -1,5 +1,6 @@
 //! Integration tests of flexlink: one binary, one module per subject.
 
+mod alloc;
 mod architecture;
 mod cli;
 mod common;

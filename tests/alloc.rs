@@ -1,0 +1,65 @@
+//! No heap allocation inside the time-stepping loop: a counting global
+//! allocator (per thread, so parallel tests do not interfere) sees zero
+//! allocations over a thousand RK4 steps, for both mass solvers.
+
+use crate::common::{cantilever_toml, model};
+use flexlink_solver::simulate::Run;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+struct Counting;
+
+thread_local! {
+    static ALLOCS: Cell<u64> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations() -> u64 {
+    ALLOCS.with(|c| c.get())
+}
+
+#[test]
+fn rk4_steps_do_not_allocate() {
+    for solver in ["banded", "dense"] {
+        let text = cantilever_toml(0.05, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 1e-2).replace(
+            "[simulation]",
+            &format!("[simulation]\nmass_solver = \"{solver}\""),
+        );
+        let m = model(&text);
+        let mut run = Run::new(&m);
+        run.run_with(10, u64::MAX, |_, _| {}); // warm up
+        let before = allocations();
+        let out = run.run_with(1000, u64::MAX, |_, _| {});
+        let after = allocations();
+        assert!(matches!(out, flexlink_solver::Outcome::Completed { .. }));
+        assert_eq!(
+            after - before,
+            0,
+            "{solver}: {} allocations in 1000 steps",
+            after - before
+        );
+        // the counter works: an allocation is seen
+        let v = std::hint::black_box(vec![1u8; 16]);
+        assert!(
+            allocations() > after,
+            "counter sees allocations ({})",
+            v.len()
+        );
+    }
+}
