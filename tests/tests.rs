@@ -9,4 +9,5 @@ mod element;
 mod linalg;
 mod loads;
 mod scenario_errors;
+mod stability;
 mod statics;

@@ -24,7 +24,8 @@
 //!    sampled history and the [`simulate::Outcome`].
 //!
 //! [`statics`] holds linearized analyses (static solves, natural
-//! frequencies) used for validation.
+//! frequencies) used for validation; [`stability`] predicts the largest stable
+//! RK4 step from the eigenvalues of the linearized system (Table III).
 //!
 //! Conventions: SI units; full DOFs ordered node by node `(x, y, θ)`, nodes
 //! numbered from 0 along the chain; angles counter-clockwise from global X;
@@ -41,6 +42,7 @@ pub mod model;
 pub mod observe;
 pub mod scenario;
 pub mod simulate;
+pub mod stability;
 pub mod statics;
 
 pub use error::{ScenarioError, SolverError};
