@@ -3,10 +3,14 @@
 //! * `sweep simulate SCENARIO.toml [--out FILE.parquet]` — runs one scenario
 //!   and writes its sampled history (default `results/<scenario name>.parquet`).
 //! * `sweep check SCENARIO.toml` — validates a scenario without running it.
+//! * `sweep run GRID.toml [--out DIR] [--threads N] [--shard i/n] [--resume]`
+//!   — runs a grid in parallel into Parquet parts (see [`crate::exec`]).
 //!
 //! Exit codes: 0 completed; 1 an output could not be written; 2 the input was
 //! refused (nothing is computed or written); 3 the run blew up (the history up
-//! to the blow-up is written and its metadata says so).
+//! to the blow-up is written and its metadata says so); for `run`, 0 when
+//! every case of the shard has a row (unstable cases are results), 4 when
+//! stopped by Ctrl-C before finishing (rerun with `--resume`).
 
 use crate::error::SweepError;
 use crate::output::history::{utc_now, write_history};
@@ -47,6 +51,26 @@ pub enum Command {
         /// Scenario file (TOML).
         scenario: PathBuf,
     },
+    /// Run a grid of cases in parallel and write the results to Parquet.
+    Run {
+        /// Grid file (TOML).
+        grid: PathBuf,
+        /// Output folder; default results/<grid name>.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads; default all cores.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Run shard i of n (1 ≤ i ≤ n): the cases whose index ≡ i − 1 (mod n).
+        #[arg(long, default_value = "1/1")]
+        shard: String,
+        /// Skip cases already written in the output folder.
+        #[arg(long)]
+        resume: bool,
+        /// No progress bar and no summary.
+        #[arg(long, short)]
+        quiet: bool,
+    },
 }
 
 /// Runs a parsed command line; returns the process exit code.
@@ -71,7 +95,67 @@ pub fn run(cli: Cli) -> Result<i32, SweepError> {
             out,
             quiet,
         } => simulate_cmd(&scenario, out, quiet),
+        Command::Run {
+            grid,
+            out,
+            threads,
+            shard,
+            resume,
+            quiet,
+        } => run_cmd(&grid, out, threads, &shard, resume, quiet),
     }
+}
+
+fn run_cmd(
+    path: &Path,
+    out: Option<PathBuf>,
+    threads: Option<usize>,
+    shard: &str,
+    resume: bool,
+    quiet: bool,
+) -> Result<i32, SweepError> {
+    let shard: crate::exec::Shard = shard.parse().map_err(SweepError::Usage)?;
+    if threads == Some(0) {
+        return Err(SweepError::Usage("--threads must be at least 1".into()));
+    }
+    let plan = crate::grid::Plan::from_file(path)?;
+    let out = out.unwrap_or_else(|| PathBuf::from("results").join(&plan.grid.grid.name));
+    let opts = crate::exec::RunOptions {
+        out: out.clone(),
+        threads,
+        shard,
+        resume,
+        quiet,
+    };
+    let start = Instant::now();
+    let s = crate::exec::run_grid(&plan, &opts)?;
+    let wall = start.elapsed().as_secs_f64();
+    if !quiet {
+        eprintln!(
+            "{}: {} cases in shard {}/{} ({} already done): {} completed, {} unstable, {} failed in {wall:.1} s; {} part(s) -> {}",
+            path.display(),
+            s.in_shard,
+            shard.index,
+            shard.count,
+            s.skipped,
+            s.completed,
+            s.unstable,
+            s.failed,
+            s.parts,
+            out.display()
+        );
+        if plan.is_stability() {
+            match crate::report::stability_table(&out) {
+                Ok(t) => println!("{t}"),
+                Err(e) => eprintln!("cannot print the stability table: {e}"),
+            }
+        }
+    }
+    if s.interrupted {
+        eprintln!("stopped by Ctrl-C: finished cases are written; run again with --resume");
+        return Ok(4);
+    }
+    Ok(0)
 }
 
 fn simulate_cmd(path: &Path, out: Option<PathBuf>, quiet: bool) -> Result<i32, SweepError> {

@@ -8,6 +8,25 @@ pub enum SweepError {
     /// The scenario was refused (file, field and rule in the message).
     #[error(transparent)]
     Scenario(#[from] flexlink_solver::ScenarioError),
+    /// The grid file was refused: every problem found.
+    #[error("{file}: invalid grid:{}", problems.iter().map(|p| format!("\n  - {p}")).collect::<String>())]
+    Grid {
+        /// Grid file.
+        file: String,
+        /// Problems (unknown parameters, empty axes, invalid cases, …).
+        problems: Vec<String>,
+    },
+    /// A results folder that cannot be resumed into.
+    #[error("{path}: {message}")]
+    Resume {
+        /// Offending file.
+        path: String,
+        /// Why.
+        message: String,
+    },
+    /// Bad command-line use.
+    #[error("{0}")]
+    Usage(String),
     /// Writing an output file failed.
     #[error("{path}: cannot write output: {message}")]
     Write {
@@ -22,7 +41,10 @@ impl SweepError {
     /// Process exit code: 2 for refused input, 1 for other failures.
     pub fn exit_code(&self) -> i32 {
         match self {
-            SweepError::Scenario(_) => 2,
+            SweepError::Scenario(_)
+            | SweepError::Grid { .. }
+            | SweepError::Usage(_)
+            | SweepError::Resume { .. } => 2,
             SweepError::Write { .. } => 1,
         }
     }

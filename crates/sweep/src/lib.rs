@@ -4,6 +4,10 @@
 //! [`flexlink_solver`] and writes the results as Parquet.
 //!
 //! * [`cli`] — the `sweep` command line (clap);
+//! * [`grid`] → [`runner`] → [`exec`] → [`output`]: a grid file expanded into
+//!   cases, each case run (simulation metrics or a stability search), the
+//!   cases run in parallel and streamed into Parquet parts;
+//! * [`paper`] — the paper's Table III, for comparison;
 //! * [`output`] — Parquet tables: each table's schema is declared once
 //!   ([`output::history::history_schema`]) and used by the writer, the reader
 //!   in tests and the README; files appear atomically (temporary file, then
@@ -13,6 +17,11 @@
 
 pub mod cli;
 pub mod error;
+pub mod exec;
+pub mod grid;
 pub mod output;
+pub mod paper;
+pub mod report;
+pub mod runner;
 
 pub use error::SweepError;

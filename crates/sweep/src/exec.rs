@@ -1,0 +1,446 @@
+//! Execution of a grid: shard selection, resume, parallel cases on rayon
+//! (one case per thread, faer sequential inside), a progress bar, Ctrl-C,
+//! and the sink that streams finished rows into part files.
+//!
+//! Output folder layout (`--out DIR`, default `results/<grid name>`):
+//! `DIR/part-<shard>-<run>-<seq>.parquet` — the grid's main table (cases, or
+//! stability cells for a `[stability]` grid), one row per case, so that
+//! `pl.read_parquet("DIR/*.parquet")` reads every shard and every resumed run
+//! as one table; `DIR/histories/*.parquet` — optional long-form histories.
+//! Parts appear atomically; a killed run loses only rows not yet flushed,
+//! which `--resume` runs again.
+
+use crate::error::SweepError;
+use crate::grid::Plan;
+use crate::output::history::utc_now;
+use crate::output::table::{part_files, read_done_ids, write_part, Cell, Column, Kind};
+use crate::runner::{self, Reference, Status};
+use rayon::prelude::*;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+/// Set by Ctrl-C: no new case starts; finished rows are flushed.
+pub static STOP: AtomicBool = AtomicBool::new(false);
+
+/// `--shard i/n` (1 ≤ i ≤ n).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    /// This shard, from 1.
+    pub index: usize,
+    /// Number of shards.
+    pub count: usize,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Shard, String> {
+        let bad = || format!("--shard {s}: expected i/n with 1 ≤ i ≤ n (e.g. 1/4)");
+        let (a, b) = s.split_once('/').ok_or_else(bad)?;
+        let (i, n): (usize, usize) = (
+            a.trim().parse().map_err(|_| bad())?,
+            b.trim().parse().map_err(|_| bad())?,
+        );
+        if n == 0 || i == 0 || i > n {
+            return Err(bad());
+        }
+        Ok(Shard { index: i, count: n })
+    }
+}
+
+/// Options of `sweep run`.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Output folder.
+    pub out: PathBuf,
+    /// Worker threads (None: all cores).
+    pub threads: Option<usize>,
+    /// Shard of the grid.
+    pub shard: Shard,
+    /// Skip cases already in the folder.
+    pub resume: bool,
+    /// No progress bar or summary.
+    pub quiet: bool,
+}
+
+/// What a run did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Summary {
+    /// Cases in this shard.
+    pub in_shard: usize,
+    /// Skipped because already written.
+    pub skipped: usize,
+    /// Completed.
+    pub completed: usize,
+    /// Unstable.
+    pub unstable: usize,
+    /// Failed.
+    pub failed: usize,
+    /// Stopped by Ctrl-C before finishing.
+    pub interrupted: bool,
+    /// Part files written.
+    pub parts: usize,
+}
+
+/// Columns of the main table of `plan`.
+pub fn main_columns(plan: &Plan) -> Vec<Column> {
+    let mut cols = vec![
+        Column::new(
+            "case_id",
+            Kind::Str,
+            "",
+            "stable case id: FNV-1a of the resolved scenario",
+        ),
+        Column::new(
+            "case_index",
+            Kind::I64,
+            "",
+            "position of the case in the grid, from 0",
+        ),
+    ];
+    for name in &plan.param_names {
+        let kind = runner::value_kind(
+            plan.cases
+                .iter()
+                .filter_map(|c| c.params.iter().find(|(n, _)| n == name).map(|p| &p.1)),
+        );
+        cols.push(Column::new(name, kind, "", "grid parameter"));
+    }
+    if plan.is_stability() {
+        for c in runner::stability_columns() {
+            if !cols.iter().any(|k| k.name == c.name) {
+                cols.push(c);
+            }
+        }
+        return cols;
+    }
+    let mut resolved: Vec<(String, Kind)> = Vec::new();
+    let flat: Vec<Vec<(String, toml::Value)>> = plan.cases.iter().map(runner::flatten).collect();
+    for f in &flat {
+        for (n, _) in f {
+            if !resolved.iter().any(|(k, _)| k == n) && !cols.iter().any(|c| &c.name == n) {
+                let kind = runner::value_kind(
+                    flat.iter()
+                        .filter_map(|g| g.iter().find(|(k, _)| k == n).map(|p| &p.1)),
+                );
+                resolved.push((n.clone(), kind));
+            }
+        }
+    }
+    for (n, k) in resolved {
+        cols.push(Column::new(
+            &n,
+            k,
+            "",
+            "resolved scenario field (SI units, see the scenario format)",
+        ));
+    }
+    cols.extend(runner::metric_columns());
+    cols
+}
+
+/// Names of the runner's columns that `main_columns` keeps (a stability
+/// column that is also a grid parameter appears once, as the parameter).
+fn runner_column_names(plan: &Plan) -> Vec<String> {
+    if plan.is_stability() {
+        runner::stability_columns()
+            .into_iter()
+            .map(|c| c.name)
+            .filter(|n| !plan.param_names.contains(n))
+            .collect()
+    } else {
+        runner::metric_columns()
+            .into_iter()
+            .map(|c| c.name)
+            .collect()
+    }
+}
+
+/// The full row of a case: id, index, parameters, resolved fields (null where
+/// this case lacks one), then the runner's cells.
+fn full_row(
+    plan: &Plan,
+    cols: &[Column],
+    case: &crate::grid::Case,
+    metrics: Vec<Cell>,
+) -> Vec<Cell> {
+    let mut row = vec![
+        Cell::Str(Some(case.id.clone())),
+        Cell::I64(Some(case.index as i64)),
+    ];
+    let flat = if plan.is_stability() {
+        Vec::new()
+    } else {
+        runner::flatten(case)
+    };
+    let lead = cols.len() - runner_column_names(plan).len();
+    for c in &cols[2..lead] {
+        if plan.param_names.contains(&c.name) {
+            row.push(runner::cell(
+                c.kind,
+                case.params.iter().find(|(n, _)| n == &c.name).map(|p| &p.1),
+            ));
+        } else {
+            row.push(runner::cell(
+                c.kind,
+                flat.iter().find(|(n, _)| n == &c.name).map(|p| &p.1),
+            ));
+        }
+    }
+    if plan.is_stability() {
+        let keep = runner::stability_columns()
+            .into_iter()
+            .map(|c| !plan.param_names.contains(&c.name));
+        row.extend(
+            metrics
+                .into_iter()
+                .zip(keep)
+                .filter(|(_, k)| *k)
+                .map(|(m, _)| m),
+        );
+    } else {
+        row.extend(metrics);
+    }
+    row
+}
+
+fn metadata(plan: &Plan, opts: &RunOptions, table: &str) -> Vec<(String, String)> {
+    vec![
+        ("flexlink.table".into(), table.into()),
+        ("flexlink.grid".into(), plan.text.clone()),
+        ("flexlink.grid_path".into(), plan.file.clone()),
+        ("flexlink.grid_hash".into(), plan.hash.clone()),
+        ("flexlink.version".into(), env!("CARGO_PKG_VERSION").into()),
+        ("flexlink.created".into(), utc_now()),
+        (
+            "flexlink.shard".into(),
+            format!("{}/{}", opts.shard.index, opts.shard.count),
+        ),
+    ]
+}
+
+/// Runs the cases of `plan` selected by `opts`.
+pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
+    let out = &opts.out;
+    let werr = |p: &Path, e: std::io::Error| SweepError::Write {
+        path: p.display().to_string(),
+        message: e.to_string(),
+    };
+    std::fs::create_dir_all(out).map_err(|e| werr(out, e))?;
+    let probe = out.join(format!(".write-test-{}", std::process::id()));
+    std::fs::write(&probe, b"").map_err(|e| werr(out, e))?;
+    let _ = std::fs::remove_file(&probe);
+    let hist_dir = out.join("histories");
+    let existing = part_files(out)?;
+    let done = if opts.resume {
+        let mut d = read_done_ids(out, &plan.hash)?;
+        if hist_dir.exists() {
+            // histories are written before their case rows: keep only ids with both
+            let h = read_done_ids(&hist_dir, &plan.hash)?;
+            if plan.grid.grid.histories {
+                d.retain(|id| h.contains(id));
+            }
+        }
+        d
+    } else if !existing.is_empty() {
+        return Err(SweepError::Write {
+            path: out.display().to_string(),
+            message: format!(
+                "holds {} result part(s) already; pass --resume to continue that run, or choose another --out",
+                existing.len()
+            ),
+        });
+    } else {
+        Default::default()
+    };
+    let shard_cases: Vec<&crate::grid::Case> = plan
+        .cases
+        .iter()
+        .filter(|c| c.index % opts.shard.count == opts.shard.index - 1)
+        .collect();
+    let todo: Vec<&crate::grid::Case> = shard_cases
+        .iter()
+        .copied()
+        .filter(|c| !done.contains(&c.id))
+        .collect();
+    let mut summary = Summary {
+        in_shard: shard_cases.len(),
+        skipped: shard_cases.len() - todo.len(),
+        ..Default::default()
+    };
+
+    let cols = main_columns(plan);
+    let hist_cols = runner::history_columns(plan);
+    let keep_hist = plan.grid.grid.histories && !plan.is_stability();
+    // the reference signal (recomputed in every shard: deterministic)
+    let reference: Option<Reference> = match plan.reference {
+        Some(r) if !plan.is_stability() && !todo.is_empty() => {
+            let (_, h) = flexlink_solver::simulate(&plan.cases[r].model);
+            Reference::from_history(&h, &plan.compare)
+        }
+        _ => None,
+    };
+    let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
+    STOP.store(false, Ordering::SeqCst);
+
+    let bar = if opts.quiet || !std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let b = indicatif::ProgressBar::new(todo.len() as u64);
+        if let Ok(style) =
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} cases  {msg}  ETA {eta}")
+        {
+            b.set_style(style);
+        }
+        b
+    };
+    let run_token = crate::grid::fnv1a(
+        format!("{}-{:?}", std::process::id(), std::time::SystemTime::now()).as_bytes(),
+    );
+    let run_token = &run_token[..8];
+    let mut seq = 0usize;
+    let mut rows: Vec<Vec<Cell>> = Vec::new();
+    let mut hist_rows: Vec<Vec<Cell>> = Vec::new();
+    let mut last_flush = Instant::now();
+    let mut flush = |rows: &mut Vec<Vec<Cell>>,
+                     hist_rows: &mut Vec<Vec<Cell>>,
+                     summary: &mut Summary|
+     -> Result<(), SweepError> {
+        if rows.is_empty() {
+            return Ok(());
+        }
+        let name = format!(
+            "part-{}of{}-{run_token}-{seq:05}.parquet",
+            opts.shard.index, opts.shard.count
+        );
+        if keep_hist && !hist_rows.is_empty() {
+            write_part(
+                &hist_dir.join(&name),
+                &hist_cols,
+                hist_rows,
+                &metadata(plan, opts, "histories"),
+            )?;
+        }
+        let table = if plan.is_stability() {
+            "stability"
+        } else {
+            "cases"
+        };
+        write_part(&out.join(&name), &cols, rows, &metadata(plan, opts, table))?;
+        seq += 1;
+        summary.parts += 1;
+        rows.clear();
+        hist_rows.clear();
+        Ok(())
+    };
+
+    let threads = opts.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| SweepError::Usage(format!("cannot start {threads} threads: {e}")))?;
+    let (tx, rx) = mpsc::channel::<(usize, Vec<Cell>, Vec<Vec<Cell>>, Status)>();
+    let flush_rows = plan.grid.grid.flush_rows;
+    let result: Result<(), SweepError> = std::thread::scope(|s| {
+        let todo = &todo;
+        let reference = reference.as_ref();
+        let hist_cols = &hist_cols;
+        s.spawn(move || {
+            pool.install(|| {
+                todo.par_iter()
+                    .with_max_len(1)
+                    .for_each_with(tx, |tx, case| {
+                        if STOP.load(Ordering::SeqCst) {
+                            return;
+                        }
+                        let res = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                            if let Some(st) = &plan.grid.stability {
+                                let (r, s) = runner::run_stability(case, st);
+                                (r, Vec::new(), s)
+                            } else {
+                                runner::run_case(
+                                    case,
+                                    &plan.compare,
+                                    reference,
+                                    keep_hist,
+                                    hist_cols,
+                                )
+                            }
+                        }));
+                        let (metrics, hist, status) = match res {
+                            Ok(v) => v,
+                            Err(p) => {
+                                let msg = p
+                                    .downcast_ref::<String>()
+                                    .cloned()
+                                    .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                                    .unwrap_or_else(|| "panic".into());
+                                (failed_cells(plan, &msg), Vec::new(), Status::Failed)
+                            }
+                        };
+                        let _ = tx.send((case.index, metrics, hist, status));
+                    });
+            });
+        });
+        for (index, metrics, hist, status) in rx {
+            let row = full_row(plan, &cols, &plan.cases[index], metrics);
+            debug_assert_eq!(row.len(), cols.len());
+            rows.push(row);
+            hist_rows.extend(hist);
+            match status {
+                Status::Completed => summary.completed += 1,
+                Status::Unstable => summary.unstable += 1,
+                Status::Failed => summary.failed += 1,
+            }
+            bar.inc(1);
+            bar.set_message(format!(
+                "{} unstable, {} failed",
+                summary.unstable, summary.failed
+            ));
+            if rows.len() >= flush_rows || last_flush.elapsed() > Duration::from_secs(10) {
+                flush(&mut rows, &mut hist_rows, &mut summary)?;
+                last_flush = Instant::now();
+            }
+        }
+        Ok(())
+    });
+    result?;
+    flush(&mut rows, &mut hist_rows, &mut summary)?;
+    bar.finish_and_clear();
+    summary.interrupted = STOP.load(Ordering::SeqCst);
+    Ok(summary)
+}
+
+fn failed_cells(plan: &Plan, msg: &str) -> Vec<Cell> {
+    if plan.is_stability() {
+        let n = runner::stability_columns().len();
+        let mut v: Vec<Cell> = runner::stability_columns()
+            .iter()
+            .map(|c| match c.kind {
+                Kind::F64 => Cell::F64(None),
+                Kind::I64 => Cell::I64(None),
+                Kind::Bool => Cell::Bool(None),
+                Kind::Str => Cell::Str(None),
+            })
+            .collect();
+        v.truncate(n);
+        return v;
+    }
+    runner::metric_columns()
+        .iter()
+        .map(|c| match (c.name.as_str(), c.kind) {
+            ("outcome", _) => Cell::Str(Some("failed".into())),
+            ("message", _) => Cell::Str(Some(msg.to_string())),
+            (_, Kind::F64) => Cell::F64(None),
+            (_, Kind::I64) => Cell::I64(None),
+            (_, Kind::Bool) => Cell::Bool(None),
+            (_, Kind::Str) => Cell::Str(None),
+        })
+        .collect()
+}

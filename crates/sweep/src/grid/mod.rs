@@ -1,0 +1,538 @@
+//! Grid: a grid file (TOML) — a base scenario, fixed overrides, axes and
+//! explicit cases — expanded into the validated list of cases it describes.
+//!
+//! ```toml
+//! [grid]
+//! name = "table3"
+//! base = "example1.toml"        # or an inline [scenario] table
+//! compare = "link1_tip_deflection"
+//! reference = { rigid_ratio = 0.0, elements_per_link = 4 }
+//! histories = false
+//!
+//! [overrides]                   # applied to every case
+//! ea = 1.8e7
+//!
+//! [[axis]]                      # axes combine as a cartesian product, first axis slowest
+//! parameter = "rigid_ratio"
+//! values = [0.0, 0.0125]
+//!
+//! [[axis]]                      # a zipped axis: several parameters move together
+//! parameters = ["ea", "time_step"]
+//! values = [[1.8e7, 1e-6], [1.8e9, 1e-8]]
+//!
+//! [[case]]                      # explicit cases, run after the product
+//! rigid_ratio = 0.05
+//! ```
+//!
+//! Parameter names are described in [`params`]. Every case gets a stable id,
+//! the FNV-1a hash of its resolved scenario, so results join and resume.
+
+pub mod params;
+
+use crate::error::SweepError;
+use flexlink_solver::{Model, Scenario};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use toml::Value;
+
+/// The grid file as written.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridFile {
+    /// Grid settings.
+    pub grid: GridSection,
+    /// Inline base scenario (instead of `grid.base`).
+    #[serde(default)]
+    pub scenario: Option<toml::Table>,
+    /// Parameter values applied to every case.
+    #[serde(default)]
+    pub overrides: toml::Table,
+    /// Axes.
+    #[serde(default)]
+    pub axis: Vec<Axis>,
+    /// Explicit cases.
+    #[serde(default)]
+    pub case: Vec<toml::Table>,
+    /// Stability search (Table III); when present every case is a cell whose
+    /// largest stable step is searched.
+    #[serde(default)]
+    pub stability: Option<StabilitySection>,
+}
+
+/// `[grid]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridSection {
+    /// Name (used for the default output folder `results/<name>`).
+    pub name: String,
+    /// Base scenario file, relative to the grid file.
+    #[serde(default)]
+    pub base: Option<String>,
+    /// History signal compared with the reference case (default: the last
+    /// link's tip deflection).
+    #[serde(default)]
+    pub compare: Option<String>,
+    /// Parameter values that select the reference case.
+    #[serde(default)]
+    pub reference: Option<toml::Table>,
+    /// Also write each case's time history (long form).
+    #[serde(default)]
+    pub histories: bool,
+    /// Rows buffered before a part file is written (default 64).
+    #[serde(default = "default_flush_rows")]
+    pub flush_rows: usize,
+}
+
+fn default_flush_rows() -> usize {
+    64
+}
+
+/// One axis: a parameter and its values, or several zipped parameters.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Axis {
+    /// Single parameter.
+    #[serde(default)]
+    pub parameter: Option<String>,
+    /// Zipped parameters.
+    #[serde(default)]
+    pub parameters: Option<Vec<String>>,
+    /// Values (rows of values for a zipped axis).
+    pub values: Vec<Value>,
+}
+
+/// `[stability]`: the Table III search.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct StabilitySection {
+    /// Relative offset of the two verification runs, (1 ∓ ε)·h_pred.
+    #[serde(default = "default_epsilon")]
+    pub epsilon: f64,
+    /// Relative bracket width at which bisection stops.
+    #[serde(default = "default_rel_width")]
+    pub rel_width: f64,
+    /// Largest number of RK4 steps a verification run may take; cells whose
+    /// predicted step needs more are predicted only (`verified = false`).
+    #[serde(default = "default_max_verify_steps")]
+    pub max_verify_steps: f64,
+    /// Most simulation runs per cell.
+    #[serde(default = "default_max_runs")]
+    pub max_runs: u32,
+    /// Attach the paper's values: "table3".
+    #[serde(default)]
+    pub paper: Option<String>,
+}
+
+fn default_epsilon() -> f64 {
+    0.005
+}
+fn default_rel_width() -> f64 {
+    0.01
+}
+fn default_max_verify_steps() -> f64 {
+    1e8
+}
+fn default_max_runs() -> u32 {
+    16
+}
+
+/// One case of a grid.
+#[derive(Debug, Clone)]
+pub struct Case {
+    /// Position in the whole grid (0-based).
+    pub index: usize,
+    /// Stable id: FNV-1a 64 of the resolved scenario, 16 hex digits.
+    pub id: String,
+    /// Grid parameter values of this case, in axis order.
+    pub params: Vec<(String, Value)>,
+    /// The resolved scenario.
+    pub scenario: Scenario,
+    /// The resolved scenario as TOML.
+    pub scenario_text: String,
+    /// The model, validated.
+    pub model: Model,
+}
+
+/// A validated grid ready to run.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// Grid file path.
+    pub file: String,
+    /// Grid file text.
+    pub text: String,
+    /// The parsed file.
+    pub grid: GridFile,
+    /// Fingerprint of the grid: FNV-1a of its case ids and stability settings.
+    pub hash: String,
+    /// Grid parameter names, in column order.
+    pub param_names: Vec<String>,
+    /// All cases.
+    pub cases: Vec<Case>,
+    /// Index of the reference case.
+    pub reference: Option<usize>,
+    /// Compared signal.
+    pub compare: String,
+}
+
+/// FNV-1a 64-bit hash as 16 hex digits (stable across versions and platforms).
+pub fn fnv1a(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+impl Plan {
+    /// Reads, expands and validates a grid file.
+    pub fn from_file(path: &Path) -> Result<Plan, SweepError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| SweepError::Grid {
+            file: file.clone(),
+            problems: vec![format!("cannot read: {e}")],
+        })?;
+        Plan::from_str(&text, &file, path.parent().unwrap_or(Path::new(".")))
+    }
+
+    /// Expands and validates grid text; `dir` resolves `grid.base`.
+    pub fn from_str(text: &str, file: &str, dir: &Path) -> Result<Plan, SweepError> {
+        let err = |problems: Vec<String>| SweepError::Grid {
+            file: file.to_string(),
+            problems,
+        };
+        let grid: GridFile = toml::from_str(text).map_err(|e| err(vec![e.to_string()]))?;
+        let base: Value =
+            match (&grid.grid.base, &grid.scenario) {
+                (Some(_), Some(_)) => {
+                    return Err(err(vec![
+                        "grid.base and [scenario]: give one base scenario, not both".into(),
+                    ]))
+                }
+                (None, None) => return Err(err(vec![
+                    "a base scenario is required: grid.base = \"file.toml\" or a [scenario] table"
+                        .into(),
+                ])),
+                (None, Some(t)) => Value::Table(t.clone()),
+                (Some(p), None) => {
+                    let bp: PathBuf = dir.join(p);
+                    let t = std::fs::read_to_string(&bp).map_err(|e| {
+                        err(vec![format!(
+                            "grid.base: cannot read {}: {e}",
+                            bp.display()
+                        )])
+                    })?;
+                    let v: Value = toml::from_str(&t)
+                        .map_err(|e| err(vec![format!("grid.base {}: {e}", bp.display())]))?;
+                    v
+                }
+            };
+        // the base must itself be a scenario
+        let base_sc: Scenario = base
+            .clone()
+            .try_into()
+            .map_err(|e: toml::de::Error| err(vec![format!("base scenario: {e}")]))?;
+        let _ = base_sc;
+
+        let mut problems = Vec::new();
+        // axes → list of assignment lists
+        let mut axes: Vec<Vec<Vec<(String, Value)>>> = Vec::new();
+        let mut param_names: Vec<String> = Vec::new();
+        for (k, ax) in grid.axis.iter().enumerate() {
+            let label = format!("axis[{}]", k + 1);
+            let names: Vec<String> = match (&ax.parameter, &ax.parameters) {
+                (Some(p), None) => vec![p.clone()],
+                (None, Some(ps)) if !ps.is_empty() => ps.clone(),
+                _ => {
+                    problems.push(format!(
+                        "{label}: give `parameter = \"name\"` or `parameters = [\"a\", \"b\"]`"
+                    ));
+                    continue;
+                }
+            };
+            if ax.values.is_empty() {
+                problems.push(format!("{label} ({}): has no values", names.join(", ")));
+                continue;
+            }
+            let mut entries = Vec::new();
+            for (i, v) in ax.values.iter().enumerate() {
+                if names.len() == 1 {
+                    entries.push(vec![(names[0].clone(), v.clone())]);
+                } else {
+                    match v.as_array() {
+                        Some(row) if row.len() == names.len() => {
+                            entries.push(names.iter().cloned().zip(row.iter().cloned()).collect())
+                        }
+                        _ => problems.push(format!(
+                            "{label}: value {} must be a list of {} values (one per parameter)",
+                            i + 1,
+                            names.len()
+                        )),
+                    }
+                }
+            }
+            for n in &names {
+                if param_names.contains(n) {
+                    problems.push(format!(
+                        "{label}: parameter `{n}` appears in more than one axis"
+                    ));
+                }
+                param_names.push(n.clone());
+            }
+            axes.push(entries);
+        }
+        for c in &grid.case {
+            for n in c.keys() {
+                if !param_names.contains(n) {
+                    param_names.push(n.clone());
+                }
+            }
+        }
+        // every parameter name must address the scenario
+        let overrides: Vec<(String, Value)> = grid
+            .overrides
+            .iter()
+            .map(|(k, v)| (k.clone(), v.clone()))
+            .collect();
+        let mut names_to_check: Vec<(String, Value, String)> = overrides
+            .iter()
+            .map(|(n, v)| (n.clone(), v.clone(), "overrides".to_string()))
+            .collect();
+        for (k, entries) in axes.iter().enumerate() {
+            if let Some(first) = entries.first() {
+                for (n, v) in first {
+                    names_to_check.push((n.clone(), v.clone(), format!("axis[{}]", k + 1)));
+                }
+            }
+        }
+        for (i, c) in grid.case.iter().enumerate() {
+            for (n, v) in c {
+                names_to_check.push((n.clone(), v.clone(), format!("case[{}]", i + 1)));
+            }
+        }
+        for (n, v, label) in &names_to_check {
+            let mut probe = base.clone();
+            match params::apply(&mut probe, n, v) {
+                Err(params::ParamError::Unknown(_)) => problems.push(format!(
+                    "{label}: unknown parameter `{n}` (see the parameter table in README.md)"
+                )),
+                Err(params::ParamError::BadValue(m)) => problems.push(format!("{label}: {m}")),
+                Ok(()) => {
+                    if let Err(e) = probe.try_into::<Scenario>() {
+                        let m = e.to_string();
+                        if m.contains("unknown field") {
+                            problems.push(format!(
+                                "{label}: unknown parameter `{n}` ({})",
+                                first_line(&m)
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+        if let Some(st) = &grid.stability {
+            if !(st.epsilon > 0.0 && st.epsilon < 0.5) {
+                problems.push("stability.epsilon: must be in (0, 0.5)".into());
+            }
+            if !(st.rel_width > 0.0 && st.rel_width < 1.0) {
+                problems.push("stability.rel_width: must be in (0, 1)".into());
+            }
+            if !(st.max_verify_steps >= 1.0) {
+                problems.push("stability.max_verify_steps: must be ≥ 1".into());
+            }
+            if st.max_runs < 2 {
+                problems.push("stability.max_runs: must be ≥ 2".into());
+            }
+            if let Some(p) = &st.paper {
+                if p != "table3" {
+                    problems.push(format!(
+                        "stability.paper: unknown table `{p}` (known: \"table3\")"
+                    ));
+                }
+            }
+            if param_names
+                .iter()
+                .any(|n| n == "time_step" || n == "simulation.time_step")
+            {
+                problems
+                    .push("a stability grid searches the time step: it cannot be an axis".into());
+            }
+        }
+        if grid.grid.flush_rows == 0 {
+            problems.push("grid.flush_rows: must be ≥ 1".into());
+        }
+        if !problems.is_empty() {
+            return Err(err(problems));
+        }
+
+        // cartesian product, first axis slowest, then explicit cases
+        let mut combos: Vec<Vec<(String, Value)>> = vec![Vec::new()];
+        for entries in &axes {
+            let mut next = Vec::with_capacity(combos.len() * entries.len());
+            for c in &combos {
+                for e in entries {
+                    let mut v = c.clone();
+                    v.extend(e.iter().cloned());
+                    next.push(v);
+                }
+            }
+            combos = next;
+        }
+        if axes.is_empty() && !grid.case.is_empty() {
+            combos.clear();
+        }
+        for c in &grid.case {
+            combos.push(c.iter().map(|(k, v)| (k.clone(), v.clone())).collect());
+        }
+
+        let mut cases = Vec::with_capacity(combos.len());
+        let mut invalid = Vec::new();
+        for (index, assignment) in combos.into_iter().enumerate() {
+            let mut tree = base.clone();
+            let mut bad = None;
+            for (n, v) in overrides.iter().chain(assignment.iter()) {
+                if let Err(e) = params::apply(&mut tree, n, v) {
+                    bad = Some(format!("{e:?}"));
+                }
+            }
+            let label = describe(&assignment);
+            if let Some(b) = bad {
+                invalid.push(format!("case {} ({label}): {b}", index + 1));
+                continue;
+            }
+            let sc: Scenario = match tree.try_into() {
+                Ok(s) => s,
+                Err(e) => {
+                    invalid.push(format!(
+                        "case {} ({label}): {}",
+                        index + 1,
+                        first_line(&e.to_string())
+                    ));
+                    continue;
+                }
+            };
+            let origin = format!("{file} case {} ({label})", index + 1);
+            match Model::build(&sc, &origin) {
+                Err(e) => invalid.push(e.to_string()),
+                Ok(model) => {
+                    let scenario_text = toml::to_string(&sc).unwrap_or_default();
+                    let id = fnv1a(scenario_text.as_bytes());
+                    cases.push(Case {
+                        index,
+                        id,
+                        params: assignment,
+                        scenario: sc,
+                        scenario_text,
+                        model,
+                    });
+                }
+            }
+        }
+        if !invalid.is_empty() {
+            return Err(err(invalid));
+        }
+        if cases.is_empty() {
+            return Err(err(vec!["the grid has no cases".into()]));
+        }
+        let mut seen = std::collections::HashMap::new();
+        for c in &cases {
+            if let Some(prev) = seen.insert(c.id.clone(), c.index) {
+                return Err(err(vec![format!(
+                    "cases {} and {} resolve to the same scenario (id {})",
+                    prev + 1,
+                    c.index + 1,
+                    c.id
+                )]));
+            }
+        }
+        let compare = match &grid.grid.compare {
+            Some(c) => c.clone(),
+            None => format!("link{}_tip_deflection", base_sc_links(&cases[0])),
+        };
+        for c in &cases {
+            let sigs = flexlink_solver::observe::signals(&c.model);
+            if !sigs.iter().any(|s| s.name == compare) {
+                return Err(err(vec![format!(
+                    "grid.compare: case {} has no signal `{compare}`",
+                    c.index + 1
+                )]));
+            }
+        }
+        let reference = match &grid.grid.reference {
+            None => None,
+            Some(sel) => {
+                let matches: Vec<usize> = cases
+                    .iter()
+                    .filter(|c| {
+                        sel.iter().all(|(k, v)| {
+                            c.params.iter().any(|(n, pv)| n == k && values_equal(pv, v))
+                        })
+                    })
+                    .map(|c| c.index)
+                    .collect();
+                if matches.len() != 1 {
+                    return Err(err(vec![format!(
+                        "grid.reference selects {} cases; it must select exactly one",
+                        matches.len()
+                    )]));
+                }
+                Some(matches[0])
+            }
+        };
+        let mut fp = String::new();
+        for c in &cases {
+            fp.push_str(&c.id);
+        }
+        fp.push_str(&format!(
+            "{:?}{:?}{}",
+            grid.stability, grid.grid.reference, compare
+        ));
+        let hash = fnv1a(fp.as_bytes());
+        Ok(Plan {
+            file: file.to_string(),
+            text: text.to_string(),
+            grid,
+            hash,
+            param_names,
+            cases,
+            reference,
+            compare,
+        })
+    }
+
+    /// Whether this is a stability (Table III) grid.
+    pub fn is_stability(&self) -> bool {
+        self.grid.stability.is_some()
+    }
+}
+
+fn base_sc_links(c: &Case) -> usize {
+    c.scenario.link.len()
+}
+
+fn first_line(s: &str) -> String {
+    s.lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(str::trim)
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+fn describe(assignment: &[(String, Value)]) -> String {
+    assignment
+        .iter()
+        .map(|(k, v)| format!("{k} = {v}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Numeric-tolerant equality of parameter values (1 == 1.0).
+pub fn values_equal(a: &Value, b: &Value) -> bool {
+    match (
+        a.as_float().or(a.as_integer().map(|i| i as f64)),
+        b.as_float().or(b.as_integer().map(|i| i as f64)),
+    ) {
+        (Some(x), Some(y)) => x == y,
+        _ => a == b,
+    }
+}

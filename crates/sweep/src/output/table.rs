@@ -1,0 +1,248 @@
+//! Generic column tables for the grid outputs: a table is a list of
+//! [`Column`] declarations (name, kind, unit, doc) and rows of [`Cell`]s;
+//! [`write_part`] turns them into one Parquet part file, atomically;
+//! [`read_done_ids`] reads back the case ids of the parts in a folder, for
+//! `--resume`.
+
+use super::atomic::write_atomically;
+use crate::error::SweepError;
+use arrow_array::builder::{BooleanBuilder, Float64Builder, Int64Builder, StringBuilder};
+use arrow_array::{Array, ArrayRef, RecordBatch, StringArray};
+use arrow_schema::{DataType, Field, Schema};
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use parquet::arrow::ArrowWriter;
+use parquet::basic::Compression;
+use parquet::file::metadata::KeyValue;
+use parquet::file::properties::WriterProperties;
+use std::collections::{HashMap, HashSet};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Kind of a column.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// Float64.
+    F64,
+    /// Int64.
+    I64,
+    /// Utf8.
+    Str,
+    /// Boolean.
+    Bool,
+}
+
+/// One column declaration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Column {
+    /// Name.
+    pub name: String,
+    /// Arrow kind.
+    pub kind: Kind,
+    /// SI unit ("" when dimensionless or not a quantity).
+    pub unit: &'static str,
+    /// One-line meaning (written to the field metadata as `doc`).
+    pub doc: &'static str,
+}
+
+impl Column {
+    /// Declares a column.
+    pub fn new(name: &str, kind: Kind, unit: &'static str, doc: &'static str) -> Column {
+        Column {
+            name: name.to_string(),
+            kind,
+            unit,
+            doc,
+        }
+    }
+}
+
+/// A value in a row (all columns are nullable).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Cell {
+    /// Float.
+    F64(Option<f64>),
+    /// Integer.
+    I64(Option<i64>),
+    /// Text.
+    Str(Option<String>),
+    /// Boolean.
+    Bool(Option<bool>),
+}
+
+/// Arrow schema of a column list.
+pub fn schema(columns: &[Column]) -> Schema {
+    Schema::new(
+        columns
+            .iter()
+            .map(|c| {
+                let dt = match c.kind {
+                    Kind::F64 => DataType::Float64,
+                    Kind::I64 => DataType::Int64,
+                    Kind::Str => DataType::Utf8,
+                    Kind::Bool => DataType::Boolean,
+                };
+                Field::new(&c.name, dt, true).with_metadata(HashMap::from([
+                    ("unit".to_string(), c.unit.to_string()),
+                    ("doc".to_string(), c.doc.to_string()),
+                ]))
+            })
+            .collect::<Vec<_>>(),
+    )
+}
+
+fn arrays(columns: &[Column], rows: &[Vec<Cell>]) -> Result<Vec<ArrayRef>, String> {
+    let mut out: Vec<ArrayRef> = Vec::with_capacity(columns.len());
+    for (ci, c) in columns.iter().enumerate() {
+        let bad = |r: usize| format!("row {r}: column {} has a value of the wrong kind", c.name);
+        let arr: ArrayRef = match c.kind {
+            Kind::F64 => {
+                let mut b = Float64Builder::with_capacity(rows.len());
+                for (r, row) in rows.iter().enumerate() {
+                    match &row[ci] {
+                        Cell::F64(v) => b.append_option(*v),
+                        _ => return Err(bad(r)),
+                    }
+                }
+                Arc::new(b.finish())
+            }
+            Kind::I64 => {
+                let mut b = Int64Builder::with_capacity(rows.len());
+                for (r, row) in rows.iter().enumerate() {
+                    match &row[ci] {
+                        Cell::I64(v) => b.append_option(*v),
+                        _ => return Err(bad(r)),
+                    }
+                }
+                Arc::new(b.finish())
+            }
+            Kind::Str => {
+                let mut b = StringBuilder::new();
+                for (r, row) in rows.iter().enumerate() {
+                    match &row[ci] {
+                        Cell::Str(v) => b.append_option(v.as_deref()),
+                        _ => return Err(bad(r)),
+                    }
+                }
+                Arc::new(b.finish())
+            }
+            Kind::Bool => {
+                let mut b = BooleanBuilder::with_capacity(rows.len());
+                for (r, row) in rows.iter().enumerate() {
+                    match &row[ci] {
+                        Cell::Bool(v) => b.append_option(*v),
+                        _ => return Err(bad(r)),
+                    }
+                }
+                Arc::new(b.finish())
+            }
+        };
+        out.push(arr);
+    }
+    Ok(out)
+}
+
+/// Writes `rows` as the Parquet file `path`, atomically, with key-value
+/// `metadata`.
+pub fn write_part(
+    path: &Path,
+    columns: &[Column],
+    rows: &[Vec<Cell>],
+    metadata: &[(String, String)],
+) -> Result<(), SweepError> {
+    let err = |m: String| SweepError::Write {
+        path: path.display().to_string(),
+        message: m,
+    };
+    let schema = Arc::new(schema(columns));
+    let batch = RecordBatch::try_new(schema.clone(), arrays(columns, rows).map_err(err)?)
+        .map_err(|e| err(e.to_string()))?;
+    let kv = metadata
+        .iter()
+        .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
+        .collect();
+    let props = WriterProperties::builder()
+        .set_compression(Compression::SNAPPY)
+        .set_max_row_group_row_count(Some(65_536))
+        .set_key_value_metadata(Some(kv))
+        .build();
+    write_atomically(
+        path,
+        |e| err(e.to_string()),
+        |file| {
+            let mut w = ArrowWriter::try_new(file, schema.clone(), Some(props))
+                .map_err(|e| err(e.to_string()))?;
+            w.write(&batch).map_err(|e| err(e.to_string()))?;
+            w.into_inner().map_err(|e| err(e.to_string()))
+        },
+    )
+}
+
+/// The `*.parquet` files (not hidden) directly in `dir`, sorted.
+pub fn part_files(dir: &Path) -> Result<Vec<PathBuf>, SweepError> {
+    let rd = match std::fs::read_dir(dir) {
+        Ok(r) => r,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => {
+            return Err(SweepError::Write {
+                path: dir.display().to_string(),
+                message: e.to_string(),
+            })
+        }
+    };
+    let mut v: Vec<PathBuf> = rd
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| {
+            p.extension().is_some_and(|x| x == "parquet")
+                && !p
+                    .file_name()
+                    .is_some_and(|n| n.to_string_lossy().starts_with('.'))
+        })
+        .collect();
+    v.sort();
+    Ok(v)
+}
+
+/// Case ids already written in the parts of `dir`, refusing parts whose
+/// `flexlink.grid_hash` differs from `grid_hash`.
+pub fn read_done_ids(dir: &Path, grid_hash: &str) -> Result<HashSet<String>, SweepError> {
+    let mut done = HashSet::new();
+    for p in part_files(dir)? {
+        let bad = |m: String| SweepError::Resume {
+            path: p.display().to_string(),
+            message: m,
+        };
+        let f = std::fs::File::open(&p).map_err(|e| bad(e.to_string()))?;
+        let b = ParquetRecordBatchReaderBuilder::try_new(f)
+            .map_err(|e| bad(format!("not a readable Parquet file: {e}")))?;
+        let hash = b
+            .metadata()
+            .file_metadata()
+            .key_value_metadata()
+            .and_then(|kv| {
+                kv.iter()
+                    .find(|k| k.key == "flexlink.grid_hash")
+                    .and_then(|k| k.value.clone())
+            });
+        match hash {
+            Some(h) if h == grid_hash => {}
+            Some(h) => {
+                return Err(bad(format!(
+                    "holds results of a different grid (grid hash {h}, this grid {grid_hash}); refusing to resume into it"
+                )))
+            }
+            None => return Err(bad("is not a flexlink grid part; refusing to resume into this folder".into())),
+        }
+        for batch in b.build().map_err(|e| bad(e.to_string()))? {
+            let batch = batch.map_err(|e| bad(e.to_string()))?;
+            let col = batch
+                .column_by_name("case_id")
+                .and_then(|c| c.as_any().downcast_ref::<StringArray>().cloned())
+                .ok_or_else(|| bad("has no case_id column".into()))?;
+            for i in 0..col.len() {
+                done.insert(col.value(i).to_string());
+            }
+        }
+    }
+    Ok(done)
+}

@@ -1,0 +1,475 @@
+//! Runner: what is computed for one case — a simulation with its metrics,
+//! or (in a stability grid) the search for the largest stable RK4 step —
+//! and the rows it produces. Each function depends only on its case, so
+//! results do not depend on the thread or shard that runs it.
+
+use crate::grid::{Case, Plan, StabilitySection};
+use crate::output::table::{Cell, Column, Kind};
+use crate::paper;
+use flexlink_solver::scenario::{Profile, Support};
+use flexlink_solver::simulate::Run;
+use flexlink_solver::{simulate, History, Model, Outcome};
+use std::time::Instant;
+use toml::Value;
+
+/// Status of a finished case, for the progress display.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Status {
+    /// Ran to the end (or, for a stability cell, searched).
+    Completed,
+    /// Blew up.
+    Unstable,
+    /// Failed (solver error or panic).
+    Failed,
+}
+
+/// Rows produced by one case.
+#[derive(Clone, Debug)]
+pub struct CaseRows {
+    /// Position of the case in the grid.
+    pub index: usize,
+    /// Row of the main table.
+    pub row: Vec<Cell>,
+    /// Rows of the history table (empty unless requested).
+    pub history: Vec<Vec<Cell>>,
+    /// Status.
+    pub status: Status,
+}
+
+/// A reference signal: sample times and values.
+#[derive(Clone, Debug)]
+pub struct Reference {
+    /// Times (s).
+    pub t: Vec<f64>,
+    /// Values.
+    pub v: Vec<f64>,
+}
+
+impl Reference {
+    /// The compared signal of a history.
+    pub fn from_history(h: &History, signal: &str) -> Option<Reference> {
+        Some(Reference {
+            t: h.t.clone(),
+            v: h.column(signal)?.to_vec(),
+        })
+    }
+
+    /// Linear interpolation, held constant outside.
+    pub fn at(&self, t: f64) -> f64 {
+        let n = self.t.len();
+        if n == 0 {
+            return f64::NAN;
+        }
+        if t <= self.t[0] {
+            return self.v[0];
+        }
+        if t >= self.t[n - 1] {
+            return self.v[n - 1];
+        }
+        let k = self.t.partition_point(|&x| x <= t);
+        let (ta, tb) = (self.t[k - 1], self.t[k]);
+        self.v[k - 1] + (self.v[k] - self.v[k - 1]) * (t - ta) / (tb - ta)
+    }
+}
+
+/// Metric columns of the cases table, declared once (after `case_id`,
+/// `case_index`, the grid parameters and the resolved scenario).
+pub fn metric_columns() -> Vec<Column> {
+    use Kind::*;
+    vec![
+        Column::new("outcome", Str, "", "completed | unstable | failed"),
+        Column::new("blowup_time", F64, "s", "time at which an unstable run was stopped"),
+        Column::new("message", Str, "", "why a run blew up or failed"),
+        Column::new("steps", I64, "", "RK4 steps taken"),
+        Column::new("wall_time", F64, "s", "wall-clock time of the case"),
+        Column::new("tip_deflection_max", F64, "m", "largest |tip deflection| of the last link"),
+        Column::new("tip_deflection_final", F64, "m", "tip deflection of the last link at the end"),
+        Column::new("static_tip_deflection", F64, "m", "linear static tip deflection under the final loads (clamped base, constant/step/ramp loads)"),
+        Column::new("final_minus_static", F64, "m", "tip_deflection_final − static_tip_deflection"),
+        Column::new("energy_balance_error", F64, "J", "max |KE + U − W_ext + W_diss − W_M| over the samples"),
+        Column::new("energy_balance_relative", F64, "", "energy_balance_error / max(KE + U)"),
+        Column::new("neglected_inertia_work", F64, "J", "final work of the inertia terms the mass approximation neglects"),
+        Column::new("reference_diff_max", F64, "", "max |signal − reference signal| over the history (unit of the compared signal)"),
+        Column::new("reference_diff_rms", F64, "", "RMS of signal − reference signal over the history"),
+    ]
+}
+
+/// Columns of a stability table (after `case_id`, `case_index` and the grid
+/// parameters), declared once.
+pub fn stability_columns() -> Vec<Column> {
+    use Kind::*;
+    vec![
+        Column::new(
+            "rigid_ratio",
+            F64,
+            "",
+            "rigid zone at each end of link 1 / its length",
+        ),
+        Column::new("elements_per_link", I64, "", "elements of link 1"),
+        Column::new("ea", F64, "N", "EA of link 1"),
+        Column::new(
+            "end_time",
+            F64,
+            "s",
+            "simulated time of every verification run",
+        ),
+        Column::new(
+            "dt_predicted",
+            F64,
+            "s",
+            "largest h with |R(h·λ)| ≤ 1 for every eigenvalue λ of the linearized system",
+        ),
+        Column::new(
+            "limiting_eigenvalue_re",
+            F64,
+            "1/s",
+            "real part of the eigenvalue that sets dt_predicted",
+        ),
+        Column::new(
+            "limiting_eigenvalue_im",
+            F64,
+            "1/s",
+            "imaginary part of that eigenvalue",
+        ),
+        Column::new("spectral_radius", F64, "1/s", "largest |λ|"),
+        Column::new(
+            "dt_stable",
+            F64,
+            "s",
+            "largest step verified bounded over the full time (null: not verified)",
+        ),
+        Column::new(
+            "dt_unstable",
+            F64,
+            "s",
+            "smallest step verified to blow up (null: not verified)",
+        ),
+        Column::new("runs", I64, "", "simulation runs of the search"),
+        Column::new(
+            "verified",
+            Bool,
+            "",
+            "false when verification would exceed stability.max_verify_steps",
+        ),
+        Column::new(
+            "dt_paper",
+            F64,
+            "s",
+            "Table III of the paper (null where it has no value)",
+        ),
+        Column::new(
+            "ratio_to_paper",
+            F64,
+            "",
+            "dt_stable / dt_paper (dt_predicted / dt_paper when not verified)",
+        ),
+        Column::new("wall_time", F64, "s", "wall-clock time of the cell"),
+    ]
+}
+
+/// Columns of the long-form history table.
+pub fn history_columns(plan: &Plan) -> Vec<Column> {
+    let mut cols = vec![
+        Column::new("case_id", Kind::Str, "", "case id"),
+        Column::new("t", Kind::F64, "s", "time"),
+    ];
+    for c in &plan.cases {
+        for s in flexlink_solver::observe::signals(&c.model) {
+            if !s.name.starts_with("node") && !cols.iter().any(|k| k.name == s.name) {
+                cols.push(Column::new(&s.name, Kind::F64, s.unit, "sampled signal"));
+            }
+        }
+    }
+    cols
+}
+
+/// Kind of a parameter column from its values across cases.
+pub fn value_kind<'a>(values: impl Iterator<Item = &'a Value>) -> Kind {
+    let mut kind = None;
+    for v in values {
+        let k = match v {
+            Value::Integer(_) => Kind::I64,
+            Value::Float(_) => Kind::F64,
+            Value::Boolean(_) => Kind::Bool,
+            _ => Kind::Str,
+        };
+        kind = Some(match (kind, k) {
+            (None, k) => k,
+            (Some(a), b) if a == b => a,
+            (Some(Kind::I64), Kind::F64) | (Some(Kind::F64), Kind::I64) => Kind::F64,
+            _ => Kind::Str,
+        });
+    }
+    kind.unwrap_or(Kind::Str)
+}
+
+/// A cell of the given kind from a TOML value.
+pub fn cell(kind: Kind, v: Option<&Value>) -> Cell {
+    match kind {
+        Kind::F64 => Cell::F64(v.and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64)))),
+        Kind::I64 => Cell::I64(v.and_then(Value::as_integer)),
+        Kind::Bool => Cell::Bool(v.and_then(Value::as_bool)),
+        Kind::Str => Cell::Str(v.map(|v| {
+            v.as_str()
+                .map(str::to_string)
+                .unwrap_or_else(|| v.to_string())
+        })),
+    }
+}
+
+/// Scalar leaves of a resolved scenario as `(column name, value)`:
+/// `simulation_time_step`, `link1_ea`, `load1_profile_kind`, …
+pub fn flatten(case: &Case) -> Vec<(String, Value)> {
+    let mut out = Vec::new();
+    if let Ok(v) = Value::try_from(&case.scenario) {
+        walk(&v, "", &mut out);
+    }
+    out
+}
+
+fn walk(v: &Value, prefix: &str, out: &mut Vec<(String, Value)>) {
+    match v {
+        Value::Table(t) => {
+            for (k, x) in t {
+                let p = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}_{k}")
+                };
+                walk(x, &p, out);
+            }
+        }
+        Value::Array(a) if a.iter().all(|x| x.is_table()) => {
+            for (i, x) in a.iter().enumerate() {
+                walk(x, &format!("{prefix}{}", i + 1), out);
+            }
+        }
+        Value::Array(_) => {}
+        scalar => out.push((prefix.to_string(), scalar.clone())),
+    }
+}
+
+/// Last link's tip deflection signal name.
+fn tip_signal(model: &Model) -> String {
+    format!("link{}_tip_deflection", model.mesh.links.len())
+}
+
+/// Linear static tip deflection under the loads at the end time, when that
+/// is meaningful (clamped base; loads constant, step or ramp).
+fn static_tip(model: &Model) -> Option<f64> {
+    if model.scenario.base.support != Support::Clamped {
+        return None;
+    }
+    if model
+        .loads
+        .iter()
+        .any(|l| matches!(l.profile, Profile::Table { .. }))
+        || model.loads.is_empty()
+    {
+        return None;
+    }
+    let t_end = model.settings.n_steps as f64 * model.settings.dt;
+    let q = flexlink_solver::statics::linear_static(model, t_end).ok()?;
+    let mut x = vec![0.0; model.mesh.n_full()];
+    model.reduction.expand(&q, &mut x);
+    Some(flexlink_solver::observe::tip_deflection(
+        model,
+        model.mesh.links.len() - 1,
+        &x,
+    ))
+}
+
+/// Runs one case of a simulation grid: the metric cells (in
+/// [`metric_columns`] order) and the history rows if requested.
+pub fn run_case(
+    case: &Case,
+    compare: &str,
+    reference: Option<&Reference>,
+    keep_history: bool,
+    hist_cols: &[Column],
+) -> (Vec<Cell>, Vec<Vec<Cell>>, Status) {
+    let start = Instant::now();
+    let (outcome, h) = simulate(&case.model);
+    let wall = start.elapsed().as_secs_f64();
+    let tip = h.column(&tip_signal(&case.model)).unwrap_or(&[]);
+    let col = |n: &str| h.column(n).unwrap_or(&[]);
+    let (ke, u, w, d, wm) = (
+        col("kinetic_energy"),
+        col("strain_energy"),
+        col("external_work"),
+        col("dissipated_energy"),
+        col("neglected_inertia_work"),
+    );
+    let mut bal: f64 = 0.0;
+    let mut emax: f64 = 0.0;
+    for k in 0..ke.len() {
+        bal = bal.max((ke[k] + u[k] - w[k] + d[k] - wm[k]).abs());
+        emax = emax.max(ke[k] + u[k]);
+    }
+    let stat = static_tip(&case.model);
+    let fin = tip.last().copied();
+    let (status, outcome_s, blowup, msg) = match &outcome {
+        Outcome::Completed { .. } => (Status::Completed, "completed", None, None),
+        Outcome::Unstable { t, reason, .. } => {
+            (Status::Unstable, "unstable", Some(*t), Some(reason.clone()))
+        }
+    };
+    let (rmax, rrms) = match (reference, h.column(compare)) {
+        (Some(r), Some(sig)) if !sig.is_empty() => {
+            let mut m: f64 = 0.0;
+            let mut s2 = 0.0;
+            for (t, v) in h.t.iter().zip(sig) {
+                let dlt = v - r.at(*t);
+                m = m.max(dlt.abs());
+                s2 += dlt * dlt;
+            }
+            (Some(m), Some((s2 / sig.len() as f64).sqrt()))
+        }
+        _ => (None, None),
+    };
+    let row = vec![
+        Cell::Str(Some(outcome_s.to_string())),
+        Cell::F64(blowup),
+        Cell::Str(msg),
+        Cell::I64(Some(outcome.steps() as i64)),
+        Cell::F64(Some(wall)),
+        Cell::F64(Some(tip.iter().fold(0.0f64, |a, v| a.max(v.abs())))),
+        Cell::F64(fin),
+        Cell::F64(stat),
+        Cell::F64(match (fin, stat) {
+            (Some(f), Some(s)) => Some(f - s),
+            _ => None,
+        }),
+        Cell::F64(Some(bal)),
+        Cell::F64(Some(if emax > 0.0 { bal / emax } else { 0.0 })),
+        Cell::F64(wm.last().copied()),
+        Cell::F64(rmax),
+        Cell::F64(rrms),
+    ];
+    let mut hist = Vec::new();
+    if keep_history {
+        for k in 0..h.t.len() {
+            let mut r = vec![Cell::Str(Some(case.id.clone())), Cell::F64(Some(h.t[k]))];
+            for c in &hist_cols[2..] {
+                r.push(Cell::F64(h.column(&c.name).map(|s| s[k])));
+            }
+            hist.push(r);
+        }
+    }
+    (row, hist, status)
+}
+
+/// Whether `model` run with step `dt` stays bounded over its end time.
+pub fn bounded(model: &Model, dt: f64) -> bool {
+    let mut m = model.clone();
+    m.settings.dt = dt;
+    m.settings.n_steps = ((m.scenario.simulation.end_time / dt) - 1e-9)
+        .ceil()
+        .max(1.0) as u64;
+    let n = m.settings.n_steps;
+    matches!(
+        Run::new(&m).run_with(n, u64::MAX, |_, _| {}),
+        Outcome::Completed { .. }
+    )
+}
+
+/// Searches one stability cell: cells in [`stability_columns`] order.
+pub fn run_stability(case: &Case, cfg: &StabilitySection) -> (Vec<Cell>, Status) {
+    let start = Instant::now();
+    let m = &case.model;
+    let link = &case.scenario.link[0];
+    let end = case.scenario.simulation.end_time;
+    let ratio = link.rigid_left / link.length;
+    let paper = match cfg.paper.as_deref() {
+        Some("table3") if (link.rigid_left - link.rigid_right).abs() < 1e-12 => {
+            paper::table3((ratio * 1e6).round() / 1e6, link.elements)
+        }
+        _ => None,
+    };
+    let pred = flexlink_solver::stability::predict(m);
+    let (pred, status) = match pred {
+        Ok(p) => (p, Status::Completed),
+        Err(_) => {
+            let row = vec![
+                Cell::F64(Some(ratio)),
+                Cell::I64(Some(link.elements as i64)),
+                Cell::F64(Some(link.ea)),
+                Cell::F64(Some(end)),
+                Cell::F64(None),
+                Cell::F64(None),
+                Cell::F64(None),
+                Cell::F64(None),
+                Cell::F64(None),
+                Cell::F64(None),
+                Cell::I64(Some(0)),
+                Cell::Bool(Some(false)),
+                Cell::F64(paper),
+                Cell::F64(None),
+                Cell::F64(Some(start.elapsed().as_secs_f64())),
+            ];
+            return (row, Status::Failed);
+        }
+    };
+    let h = pred.dt;
+    let mut runs = 0u32;
+    let (mut lo, mut hi): (Option<f64>, Option<f64>) = (None, None);
+    let verified = h.is_finite() && end / h <= cfg.max_verify_steps;
+    if verified {
+        let test = |dt: f64, lo: &mut Option<f64>, hi: &mut Option<f64>, runs: &mut u32| {
+            *runs += 1;
+            if bounded(m, dt) {
+                *lo = Some(lo.map_or(dt, |l: f64| l.max(dt)));
+            } else {
+                *hi = Some(hi.map_or(dt, |u: f64| u.min(dt)));
+            }
+        };
+        test((1.0 - cfg.epsilon) * h, &mut lo, &mut hi, &mut runs);
+        test((1.0 + cfg.epsilon) * h, &mut lo, &mut hi, &mut runs);
+        let both_as_predicted =
+            lo == Some((1.0 - cfg.epsilon) * h) && hi == Some((1.0 + cfg.epsilon) * h);
+        if !both_as_predicted {
+            while runs < cfg.max_runs {
+                let cand = match (lo, hi) {
+                    (Some(l), Some(u)) if u > l => {
+                        if u / l - 1.0 <= cfg.rel_width {
+                            break;
+                        }
+                        (l * u).sqrt()
+                    }
+                    (Some(l), None) => l * 1.25,
+                    (None, Some(u)) => u * 0.8,
+                    _ => break,
+                };
+                if end / cand > cfg.max_verify_steps {
+                    break;
+                }
+                test(cand, &mut lo, &mut hi, &mut runs);
+            }
+        }
+    }
+    let ratio_paper = paper.and_then(|p| {
+        if verified {
+            lo.map(|l| l / p)
+        } else {
+            Some(h / p)
+        }
+    });
+    let row = vec![
+        Cell::F64(Some(ratio)),
+        Cell::I64(Some(link.elements as i64)),
+        Cell::F64(Some(link.ea)),
+        Cell::F64(Some(end)),
+        Cell::F64(Some(h)),
+        Cell::F64(Some(pred.limiting_eigenvalue.0)),
+        Cell::F64(Some(pred.limiting_eigenvalue.1)),
+        Cell::F64(Some(pred.spectral_radius)),
+        Cell::F64(lo),
+        Cell::F64(hi),
+        Cell::I64(Some(runs as i64)),
+        Cell::Bool(Some(verified)),
+        Cell::F64(paper),
+        Cell::F64(ratio_paper),
+        Cell::F64(Some(start.elapsed().as_secs_f64())),
+    ];
+    (row, status)
+}
