@@ -6,6 +6,7 @@ mod cli;
 mod common;
 mod dynamics;
 mod element;
+mod grid;
 mod linalg;
 mod loads;
 mod scenario_errors;

@@ -13,7 +13,7 @@
 use crate::error::SweepError;
 use crate::grid::Plan;
 use crate::output::history::utc_now;
-use crate::output::table::{part_files, read_done_ids, write_part, Cell, Column, Kind};
+use crate::output::table::{read_done_ids, write_part, Cell, Column, Kind};
 use crate::runner::{self, Reference, Status};
 use rayon::prelude::*;
 use std::io::IsTerminal;
@@ -233,33 +233,30 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
     std::fs::write(&probe, b"").map_err(|e| werr(out, e))?;
     let _ = std::fs::remove_file(&probe);
     let hist_dir = out.join("histories");
-    let existing = part_files(out)?;
-    let done = if opts.resume {
-        let mut d = read_done_ids(out, &plan.hash)?;
-        if hist_dir.exists() {
-            // histories are written before their case rows: keep only ids with both
-            let h = read_done_ids(&hist_dir, &plan.hash)?;
-            if plan.grid.grid.histories {
-                d.retain(|id| h.contains(id));
-            }
-        }
-        d
-    } else if !existing.is_empty() {
-        return Err(SweepError::Write {
-            path: out.display().to_string(),
-            message: format!(
-                "holds {} result part(s) already; pass --resume to continue that run, or choose another --out",
-                existing.len()
-            ),
-        });
-    } else {
-        Default::default()
-    };
+    // Parts of a different grid are refused, with or without --resume. Parts
+    // of this grid are skipped with --resume; without it, a folder already
+    // holding cases of this shard is refused (other shards' parts are fine:
+    // shards of one grid share a folder).
+    let mut hist_done = std::collections::HashSet::new();
+    if hist_dir.exists() {
+        hist_done = read_done_ids(&hist_dir, &plan.hash)?;
+    }
+    let done = read_done_ids(out, &plan.hash)?;
     let shard_cases: Vec<&crate::grid::Case> = plan
         .cases
         .iter()
         .filter(|c| c.index % opts.shard.count == opts.shard.index - 1)
         .collect();
+    let already = shard_cases.iter().filter(|c| done.contains(&c.id)).count();
+    if already > 0 && !opts.resume {
+        return Err(SweepError::Write {
+            path: out.display().to_string(),
+            message: format!(
+                "holds results for {already} case(s) of this shard already; pass --resume to continue \
+                 that run, or choose another --out"
+            ),
+        });
+    }
     let todo: Vec<&crate::grid::Case> = shard_cases
         .iter()
         .copied()
@@ -392,7 +389,9 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
             let row = full_row(plan, &cols, &plan.cases[index], metrics);
             debug_assert_eq!(row.len(), cols.len());
             rows.push(row);
-            hist_rows.extend(hist);
+            if !hist_done.contains(&plan.cases[index].id) {
+                hist_rows.extend(hist);
+            }
             match status {
                 Status::Completed => summary.completed += 1,
                 Status::Unstable => summary.unstable += 1,

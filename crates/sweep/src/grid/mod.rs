@@ -202,31 +202,32 @@ impl Plan {
             problems,
         };
         let grid: GridFile = toml::from_str(text).map_err(|e| err(vec![e.to_string()]))?;
-        let base: Value =
-            match (&grid.grid.base, &grid.scenario) {
-                (Some(_), Some(_)) => {
-                    return Err(err(vec![
-                        "grid.base and [scenario]: give one base scenario, not both".into(),
-                    ]))
-                }
-                (None, None) => return Err(err(vec![
+        let base: Value = match (&grid.grid.base, &grid.scenario) {
+            (Some(_), Some(_)) => {
+                return Err(err(vec![
+                    "grid.base and [scenario]: give one base scenario, not both".into(),
+                ]))
+            }
+            (None, None) => {
+                return Err(err(vec![
                     "a base scenario is required: grid.base = \"file.toml\" or a [scenario] table"
                         .into(),
-                ])),
-                (None, Some(t)) => Value::Table(t.clone()),
-                (Some(p), None) => {
-                    let bp: PathBuf = dir.join(p);
-                    let t = std::fs::read_to_string(&bp).map_err(|e| {
-                        err(vec![format!(
-                            "grid.base: cannot read {}: {e}",
-                            bp.display()
-                        )])
-                    })?;
-                    let v: Value = toml::from_str(&t)
-                        .map_err(|e| err(vec![format!("grid.base {}: {e}", bp.display())]))?;
-                    v
-                }
-            };
+                ]))
+            }
+            (None, Some(t)) => Value::Table(t.clone()),
+            (Some(p), None) => {
+                let bp: PathBuf = dir.join(p);
+                let t = std::fs::read_to_string(&bp).map_err(|e| {
+                    err(vec![format!(
+                        "grid.base: cannot read {}: {e}",
+                        bp.display()
+                    )])
+                })?;
+                let v: Value = toml::from_str(&t)
+                    .map_err(|e| err(vec![format!("grid.base {}: {e}", bp.display())]))?;
+                v
+            }
+        };
         // the base must itself be a scenario
         let base_sc: Scenario = base
             .clone()

@@ -1,0 +1,526 @@
+//! `sweep run` end to end on small grids: parallel run, schema, metrics,
+//! determinism across threads and shards, kill + resume, bad input.
+
+use arrow_array::{Array, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray};
+use clap::Parser;
+use flexlink_sweep::cli::{run, Cli};
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("flexlink-grid-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A small grid: 3 rigid ratios × 2 element counts, 0.01 s each.
+fn small_grid(extra: &str) -> String {
+    format!(
+        r#"
+[grid]
+name = "small"
+reference = {{ rigid_ratio = 0.0, elements_per_link = 4 }}
+histories = true
+flush_rows = 2
+{extra}
+
+[scenario.simulation]
+end_time = 0.01
+time_step = 1e-6
+sample_interval = 1e-4
+
+[[scenario.link]]
+length = 0.8
+ea = 1.8e7
+ei = 13.5
+mass_per_length = 0.72
+alpha = 0.1
+beta = 1.6e-4
+elements = 4
+
+[[scenario.load]]
+link = 1
+fy = 1.0
+profile = {{ kind = "step", t0 = 0.0 }}
+
+[[axis]]
+parameter = "rigid_ratio"
+values = [0.0, 0.03125, 0.0625]
+
+[[axis]]
+parameter = "elements_per_link"
+values = [2, 4]
+"#
+    )
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn sweep(args: &[&str]) -> Result<i32, flexlink_sweep::SweepError> {
+    let mut v = vec!["sweep"];
+    v.extend_from_slice(args);
+    run(Cli::try_parse_from(v).unwrap())
+}
+
+/// Every row of the `*.parquet` parts of `dir`, as column → printed value.
+fn read_rows(dir: &Path) -> Vec<BTreeMap<String, String>> {
+    let mut rows = Vec::new();
+    for p in flexlink_sweep::output::table::part_files(dir).unwrap() {
+        let r = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(&p).unwrap()).unwrap();
+        for b in r.build().unwrap() {
+            rows.extend(batch_rows(&b.unwrap()));
+        }
+    }
+    rows
+}
+
+fn batch_rows(b: &RecordBatch) -> Vec<BTreeMap<String, String>> {
+    let schema = b.schema();
+    (0..b.num_rows())
+        .map(|i| {
+            schema
+                .fields()
+                .iter()
+                .zip(b.columns())
+                .map(|(f, c)| {
+                    let v = if c.is_null(i) {
+                        "null".to_string()
+                    } else if let Some(a) = c.as_any().downcast_ref::<Float64Array>() {
+                        format!("{:e}", a.value(i))
+                    } else if let Some(a) = c.as_any().downcast_ref::<Int64Array>() {
+                        a.value(i).to_string()
+                    } else if let Some(a) = c.as_any().downcast_ref::<StringArray>() {
+                        a.value(i).to_string()
+                    } else if let Some(a) = c.as_any().downcast_ref::<BooleanArray>() {
+                        a.value(i).to_string()
+                    } else {
+                        "?".into()
+                    };
+                    (f.name().clone(), v)
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Rows keyed by case_index, without the wall time.
+fn comparable(mut rows: Vec<BTreeMap<String, String>>) -> Vec<BTreeMap<String, String>> {
+    for r in &mut rows {
+        r.remove("wall_time");
+    }
+    rows.sort_by_key(|r| r["case_index"].parse::<i64>().unwrap());
+    rows
+}
+
+#[test]
+fn a_small_grid_runs_in_parallel_with_the_documented_table() {
+    let d = tmpdir("small");
+    let g = write(&d, "g.toml", &small_grid(""));
+    let out = d.join("out");
+    assert_eq!(
+        sweep(&[
+            "run",
+            g.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--threads",
+            "2",
+            "-q"
+        ])
+        .unwrap(),
+        0
+    );
+    let rows = comparable(read_rows(&out));
+    assert_eq!(rows.len(), 6);
+    // ids are unique and stable (16 hex digits)
+    let mut ids: Vec<&String> = rows.iter().map(|r| &r["case_id"]).collect();
+    ids.dedup();
+    assert_eq!(ids.len(), 6);
+    assert!(ids.iter().all(|i| i.len() == 16));
+    // parameters and resolved fields in their own columns
+    assert_eq!(rows[0]["rigid_ratio"], "0e0");
+    assert_eq!(rows[1]["elements_per_link"], "4");
+    assert_eq!(rows[5]["link1_rigid_left"], format!("{:e}", 0.0625 * 0.8));
+    assert_eq!(rows[5]["link1_ea"], "1.8e7");
+    assert_eq!(rows[0]["simulation_time_step"], "1e-6");
+    for r in &rows {
+        assert_eq!(r["outcome"], "completed");
+        assert_eq!(r["steps"], "10000");
+        // static value: analytic cantilever with rigid root and tip
+        let a: f64 = r["link1_rigid_left"].parse().unwrap();
+        let lf = 0.8 - 2.0 * a;
+        let want = (lf.powi(3) / 3.0 + a * lf * lf + a * a * lf) / 13.5;
+        let got: f64 = r["static_tip_deflection"].parse().unwrap();
+        assert!(((got - want) / want).abs() < 1e-9, "{got} vs {want}");
+        let rel: f64 = r["energy_balance_relative"].parse().unwrap();
+        assert!(rel < 1e-8, "energy balance {rel}");
+    }
+    // the reference case (ratio 0, 4 elements = case 1) differs from itself by 0
+    assert_eq!(rows[1]["reference_diff_max"], "0e0");
+    let other: f64 = rows[5]["reference_diff_max"].parse().unwrap();
+    assert!(other > 1e-6, "rigid zones change the response: {other}");
+    // schema: units and docs in the field metadata, grid text in the key-value metadata
+    let p = &flexlink_sweep::output::table::part_files(&out).unwrap()[0];
+    let b = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(p).unwrap()).unwrap();
+    let kv: BTreeMap<String, String> = b
+        .metadata()
+        .file_metadata()
+        .key_value_metadata()
+        .unwrap()
+        .iter()
+        .map(|k| (k.key.clone(), k.value.clone().unwrap_or_default()))
+        .collect();
+    assert!(kv["flexlink.grid"].contains("rigid_ratio"));
+    assert_eq!(kv["flexlink.table"], "cases");
+    assert_eq!(
+        b.schema()
+            .field_with_name("tip_deflection_max")
+            .unwrap()
+            .metadata()["unit"],
+        "m"
+    );
+    assert_eq!(
+        b.schema().field_with_name("wall_time").unwrap().metadata()["unit"],
+        "s"
+    );
+    // histories: long form, one block per case
+    let h = read_rows(&out.join("histories"));
+    assert_eq!(h.len(), 6 * 101);
+    assert!(h.iter().all(|r| ids.contains(&&r["case_id"])));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn results_do_not_depend_on_threads_or_shards() {
+    let d = tmpdir("determinism");
+    let g = write(&d, "g.toml", &small_grid(""));
+    let gs = g.to_str().unwrap();
+    let one = d.join("one");
+    let two = d.join("two");
+    let sharded = d.join("sharded");
+    sweep(&[
+        "run",
+        gs,
+        "--out",
+        one.to_str().unwrap(),
+        "--threads",
+        "1",
+        "-q",
+    ])
+    .unwrap();
+    sweep(&[
+        "run",
+        gs,
+        "--out",
+        two.to_str().unwrap(),
+        "--threads",
+        "2",
+        "-q",
+    ])
+    .unwrap();
+    for s in ["1/3", "2/3", "3/3"] {
+        sweep(&[
+            "run",
+            gs,
+            "--out",
+            sharded.to_str().unwrap(),
+            "--shard",
+            s,
+            "-q",
+        ])
+        .unwrap();
+    }
+    let (a, b, c) = (
+        comparable(read_rows(&one)),
+        comparable(read_rows(&two)),
+        comparable(read_rows(&sharded)),
+    );
+    assert_eq!(a.len(), 6);
+    assert_eq!(a, b, "1 vs 2 threads");
+    assert_eq!(a, c, "unsharded vs 3 shards");
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// Not a test on its own: the child process of the kill-and-resume test.
+#[test]
+#[ignore]
+fn child_run_grid() {
+    if let (Ok(g), Ok(o)) = (
+        std::env::var("FLEXLINK_CHILD_GRID"),
+        std::env::var("FLEXLINK_CHILD_OUT"),
+    ) {
+        let _ = sweep(&["run", &g, "--out", &o, "--threads", "1", "-q"]);
+    }
+}
+
+#[test]
+fn killed_run_resumes_with_every_case_exactly_once() {
+    let d = tmpdir("kill");
+    // 30 cases, one part per case
+    let text = small_grid("")
+        .replace("flush_rows = 2", "flush_rows = 1")
+        .replace(
+            "values = [2, 4]",
+            "values = [2, 3, 4, 5, 6, 7, 8, 9, 10, 11]",
+        );
+    let g = write(&d, "g.toml", &text);
+    let out = d.join("out");
+    let mut child = std::process::Command::new(std::env::current_exe().unwrap())
+        .args([
+            "--ignored",
+            "--exact",
+            "grid::child_run_grid",
+            "--nocapture",
+            "--test-threads",
+            "1",
+        ])
+        .env("FLEXLINK_CHILD_GRID", &g)
+        .env("FLEXLINK_CHILD_OUT", &out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    loop {
+        let n = flexlink_sweep::output::table::part_files(&out)
+            .map(|v| v.len())
+            .unwrap_or(0);
+        if n >= 3 || start.elapsed().as_secs() > 120 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let before = read_rows(&out).len();
+    assert!(
+        (3..30).contains(&before),
+        "killed mid-run: {before} rows written"
+    );
+    sweep(&[
+        "run",
+        g.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--resume",
+        "-q",
+    ])
+    .unwrap();
+    let rows = read_rows(&out);
+    let mut ids: Vec<String> = rows.iter().map(|r| r["case_id"].clone()).collect();
+    ids.sort();
+    let n = ids.len();
+    ids.dedup();
+    assert_eq!((n, ids.len()), (30, 30), "every case exactly once");
+    // the history of each case exactly once too (one t = 0 row per case)
+    let h = read_rows(&out.join("histories"));
+    let mut starts: Vec<&String> = h
+        .iter()
+        .filter(|r| r["t"] == "0e0")
+        .map(|r| &r["case_id"])
+        .collect();
+    starts.sort();
+    assert_eq!(starts.len(), 30);
+    starts.dedup();
+    assert_eq!(starts.len(), 30);
+    // a second resume does nothing
+    sweep(&[
+        "run",
+        g.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--resume",
+        "-q",
+    ])
+    .unwrap();
+    assert_eq!(read_rows(&out).len(), 30);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn stability_cell_brackets_the_prediction() {
+    let d = tmpdir("stab");
+    let text = small_grid("")
+        .replace("histories = true", "")
+        .replace(
+            "reference = { rigid_ratio = 0.0, elements_per_link = 4 }",
+            "",
+        )
+        .replace("end_time = 0.01", "end_time = 0.05")
+        .replace("values = [0.0, 0.03125, 0.0625]", "values = [0.0625]")
+        .replace("values = [2, 4]", "values = [4]")
+        + "\n[stability]\npaper = \"table3\"\n";
+    let g = write(&d, "g.toml", &text);
+    let out = d.join("out");
+    sweep(&[
+        "run",
+        g.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ])
+    .unwrap();
+    let rows = read_rows(&out);
+    assert_eq!(rows.len(), 1);
+    let r = &rows[0];
+    let f = |k: &str| r[k].parse::<f64>().unwrap();
+    let (p, s, u) = (f("dt_predicted"), f("dt_stable"), f("dt_unstable"));
+    eprintln!(
+        "stability: stable {s:e} < predicted {p:e} < unstable {u:e}; paper {}",
+        r["dt_paper"]
+    );
+    assert!(s < p && p < u && u / s - 1.0 < 0.011, "{s} {p} {u}");
+    assert_eq!(r["verified"], "true");
+    assert_eq!(r["dt_paper"], "2e-6");
+    assert!((f("ratio_to_paper") - s / 2e-6).abs() < 1e-12);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+fn refused(text: &str, extra_args: &[&str], needles: &[&str]) {
+    let d = tmpdir(&format!("bad-{}", needles[0].len()));
+    let g = write(&d, "g.toml", text);
+    let out = d.join("out");
+    let mut args = vec![
+        "run",
+        g.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ];
+    args.extend_from_slice(extra_args);
+    let e = sweep(&args).expect_err("must be refused");
+    let msg = e.to_string();
+    for n in needles {
+        assert!(msg.contains(n), "message lacks {n:?}: {msg}");
+    }
+    assert!(
+        !out.exists()
+            || flexlink_sweep::output::table::part_files(&out)
+                .unwrap()
+                .is_empty()
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn unknown_parameter_names_are_refused() {
+    refused(
+        &small_grid("").replace(
+            "parameter = \"rigid_ratio\"",
+            "parameter = \"rigid_fraction\"",
+        ),
+        &[],
+        &["g.toml", "axis[1]", "unknown parameter `rigid_fraction`"],
+    );
+    refused(
+        &small_grid("").replace("parameter = \"rigid_ratio\"", "parameter = \"link.young\""),
+        &[],
+        &["axis[1]", "unknown parameter `link.young`"],
+    );
+}
+
+#[test]
+fn empty_axes_are_refused() {
+    refused(
+        &small_grid("").replace("values = [2, 4]", "values = []"),
+        &[],
+        &["axis[2]", "no values"],
+    );
+}
+
+#[test]
+fn invalid_case_values_are_listed() {
+    let t = small_grid("").replace(
+        "values = [0.0, 0.03125, 0.0625]",
+        "values = [0.0, 0.3, -0.1]",
+    );
+    // case 3 (ratio 0.3 with 2 elements) is valid; 4 (0.3 with 4), 5 and 6 (negative) are not
+    refused(
+        &t,
+        &[],
+        &[
+            "invalid grid",
+            "case 4",
+            "case 5",
+            "case 6",
+            "rigid_left",
+            "flexible part",
+            "must be ≥ 0",
+        ],
+    );
+}
+
+#[test]
+fn bad_shard_specs_are_refused() {
+    for s in ["0/0", "5/3", "0/3", "a/b", "2"] {
+        refused(&small_grid(""), &["--shard", s], &["--shard", "1 ≤ i ≤ n"]);
+    }
+}
+
+#[test]
+fn an_unwritable_output_folder_is_refused_before_running() {
+    let d = tmpdir("unwritable");
+    let g = write(&d, "g.toml", &small_grid(""));
+    let file = write(&d, "a-file", "x");
+    let out = file.join("out");
+    let e = sweep(&[
+        "run",
+        g.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ])
+    .unwrap_err();
+    assert_eq!(e.exit_code(), 1);
+    assert!(e.to_string().contains("a-file"), "{e}");
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn a_folder_of_another_grid_is_not_resumed_into_and_nothing_is_lost() {
+    let d = tmpdir("othergrid");
+    let g1 = write(&d, "g1.toml", &small_grid(""));
+    let g2 = write(
+        &d,
+        "g2.toml",
+        &small_grid("").replace("end_time = 0.01", "end_time = 0.02"),
+    );
+    let out = d.join("out");
+    sweep(&[
+        "run",
+        g1.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ])
+    .unwrap();
+    let before = read_rows(&out);
+    let e = sweep(&[
+        "run",
+        g2.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--resume",
+        "-q",
+    ])
+    .unwrap_err();
+    assert!(e.to_string().contains("different grid"), "{e}");
+    // and without --resume a folder with results is refused too
+    let e = sweep(&[
+        "run",
+        g1.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ])
+    .unwrap_err();
+    assert!(e.to_string().contains("--resume"), "{e}");
+    assert_eq!(read_rows(&out), before, "nothing lost or changed");
+    std::fs::remove_dir_all(&d).unwrap();
+}
