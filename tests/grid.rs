@@ -524,3 +524,44 @@ fn a_folder_of_another_grid_is_not_resumed_into_and_nothing_is_lost() {
     assert_eq!(read_rows(&out), before, "nothing lost or changed");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn ctrl_c_stops_cleanly_and_the_rest_resumes() {
+    let d = tmpdir("sigint");
+    let text = small_grid("")
+        .replace("flush_rows = 2", "flush_rows = 1000")
+        .replace("end_time = 0.01", "end_time = 0.1")
+        .replace("values = [2, 4]", "values = [2, 3, 4, 5, 6, 7, 8, 9, 10, 11]");
+    let g = write(&d, "g.toml", &text);
+    let out = d.join("out");
+    let mut child = std::process::Command::new(std::env::current_exe().unwrap())
+        .args(["--ignored", "--exact", "grid::child_run_grid", "--nocapture", "--test-threads", "1"])
+        .env("FLEXLINK_CHILD_GRID", &g)
+        .env("FLEXLINK_CHILD_OUT", &out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // let a few cases finish (nothing is flushed yet: flush_rows = 1000, 10 s)
+    std::thread::sleep(std::time::Duration::from_millis(2000));
+    let status = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(status.success());
+    let start = std::time::Instant::now();
+    let code = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(start.elapsed().as_secs() < 60, "the run did not stop after Ctrl-C");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    assert!(code.success(), "clean exit after Ctrl-C: {code:?}");
+    let first = read_rows(&out).len();
+    assert!((1..30).contains(&first), "finished cases were flushed on Ctrl-C: {first}");
+    sweep(&["run", g.to_str().unwrap(), "--out", out.to_str().unwrap(), "--resume", "-q"]).unwrap();
+    let mut ids: Vec<String> = read_rows(&out).iter().map(|r| r["case_id"].clone()).collect();
+    ids.sort();
+    ids.dedup();
+    assert_eq!(ids.len(), 30);
+    assert_eq!(read_rows(&out).len(), 30);
+    std::fs::remove_dir_all(&d).unwrap();
+}
