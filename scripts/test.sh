@@ -16,3 +16,6 @@ out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 ./target/release/sweep simulate tests/data/short_cantilever.toml --out "$out/history.parquet"
 target/pyenv/bin/python tests/python/read_history.py "$out/history.parquet"
+./target/release/sweep run tests/data/small_grid.toml --out "$out/grid" --shard 1/2 -q
+./target/release/sweep run tests/data/small_grid.toml --out "$out/grid" --shard 2/2 -q
+target/pyenv/bin/python tests/python/read_grid.py "$out/grid"

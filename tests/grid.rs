@@ -190,7 +190,7 @@ fn a_small_grid_runs_in_parallel_with_the_documented_table() {
         "s"
     );
     // histories: long form, one block per case
-    let h = read_rows(&out.join("histories"));
+    let h = read_rows(&out.join("_histories"));
     assert_eq!(h.len(), 6 * 101);
     assert!(h.iter().all(|r| ids.contains(&&r["case_id"])));
     std::fs::remove_dir_all(&d).unwrap();
@@ -319,7 +319,7 @@ fn killed_run_resumes_with_every_case_exactly_once() {
     ids.dedup();
     assert_eq!((n, ids.len()), (30, 30), "every case exactly once");
     // the history of each case exactly once too (one t = 0 row per case)
-    let h = read_rows(&out.join("histories"));
+    let h = read_rows(&out.join("_histories"));
     let mut starts: Vec<&String> = h
         .iter()
         .filter(|r| r["t"] == "0e0")
@@ -531,11 +531,21 @@ fn ctrl_c_stops_cleanly_and_the_rest_resumes() {
     let text = small_grid("")
         .replace("flush_rows = 2", "flush_rows = 1000")
         .replace("end_time = 0.01", "end_time = 0.1")
-        .replace("values = [2, 4]", "values = [2, 3, 4, 5, 6, 7, 8, 9, 10, 11]");
+        .replace(
+            "values = [2, 4]",
+            "values = [2, 3, 4, 5, 6, 7, 8, 9, 10, 11]",
+        );
     let g = write(&d, "g.toml", &text);
     let out = d.join("out");
     let mut child = std::process::Command::new(std::env::current_exe().unwrap())
-        .args(["--ignored", "--exact", "grid::child_run_grid", "--nocapture", "--test-threads", "1"])
+        .args([
+            "--ignored",
+            "--exact",
+            "grid::child_run_grid",
+            "--nocapture",
+            "--test-threads",
+            "1",
+        ])
         .env("FLEXLINK_CHILD_GRID", &g)
         .env("FLEXLINK_CHILD_OUT", &out)
         .stdout(std::process::Stdio::null())
@@ -544,21 +554,41 @@ fn ctrl_c_stops_cleanly_and_the_rest_resumes() {
         .unwrap();
     // let a few cases finish (nothing is flushed yet: flush_rows = 1000, 10 s)
     std::thread::sleep(std::time::Duration::from_millis(2000));
-    let status = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let status = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
     assert!(status.success());
     let start = std::time::Instant::now();
     let code = loop {
         if let Some(s) = child.try_wait().unwrap() {
             break s;
         }
-        assert!(start.elapsed().as_secs() < 60, "the run did not stop after Ctrl-C");
+        assert!(
+            start.elapsed().as_secs() < 60,
+            "the run did not stop after Ctrl-C"
+        );
         std::thread::sleep(std::time::Duration::from_millis(20));
     };
     assert!(code.success(), "clean exit after Ctrl-C: {code:?}");
     let first = read_rows(&out).len();
-    assert!((1..30).contains(&first), "finished cases were flushed on Ctrl-C: {first}");
-    sweep(&["run", g.to_str().unwrap(), "--out", out.to_str().unwrap(), "--resume", "-q"]).unwrap();
-    let mut ids: Vec<String> = read_rows(&out).iter().map(|r| r["case_id"].clone()).collect();
+    assert!(
+        (1..30).contains(&first),
+        "finished cases were flushed on Ctrl-C: {first}"
+    );
+    sweep(&[
+        "run",
+        g.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--resume",
+        "-q",
+    ])
+    .unwrap();
+    let mut ids: Vec<String> = read_rows(&out)
+        .iter()
+        .map(|r| r["case_id"].clone())
+        .collect();
     ids.sort();
     ids.dedup();
     assert_eq!(ids.len(), 30);

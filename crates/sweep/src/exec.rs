@@ -6,7 +6,7 @@
 //! `DIR/part-<shard>-<run>-<seq>.parquet` — the grid's main table (cases, or
 //! stability cells for a `[stability]` grid), one row per case, so that
 //! `pl.read_parquet("DIR/*.parquet")` reads every shard and every resumed run
-//! as one table; `DIR/histories/*.parquet` — optional long-form histories.
+//! as one table; `DIR/_histories/*.parquet` — optional long-form histories.
 //! Parts appear atomically; a killed run loses only rows not yet flushed,
 //! which `--resume` runs again.
 
@@ -232,7 +232,7 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
     let probe = out.join(format!(".write-test-{}", std::process::id()));
     std::fs::write(&probe, b"").map_err(|e| werr(out, e))?;
     let _ = std::fs::remove_file(&probe);
-    let hist_dir = out.join("histories");
+    let hist_dir = out.join("_histories");
     // Parts of a different grid are refused, with or without --resume. Parts
     // of this grid are skipped with --resume; without it, a folder already
     // holding cases of this shard is refused (other shards' parts are fine:

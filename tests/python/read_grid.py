@@ -1,0 +1,23 @@
+"""Reads a `sweep run` results folder written by two shards as one table
+(pyarrow dataset, as polars/duckdb users do with a glob) and checks it: every
+case exactly once, the documented columns and units, the reference case at
+zero difference, histories joinable on case_id."""
+import sys
+import pyarrow.dataset as ds
+
+folder = sys.argv[1]
+t = ds.dataset(folder, format="parquet").to_table()
+assert t.num_rows == 6, t.num_rows
+ids = t.column("case_id").to_pylist()
+assert len(set(ids)) == 6, ids
+for c in ["case_index", "rigid_ratio", "elements_per_link", "link1_ea", "outcome", "steps",
+          "tip_deflection_max", "static_tip_deflection", "reference_diff_max", "energy_balance_relative"]:
+    assert c in t.column_names, c
+assert t.schema.field("tip_deflection_max").metadata[b"unit"] == b"m"
+rows = sorted(t.to_pylist(), key=lambda r: r["case_index"])
+assert all(r["outcome"] == "completed" for r in rows)
+assert rows[1]["reference_diff_max"] == 0.0            # the reference case itself
+assert all(r["energy_balance_relative"] < 1e-8 for r in rows)
+h = ds.dataset(folder + "/_histories", format="parquet").to_table()
+assert set(h.column("case_id").to_pylist()) == set(ids)
+print(f"python: {folder}: {t.num_rows} cases from two shards, {h.num_rows} history rows: 1 passed, 0 failed")
