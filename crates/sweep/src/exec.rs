@@ -1,5 +1,5 @@
-//! Execution of a grid: shard selection, resume, parallel cases on rayon
-//! (one case per thread, faer sequential inside), a progress bar, Ctrl-C,
+//! Execution of a grid: shard selection, resume, parallel cases on a rayon
+//! pool (one case per thread, faer sequential inside; longest cases first), a progress bar, Ctrl-C,
 //! and the sink that streams finished rows into part files.
 //!
 //! Output folder layout (`--out DIR`, default `results/<grid name>`):
@@ -15,7 +15,6 @@ use crate::grid::Plan;
 use crate::output::history::utc_now;
 use crate::output::table::{read_done_ids, write_part, Cell, Column, Kind};
 use crate::runner::{self, Reference, Status};
-use rayon::prelude::*;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -349,13 +348,30 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
         let reference = reference.as_ref();
         let hist_cols = &hist_cols;
         s.spawn(move || {
-            pool.install(|| {
-                todo.par_iter()
-                    .with_max_len(1)
-                    .for_each_with(tx, |tx, case| {
-                        if STOP.load(Ordering::SeqCst) {
-                            return;
-                        }
+            // Longest cases first, each worker taking the next one: the wall
+            // time is then close to max(longest case, total / threads).
+            let mut order: Vec<(f64, usize)> = todo
+                .iter()
+                .enumerate()
+                .map(|(k, c)| (cost(plan, c), k))
+                .collect();
+            order.sort_by(|a, b| {
+                b.0.partial_cmp(&a.0)
+                    .unwrap_or(std::cmp::Ordering::Equal)
+                    .then(a.1.cmp(&b.1))
+            });
+            let next = std::sync::atomic::AtomicUsize::new(0);
+            let order = &order;
+            let next = &next;
+            pool.broadcast(|_| {
+                let tx = tx.clone();
+                loop {
+                    let k = next.fetch_add(1, Ordering::SeqCst);
+                    if k >= order.len() || STOP.load(Ordering::SeqCst) {
+                        break;
+                    }
+                    let case = todo[order[k].1];
+                    {
                         let res = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
                             if let Some(st) = &plan.grid.stability {
                                 let (r, s) = runner::run_stability(case, st);
@@ -382,8 +398,10 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
                             }
                         };
                         let _ = tx.send((case.index, metrics, hist, status));
-                    });
+                    }
+                }
             });
+            drop(tx);
         });
         for (index, metrics, hist, status) in rx {
             let row = full_row(plan, &cols, &plan.cases[index], metrics);
@@ -414,6 +432,19 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
     bar.finish_and_clear();
     summary.interrupted = STOP.load(Ordering::SeqCst);
     Ok(summary)
+}
+
+/// Estimated cost of a case (RK4 steps × reduced DOF), for scheduling only.
+fn cost(plan: &Plan, case: &crate::grid::Case) -> f64 {
+    let m = &case.model;
+    let steps = if plan.is_stability() {
+        flexlink_solver::stability::predict(m)
+            .map(|p| case.scenario.simulation.end_time / p.dt)
+            .unwrap_or(0.0)
+    } else {
+        m.settings.n_steps as f64
+    };
+    steps * m.n_red() as f64
 }
 
 fn failed_cells(plan: &Plan, msg: &str) -> Vec<Cell> {
