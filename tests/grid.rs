@@ -259,6 +259,26 @@ fn child_run_grid() {
     }
 }
 
+/// `sweep run GRID --out OUT` in a child process (this test binary running
+/// [`child_run_grid`]), so that it can be killed or interrupted.
+fn spawn_child(grid: &Path, out: &Path) -> std::process::Child {
+    std::process::Command::new(std::env::current_exe().unwrap())
+        .args([
+            "--ignored",
+            "--exact",
+            "grid::child_run_grid",
+            "--nocapture",
+            "--test-threads",
+            "1",
+        ])
+        .env("FLEXLINK_CHILD_GRID", grid)
+        .env("FLEXLINK_CHILD_OUT", out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap()
+}
+
 #[test]
 fn killed_run_resumes_with_every_case_exactly_once() {
     let d = tmpdir("kill");
@@ -271,21 +291,7 @@ fn killed_run_resumes_with_every_case_exactly_once() {
         );
     let g = write(&d, "g.toml", &text);
     let out = d.join("out");
-    let mut child = std::process::Command::new(std::env::current_exe().unwrap())
-        .args([
-            "--ignored",
-            "--exact",
-            "grid::child_run_grid",
-            "--nocapture",
-            "--test-threads",
-            "1",
-        ])
-        .env("FLEXLINK_CHILD_GRID", &g)
-        .env("FLEXLINK_CHILD_OUT", &out)
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_child(&g, &out);
     let start = std::time::Instant::now();
     loop {
         let n = flexlink_sweep::output::table::part_files(&out)
@@ -537,21 +543,7 @@ fn ctrl_c_stops_cleanly_and_the_rest_resumes() {
         );
     let g = write(&d, "g.toml", &text);
     let out = d.join("out");
-    let mut child = std::process::Command::new(std::env::current_exe().unwrap())
-        .args([
-            "--ignored",
-            "--exact",
-            "grid::child_run_grid",
-            "--nocapture",
-            "--test-threads",
-            "1",
-        ])
-        .env("FLEXLINK_CHILD_GRID", &g)
-        .env("FLEXLINK_CHILD_OUT", &out)
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_child(&g, &out);
     // let a few cases finish (nothing is flushed yet: flush_rows = 1000, 10 s)
     std::thread::sleep(std::time::Duration::from_millis(2000));
     let status = std::process::Command::new("kill")

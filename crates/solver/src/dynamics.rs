@@ -61,9 +61,9 @@ pub struct Powers {
     pub neglected_inertia: f64,
 }
 
+/// The six local coordinates of element `(node_i, node_j)` from full ones.
 #[inline(always)]
-fn gather(dofs: &[u32; 6], node_i: usize, node_j: usize, x: &[f64]) -> [f64; 6] {
-    let _ = dofs;
+pub fn element_coords(node_i: usize, node_j: usize, x: &[f64]) -> [f64; 6] {
     [
         x[3 * node_i],
         x[3 * node_i + 1],
@@ -107,8 +107,8 @@ pub fn accelerations(
         .zip(&model.local_mass)
         .enumerate()
     {
-        let qe = gather(dofs, el.node_i, el.node_j, &ws.x);
-        let qde = gather(dofs, el.node_i, el.node_j, &ws.xd);
+        let qe = element_coords(el.node_i, el.node_j, &ws.x);
+        let qde = element_coords(el.node_i, el.node_j, &ws.xd);
         let (ci, si) = ws.cs[el.node_i];
         let (cj, sj) = ws.cs[el.node_j];
         let me = global_mass(me_local, ci, si);
@@ -166,8 +166,8 @@ pub fn energies(model: &Model, ws: &mut Workspace, q: &[f64], qd: &[f64]) -> (f6
         .zip(&model.reduction.element_dofs)
         .zip(&model.local_mass)
     {
-        let qe = gather(dofs, el.node_i, el.node_j, &ws.x);
-        let qde = gather(dofs, el.node_i, el.node_j, &ws.xd);
+        let qe = element_coords(el.node_i, el.node_j, &ws.x);
+        let qde = element_coords(el.node_i, el.node_j, &ws.xd);
         let (ci, si) = ws.cs[el.node_i];
         let (cj, sj) = ws.cs[el.node_j];
         let me = global_mass(me_local, ci, si);

@@ -4,23 +4,12 @@
 //! These are reference tools (tests, stability predictions), not part of the
 //! time-stepping hot path, and they allocate freely.
 
-use crate::dynamics::{expand_state, Workspace};
+use crate::dynamics::{element_coords, expand_state, Workspace};
 use crate::element::{elastic_forces, global_mass, tangent_stiffness};
 use crate::error::SolverError;
 use crate::model::{Model, FIXED};
 use faer::linalg::solvers::Solve;
 use faer::{Mat, Par, Side};
-
-fn element_q(x: &[f64], i: usize, j: usize) -> [f64; 6] {
-    [
-        x[3 * i],
-        x[3 * i + 1],
-        x[3 * i + 2],
-        x[3 * j],
-        x[3 * j + 1],
-        x[3 * j + 2],
-    ]
-}
 
 fn scatter_mat(out: &mut Mat<f64>, dofs: &[u32; 6], m: &[[f64; 6]; 6]) {
     for a in 0..6 {
@@ -45,7 +34,7 @@ pub fn tangent_stiffness_matrix(model: &Model, q: &[f64]) -> Mat<f64> {
         .iter()
         .zip(&model.reduction.element_dofs)
     {
-        let kt = tangent_stiffness(&el.props, &element_q(&x, el.node_i, el.node_j));
+        let kt = tangent_stiffness(&el.props, &element_coords(el.node_i, el.node_j, &x));
         scatter_mat(&mut k, dofs, &kt);
     }
     k
@@ -84,7 +73,11 @@ pub fn static_residual(model: &Model, q: &[f64], t: f64) -> Vec<f64> {
         .zip(&model.reduction.element_dofs)
     {
         let mut f = [0.0; 6];
-        elastic_forces(&el.props, &element_q(&ws.x, el.node_i, el.node_j), &mut f);
+        elastic_forces(
+            &el.props,
+            &element_coords(el.node_i, el.node_j, &ws.x),
+            &mut f,
+        );
         for a in 0..6 {
             if dofs[a] != FIXED {
                 r[dofs[a] as usize] += f[a];
