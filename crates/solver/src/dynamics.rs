@@ -159,13 +159,7 @@ pub fn energies(model: &Model, ws: &mut Workspace, q: &[f64], qd: &[f64]) -> (f6
     expand_state(model, ws, q, qd);
     let mut ke = 0.0;
     let mut u = 0.0;
-    for ((el, dofs), me_local) in model
-        .mesh
-        .elements
-        .iter()
-        .zip(&model.reduction.element_dofs)
-        .zip(&model.local_mass)
-    {
+    for (el, me_local) in model.mesh.elements.iter().zip(&model.local_mass) {
         let qe = element_coords(el.node_i, el.node_j, &ws.x);
         let qde = element_coords(el.node_i, el.node_j, &ws.xd);
         let (ci, si) = ws.cs[el.node_i];

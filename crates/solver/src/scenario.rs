@@ -236,10 +236,11 @@ pub enum Frame {
 }
 
 /// A scalar time profile `p(t)` (dimensionless multiplier).
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 pub enum Profile {
     /// `p = 1`.
+    #[default]
     Constant,
     /// `p = 0` for t < t0, 1 after.
     Step {
@@ -260,12 +261,6 @@ pub enum Profile {
         /// Values, same length as `t`.
         value: Vec<f64>,
     },
-}
-
-impl Default for Profile {
-    fn default() -> Self {
-        Profile::Constant
-    }
 }
 
 impl Profile {
