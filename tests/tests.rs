@@ -2,6 +2,7 @@
 
 mod alloc;
 mod architecture;
+mod chains;
 mod cli;
 mod common;
 mod dynamics;

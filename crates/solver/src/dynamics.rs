@@ -145,6 +145,9 @@ pub fn accelerations(
             }
         }
     }
+    let (pe, pd) = joint_and_actuator_forces(model, &ws.x, &ws.xd, t, qdd);
+    external += pe;
+    dissipated += pd;
     ws.mass.factor()?;
     ws.mass.solve_in_place(qdd);
     Ok(Powers {
@@ -173,5 +176,60 @@ pub fn energies(model: &Model, ws: &mut Workspace, q: &[f64], qd: &[f64]) -> (f6
         let kin = kinematics_sc(&el.props, &qe, ci, si, cj, sj);
         u += crate::element::strain_energy(&el.props, &kin.d);
     }
+    for fj in &model.flexible_joints {
+        let (a, b) = (3 * fj.node_a, 3 * fj.node_b);
+        let (dx, dy) = (ws.x[b] - ws.x[a], ws.x[b + 1] - ws.x[a + 1]);
+        u += 0.5 * fj.stiffness * (dx * dx + dy * dy);
+    }
     (ke, u)
+}
+
+/// Adds `v` to the reduced force of full DOF `d` (nothing if fixed).
+#[inline(always)]
+fn add_full(model: &Model, f: &mut [f64], d: usize, v: f64) {
+    let r = model.reduction.full_to_red[d];
+    if r != FIXED {
+        f[r as usize] += v;
+    }
+}
+
+/// Flexible-joint spring/damper forces and actuator torques added to the
+/// reduced force `f`; returns (actuator power, joint damping power) (W).
+///
+/// A flexible joint (Fig. 3b) pulls its two nodes together with
+/// `−k·Δr − c·Δṙ` on the outboard node and the opposite on the inboard one,
+/// `Δr = r_b − r_a` (they coincide at rest). A torque actuator applies `+τ`
+/// to the rotor's θ and `−τ` to the stator's θ (section 2).
+#[inline]
+pub fn joint_and_actuator_forces(
+    model: &Model,
+    x: &[f64],
+    xd: &[f64],
+    t: f64,
+    f: &mut [f64],
+) -> (f64, f64) {
+    let mut dissipated = 0.0;
+    for fj in &model.flexible_joints {
+        let (a, b) = (3 * fj.node_a, 3 * fj.node_b);
+        for c in 0..2 {
+            let dr = x[b + c] - x[a + c];
+            let dv = xd[b + c] - xd[a + c];
+            let force = -fj.stiffness * dr - fj.damping * dv;
+            add_full(model, f, b + c, force);
+            add_full(model, f, a + c, -force);
+            dissipated += fj.damping * dv * dv;
+        }
+    }
+    let mut power = 0.0;
+    for act in &model.actuators {
+        let tau = act.at(t);
+        let r = 3 * act.rotor + 2;
+        add_full(model, f, r, tau);
+        power += tau * xd[r];
+        if let Some(st) = act.stator {
+            add_full(model, f, 3 * st + 2, -tau);
+            power -= tau * xd[3 * st + 2];
+        }
+    }
+    (power, dissipated)
 }

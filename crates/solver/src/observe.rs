@@ -6,7 +6,10 @@
 //! `link{k}_tip_y` (m), `link{k}_tip_theta` (rad) and `link{k}_tip_deflection`
 //! (m): the signed transverse distance of the link's last node from the line
 //! through its first node along that node's orientation,
-//! `−sin θ_f·(x_t − x_f) + cos θ_f·(y_t − y_f)`. Then `kinetic_energy`,
+//! `−sin θ_f·(x_t − x_f) + cos θ_f·(y_t − y_f)`. Per joint k (between links
+//! k and k + 1): `joint{k}_angle` (rad), θ of link k + 1's first node minus θ
+//! of link k's last node. Per actuator n (file order): `actuator{n}_torque`
+//! (N·m). Then `kinetic_energy`,
 //! `strain_energy`, `external_work`, `dissipated_energy` and
 //! `neglected_inertia_work` (J): the energy balance
 //! `kinetic + strain − external_work + dissipated − neglected_inertia_work = 0`
@@ -42,6 +45,12 @@ pub fn signals(model: &Model) -> Vec<Signal> {
         v.push(s(format!("link{k}_tip_theta"), "rad"));
         v.push(s(format!("link{k}_tip_deflection"), "m"));
     }
+    for k in 1..=model.joints.len() {
+        v.push(s(format!("joint{k}_angle"), "rad"));
+    }
+    for k in 1..=model.actuators.len() {
+        v.push(s(format!("actuator{k}_torque"), "N·m"));
+    }
     for e in [
         "kinetic_energy",
         "strain_energy",
@@ -70,6 +79,12 @@ pub fn sample(model: &Model, ws: &mut Workspace, s: &State, out: &mut Vec<f64>) 
         let t = 3 * ln.last;
         out.extend_from_slice(&ws.x[t..t + 3]);
         out.push(tip_deflection(model, k, &ws.x));
+    }
+    for j in &model.joints {
+        out.push(ws.x[3 * j.node_b + 2] - ws.x[3 * j.node_a + 2]);
+    }
+    for a in &model.actuators {
+        out.push(a.at(s.t));
     }
     out.extend_from_slice(&[
         ke,

@@ -63,6 +63,59 @@ pub struct Scenario {
     /// Initial state; default: at rest in the undeformed configuration.
     #[serde(default)]
     pub initial: Initial,
+    /// Joints between consecutive links (`[[joint]]`); default: a perfect
+    /// revolute joint between every pair of consecutive links.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub joint: Vec<Joint>,
+    /// Torque actuators at the base or at joints (`[[actuator]]`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub actuator: Vec<Actuator>,
+}
+
+/// A revolute joint between link `between[0]` and link `between[1] = between[0] + 1`
+/// (paper Fig. 3): the last node of the first and the first node of the second.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Joint {
+    /// The two links, numbered from 1, e.g. `[1, 2]`.
+    pub between: [u32; 2],
+    /// "perfect" (the two nodes share x and y, eq. 17) or "flexible" (a radial
+    /// spring and damper between them).
+    #[serde(default)]
+    pub kind: JointKind,
+    /// Radial stiffness of a flexible joint (N/m), > 0.
+    #[serde(default)]
+    pub radial_stiffness: f64,
+    /// Radial damping of a flexible joint (N·s/m), ≥ 0.
+    #[serde(default)]
+    pub radial_damping: f64,
+}
+
+/// Kind of revolute joint.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum JointKind {
+    /// No clearance, infinite radial stiffness.
+    #[default]
+    Perfect,
+    /// Radial spring and damper.
+    Flexible,
+}
+
+/// A perfect torque actuator (paper section 2): torque `torque × profile(t)`
+/// (N·m) on the rotor — the outboard link's first node — and the opposite on
+/// the stator — the inboard link's last node; at the base (`joint = 0`) on
+/// the first link against the ground.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Actuator {
+    /// 0 for the base, k for the joint between links k and k + 1.
+    pub joint: u32,
+    /// Torque amplitude (N·m).
+    pub torque: f64,
+    /// Time profile multiplying the torque.
+    #[serde(default)]
+    pub profile: Profile,
 }
 
 /// Run settings.
@@ -254,6 +307,23 @@ pub enum Profile {
         /// End (s), > t0.
         t1: f64,
     },
+    /// Bang-bang pulse: +1 for t0 ≤ t < t1, −1 for t1 ≤ t < t2, 0 otherwise.
+    Pulse {
+        /// Start (s).
+        t0: f64,
+        /// Switch (s), > t0.
+        t1: f64,
+        /// End (s), ≥ t1.
+        t2: f64,
+    },
+    /// `sin(2π·frequency·t + phase)`.
+    Sine {
+        /// Frequency (Hz).
+        frequency: f64,
+        /// Phase (rad).
+        #[serde(default)]
+        phase: f64,
+    },
     /// Piecewise-linear through (t, value), held constant outside.
     Table {
         /// Times (s), strictly increasing, at least one.
@@ -276,6 +346,18 @@ impl Profile {
                 }
             }
             Profile::Ramp { t0, t1 } => ((t - t0) / (t1 - t0)).clamp(0.0, 1.0),
+            Profile::Pulse { t0, t1, t2 } => {
+                if t >= *t0 && t < *t1 {
+                    1.0
+                } else if t >= *t1 && t < *t2 {
+                    -1.0
+                } else {
+                    0.0
+                }
+            }
+            Profile::Sine { frequency, phase } => {
+                (2.0 * std::f64::consts::PI * frequency * t + phase).sin()
+            }
             Profile::Table { t: ts, value } => {
                 let n = ts.len();
                 if t <= ts[0] {
@@ -382,11 +464,71 @@ impl Scenario {
         if self.link.is_empty() {
             rule("link".into(), "at least one [[link]] is required");
         }
-        if self.link.len() > 1 {
-            rule(
-                "link".into(),
-                "chains of more than one link need joints, which this version does not model yet",
-            );
+        let nl = self.link.len() as u32;
+        let mut joined = vec![0u32; self.link.len().saturating_sub(1)];
+        for (k, j) in self.joint.iter().enumerate() {
+            let f = |name: &str| format!("joint[{}].{name}", k + 1);
+            let [a, b] = j.between;
+            if a == 0 || b == 0 || a > nl || b > nl {
+                rule(
+                    f("between"),
+                    "must name two existing links, numbered from 1",
+                );
+            } else if b != a + 1 {
+                rule(
+                    f("between"),
+                    "a serial chain joins link k to link k + 1 (e.g. [1, 2])",
+                );
+            } else {
+                joined[a as usize - 1] += 1;
+            }
+            match j.kind {
+                JointKind::Perfect => {
+                    if j.radial_stiffness != 0.0 || j.radial_damping != 0.0 {
+                        rule(
+                            f("kind"),
+                            "radial_stiffness and radial_damping belong to a \"flexible\" joint",
+                        );
+                    }
+                }
+                JointKind::Flexible => {
+                    positive(&mut rule, &f("radial_stiffness"), j.radial_stiffness);
+                    non_negative(&mut rule, &f("radial_damping"), j.radial_damping);
+                }
+            }
+        }
+        if !self.joint.is_empty() {
+            for (k, &c) in joined.iter().enumerate() {
+                if c == 0 {
+                    rule(
+                        "joint".into(),
+                        &format!(
+                            "links {} and {} are not joined: the chain is not connected",
+                            k + 1,
+                            k + 2
+                        ),
+                    );
+                } else if c > 1 {
+                    rule(
+                        "joint".into(),
+                        &format!("links {} and {} are joined more than once", k + 1, k + 2),
+                    );
+                }
+            }
+        }
+        let mut actuated = std::collections::HashSet::new();
+        for (k, a) in self.actuator.iter().enumerate() {
+            let f = |name: &str| format!("actuator[{}].{name}", k + 1);
+            if a.joint >= nl.max(1) {
+                rule(
+                    f("joint"),
+                    "must be 0 (the base) or a joint between links k and k + 1 (1 ≤ k < number of links)",
+                );
+            } else if !actuated.insert(a.joint) {
+                rule(f("joint"), "another actuator already drives this joint");
+            }
+            finite(&mut rule, &f("torque"), a.torque);
+            check_profile(&mut rule, &f("profile"), &a.profile);
         }
         for (k, l) in self.link.iter().enumerate() {
             let f = |name: &str| format!("link[{}].{name}", k + 1);
@@ -445,31 +587,7 @@ impl Scenario {
             finite(&mut rule, &f("fx"), ld.fx);
             finite(&mut rule, &f("fy"), ld.fy);
             finite(&mut rule, &f("moment"), ld.moment);
-            match &ld.profile {
-                Profile::Constant => {}
-                Profile::Step { t0 } => finite(&mut rule, &f("profile.t0"), *t0),
-                Profile::Ramp { t0, t1 } => {
-                    finite(&mut rule, &f("profile.t0"), *t0);
-                    finite(&mut rule, &f("profile.t1"), *t1);
-                    if t1 <= t0 {
-                        rule(f("profile.t1"), "must be greater than profile.t0");
-                    }
-                }
-                Profile::Table { t, value } => {
-                    if t.is_empty() {
-                        rule(f("profile.t"), "needs at least one point");
-                    }
-                    if t.len() != value.len() {
-                        rule(f("profile.value"), "must have as many entries as profile.t");
-                    }
-                    if t.iter().chain(value).any(|x| !x.is_finite()) {
-                        rule(f("profile"), "table entries must be finite numbers");
-                    }
-                    if t.windows(2).any(|w| !(w[1] > w[0])) {
-                        rule(f("profile.t"), "times must be strictly increasing");
-                    }
-                }
-            }
+            check_profile(&mut rule, &f("profile"), &ld.profile);
         }
         finite(
             &mut rule,
@@ -489,6 +607,50 @@ impl Scenario {
                 file: origin.to_string(),
                 violations: v,
             })
+        }
+    }
+}
+
+fn check_profile(rule: &mut impl FnMut(String, &str), field: &str, p: &Profile) {
+    let f = |name: &str| format!("{field}.{name}");
+    match p {
+        Profile::Constant => {}
+        Profile::Step { t0 } => finite(rule, &f("t0"), *t0),
+        Profile::Ramp { t0, t1 } => {
+            finite(rule, &f("t0"), *t0);
+            finite(rule, &f("t1"), *t1);
+            if t1 <= t0 {
+                rule(f("t1"), "must be greater than t0");
+            }
+        }
+        Profile::Pulse { t0, t1, t2 } => {
+            for (n, v) in [("t0", t0), ("t1", t1), ("t2", t2)] {
+                finite(rule, &f(n), *v);
+            }
+            if !(t1 > t0) {
+                rule(f("t1"), "must be greater than t0");
+            }
+            if !(t2 >= t1) {
+                rule(f("t2"), "must not be less than t1");
+            }
+        }
+        Profile::Sine { frequency, phase } => {
+            finite(rule, &f("frequency"), *frequency);
+            finite(rule, &f("phase"), *phase);
+        }
+        Profile::Table { t, value } => {
+            if t.is_empty() {
+                rule(f("t"), "needs at least one point");
+            }
+            if t.len() != value.len() {
+                rule(f("value"), "must have as many entries as t");
+            }
+            if t.iter().chain(value).any(|x| !x.is_finite()) {
+                rule(field.to_string(), "table entries must be finite numbers");
+            }
+            if t.windows(2).any(|w| !(w[1] > w[0])) {
+                rule(f("t"), "times must be strictly increasing");
+            }
         }
     }
 }

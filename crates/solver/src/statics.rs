@@ -37,6 +37,20 @@ pub fn tangent_stiffness_matrix(model: &Model, q: &[f64]) -> Mat<f64> {
         let kt = tangent_stiffness(&el.props, &element_coords(el.node_i, el.node_j, &x));
         scatter_mat(&mut k, dofs, &kt);
     }
+    for fj in &model.flexible_joints {
+        for c in 0..2 {
+            let (a, b) = (3 * fj.node_a + c, 3 * fj.node_b + c);
+            let ra = model.reduction.full_to_red[a];
+            let rb = model.reduction.full_to_red[b];
+            for (ri, si) in [(ra, 1.0), (rb, -1.0)] {
+                for (rj, sj) in [(ra, 1.0), (rb, -1.0)] {
+                    if ri != FIXED && rj != FIXED {
+                        k[(ri as usize, rj as usize)] += fj.stiffness * si * sj;
+                    }
+                }
+            }
+        }
+    }
     k
 }
 
@@ -84,6 +98,7 @@ pub fn static_residual(model: &Model, q: &[f64], t: f64) -> Vec<f64> {
             }
         }
     }
+    crate::dynamics::joint_and_actuator_forces(model, &ws.x, &ws.xd, t, &mut r);
     for ld in &model.loads {
         let f = ld.force(t, ws.x[3 * ld.node + 2]);
         for a in 0..3 {

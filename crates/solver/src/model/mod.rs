@@ -13,6 +13,50 @@ pub use load::NodalLoad;
 pub use mesh::{Element, LinkNodes, Mesh, Node};
 pub use reduction::{Reduction, FIXED};
 
+/// A flexible revolute joint: radial spring and damper between two nodes
+/// that coincide at rest (Fig. 3b).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FlexibleJoint {
+    /// Last node of the inboard link.
+    pub node_a: usize,
+    /// First node of the outboard link.
+    pub node_b: usize,
+    /// Radial stiffness (N/m).
+    pub stiffness: f64,
+    /// Radial damping (N·s/m).
+    pub damping: f64,
+}
+
+/// A torque actuator resolved to nodes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TorqueActuator {
+    /// Stator node (inboard link's last node); `None` at the base.
+    pub stator: Option<usize>,
+    /// Rotor node (outboard link's first node).
+    pub rotor: usize,
+    /// Torque amplitude (N·m).
+    pub torque: f64,
+    /// Time profile.
+    pub profile: crate::scenario::Profile,
+}
+
+impl TorqueActuator {
+    /// Torque at time `t` (N·m).
+    #[inline]
+    pub fn at(&self, t: f64) -> f64 {
+        self.torque * self.profile.eval(t)
+    }
+}
+
+/// A joint between consecutive links, for output.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointNodes {
+    /// Last node of the inboard link.
+    pub node_a: usize,
+    /// First node of the outboard link.
+    pub node_b: usize,
+}
+
 /// Run settings resolved from the scenario.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunSettings {
@@ -43,6 +87,12 @@ pub struct Model {
     pub settings: RunSettings,
     /// Element mass matrices in element axes (eq. 3), one per element.
     pub local_mass: Vec<[[f64; 6]; 6]>,
+    /// Every joint between consecutive links (k = 1.. in chain order).
+    pub joints: Vec<JointNodes>,
+    /// The flexible joints.
+    pub flexible_joints: Vec<FlexibleJoint>,
+    /// Torque actuators, in file order.
+    pub actuators: Vec<TorqueActuator>,
 }
 
 impl Model {
@@ -81,6 +131,44 @@ impl Model {
             .iter()
             .map(|e| crate::element::local_mass(&e.props))
             .collect();
+        let joints: Vec<JointNodes> = (0..mesh.links.len().saturating_sub(1))
+            .map(|k| JointNodes {
+                node_a: mesh.links[k].last,
+                node_b: mesh.links[k + 1].first,
+            })
+            .collect();
+        let flexible_joints = sc
+            .joint
+            .iter()
+            .filter(|j| j.kind == crate::scenario::JointKind::Flexible)
+            .map(|j| {
+                let k = j.between[0] as usize - 1;
+                FlexibleJoint {
+                    node_a: joints[k].node_a,
+                    node_b: joints[k].node_b,
+                    stiffness: j.radial_stiffness,
+                    damping: j.radial_damping,
+                }
+            })
+            .collect();
+        let actuators = sc
+            .actuator
+            .iter()
+            .map(|a| {
+                let (stator, rotor) = if a.joint == 0 {
+                    (None, mesh.links[0].first)
+                } else {
+                    let jn = joints[a.joint as usize - 1];
+                    (Some(jn.node_a), jn.node_b)
+                };
+                TorqueActuator {
+                    stator,
+                    rotor,
+                    torque: a.torque,
+                    profile: a.profile.clone(),
+                }
+            })
+            .collect();
         Ok(Model {
             scenario: sc.clone(),
             mesh,
@@ -94,6 +182,9 @@ impl Model {
                 mass_solver,
             },
             local_mass,
+            joints,
+            flexible_joints,
+            actuators,
         })
     }
 

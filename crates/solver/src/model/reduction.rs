@@ -41,11 +41,21 @@ impl Reduction {
         if sc.base.support == Support::Clamped {
             fixed[2] = true;
         }
+        // Perfect joints (eq. 17): the first node of link k + 1 shares x and y
+        // with the last node of link k, which comes earlier in the chain.
+        let mut same_as: Vec<Option<usize>> = vec![None; n_full];
+        for (a, b) in perfect_joints(sc, mesh) {
+            same_as[3 * b] = Some(3 * a);
+            same_as[3 * b + 1] = Some(3 * a + 1);
+        }
         let mut full_to_red = vec![FIXED; n_full];
         let mut fixed_value = vec![0.0; n_full];
         let mut red_to_full = Vec::new();
         for d in 0..n_full {
-            if fixed[d] {
+            if let Some(m) = same_as[d] {
+                full_to_red[d] = full_to_red[m];
+                fixed_value[d] = fixed_value[m];
+            } else if fixed[d] {
                 fixed_value[d] = reference[d];
             } else {
                 full_to_red[d] = red_to_full.len() as u32;
@@ -81,6 +91,12 @@ impl Reduction {
         }
     }
 
+    /// Whether full DOF `d` is a copy of an earlier one (a perfect joint).
+    pub fn is_copy(&self, d: usize) -> bool {
+        let r = self.full_to_red[d];
+        r != FIXED && self.red_to_full[r as usize] != d
+    }
+
     /// Number of reduced coordinates.
     pub fn n_red(&self) -> usize {
         self.red_to_full.len()
@@ -98,5 +114,20 @@ impl Reduction {
         for (d, &r) in self.full_to_red.iter().enumerate() {
             xd[d] = if r == FIXED { 0.0 } else { qd[r as usize] };
         }
+    }
+}
+
+/// Node pairs `(last node of link k, first node of link k + 1)` joined by a
+/// perfect joint: every consecutive pair when the scenario lists no joints.
+pub fn perfect_joints(sc: &Scenario, mesh: &Mesh) -> Vec<(usize, usize)> {
+    let pair = |k: usize| (mesh.links[k].last, mesh.links[k + 1].first);
+    if sc.joint.is_empty() {
+        (0..mesh.links.len().saturating_sub(1)).map(pair).collect()
+    } else {
+        sc.joint
+            .iter()
+            .filter(|j| j.kind == crate::scenario::JointKind::Perfect)
+            .map(|j| pair(j.between[0] as usize - 1))
+            .collect()
     }
 }

@@ -1,0 +1,153 @@
+//! Multi-link chains, joints and torque actuators: the rigid-body limit of
+//! eq. (15), conservation laws of a free chain, the flexible joint's
+//! stiff-spring limit.
+
+use crate::common::model;
+use flexlink_solver::simulate::Run;
+use flexlink_solver::{simulate, Outcome};
+
+const RHO: f64 = 0.72;
+
+fn link(length: f64, ea: f64, ei: f64, alpha: f64, beta: f64, rigid: f64, elements: u32) -> String {
+    format!(
+        "\n[[link]]\nlength = {length:e}\nea = {ea:e}\nei = {ei:e}\nmass_per_length = {RHO:e}\nalpha = {alpha:e}\nbeta = {beta:e}\nrigid_left = {rigid:e}\nrigid_right = {rigid:e}\nelements = {elements}\n"
+    )
+}
+
+/// Eq. (15), J·θ̈ = T(t) − α·J·θ̇, for a piecewise-constant torque, in closed
+/// form: on each piece with `a = T/J`, ω(τ) = ω₀e^{−ατ} + (a/α)(1 − e^{−ατ}),
+/// θ(τ) = θ₀ + (a/α)τ + (ω₀ − a/α)(1 − e^{−ατ})/α.
+fn rigid_hub_angle(pieces: &[(f64, f64)], j: f64, alpha: f64, t: f64) -> f64 {
+    let (mut th, mut w, mut t0) = (0.0, 0.0, 0.0);
+    for &(t_end, torque) in pieces {
+        let tau = (t.min(t_end) - t0).max(0.0);
+        let a = torque / j;
+        let e = (-alpha * tau).exp();
+        th += a / alpha * tau + (w - a / alpha) * (1.0 - e) / alpha;
+        w = w * e + a / alpha * (1.0 - e);
+        t0 = t_end;
+        if t <= t_end {
+            break;
+        }
+    }
+    th
+}
+
+#[test]
+fn stiff_pinned_link_under_a_hub_torque_follows_eq15() {
+    // bang-bang hub torque ±1 N·m (0–0.5 s, 0.5–1 s), α = 0.1, a very stiff link
+    let (l, alpha) = (0.8, 0.1);
+    let text = format!(
+        "[simulation]\nend_time = 1.2\ntime_step = 1e-6\nsample_interval = 0.01\n[base]\nsupport = \"pinned\"\n{}\n[[actuator]]\njoint = 0\ntorque = 1.0\nprofile = {{ kind = \"pulse\", t0 = 0.0, t1 = 0.5, t2 = 1.0 }}\n",
+        link(l, 1.8e9, 1.35e4, alpha, 0.0, 0.05, 4)
+    );
+    let m = model(&text);
+    let (out, h) = simulate(&m);
+    assert!(matches!(out, Outcome::Completed { .. }), "{out:?}");
+    let j = RHO * l.powi(3) / 3.0;
+    let pieces = [(0.5, 1.0), (1.0, -1.0), (f64::INFINITY, 0.0)];
+    let hub = h.column("node0_theta").unwrap();
+    let mut worst: f64 = 0.0;
+    for (k, &t) in h.t.iter().enumerate() {
+        let want = rigid_hub_angle(&pieces, j, alpha, t);
+        if t > 0.1 {
+            worst = worst.max(((hub[k] - want) / want).abs());
+        }
+    }
+    let k = h.t.len() - 1;
+    eprintln!(
+        "eq. 15: hub {:.6} rad vs rigid {:.6} rad at {:.2} s; worst relative {worst:.2e}",
+        hub[k],
+        rigid_hub_angle(&pieces, j, alpha, h.t[k]),
+        h.t[k]
+    );
+    assert!(worst < 1e-3, "hub angle off eq. (15) by {worst}");
+}
+
+#[test]
+fn free_two_link_chain_conserves_angular_momentum_and_energy() {
+    // Pinned two-link chain (perfect joint), no torque, no damping, spun at 1 rad/s.
+    let text = format!(
+        "[simulation]\nend_time = 0.5\ntime_step = 2e-6\nsample_interval = 0.01\n[base]\nsupport = \"pinned\"\n[initial]\nangular_velocity = 1.0\n{}{}",
+        link(0.4, 1.8e7, 13.5, 0.0, 0.0, 0.025, 3),
+        link(0.4, 1.8e7, 13.5, 0.0, 0.0, 0.025, 3)
+    );
+    let m = model(&text);
+    assert_eq!(
+        m.n_red(),
+        3 * 8 - 2 - 2,
+        "two shared translations and the pin eliminated"
+    );
+    let mut h_mom = Vec::new();
+    let mut energy = Vec::new();
+    let mut run = Run::new(&m);
+    let out = run.run_with(m.settings.n_steps, 2500, |s, ws| {
+        let (ke, u) = flexlink_solver::dynamics::energies(&m, ws, &s.q, &s.qd);
+        energy.push((ke + u, s.neglected_inertia_work));
+        // generalized momentum p = M·ẋ in full coordinates; H = Σ (x p_y − y p_x + p_θ)
+        let mm = flexlink_solver::statics::mass_matrix(&m, &s.q);
+        let n = m.n_red();
+        let mut hm = 0.0;
+        for r in 0..n {
+            let p: f64 = (0..n).map(|c| mm[(r, c)] * s.qd[c]).sum();
+            let d = m.reduction.red_to_full[r];
+            let node = d / 3;
+            hm += match d % 3 {
+                0 => -ws.x[3 * node + 1] * p,
+                1 => ws.x[3 * node] * p,
+                _ => p,
+            };
+        }
+        h_mom.push(hm);
+    });
+    assert!(matches!(out, Outcome::Completed { .. }));
+    let h0 = h_mom[0];
+    let h_drift = h_mom.iter().map(|v| (v - h0).abs()).fold(0.0, f64::max) / h0.abs();
+    let e0 = energy[0].0;
+    let e_drift = energy
+        .iter()
+        .map(|(e, _)| (e - e0).abs())
+        .fold(0.0, f64::max)
+        / e0;
+    let e_closed = energy
+        .iter()
+        .map(|(e, w)| (e - w - e0).abs())
+        .fold(0.0, f64::max)
+        / e0;
+    eprintln!("free chain: angular momentum drift {h_drift:.3e}, energy drift {e_drift:.3e}, with W_M {e_closed:.3e} (H0 = {h0:.6e}, E0 = {e0:.6e})");
+    // J about the pin of a straight 0.8 m chain: ρL³/3
+    let j = RHO * 0.8f64.powi(3) / 3.0;
+    assert!((h0 - j).abs() < 1e-12 * j, "H0 = J·ω for a rigid spin");
+    assert!(h_drift < 1e-3, "angular momentum drift {h_drift}");
+    assert!(e_closed < 1e-8, "energy balance {e_closed}");
+}
+
+#[test]
+fn a_stiff_flexible_joint_converges_to_the_perfect_joint() {
+    let base = |joint: &str| {
+        format!(
+            "[simulation]\nend_time = 0.05\ntime_step = 2e-7\nsample_interval = 0.005\n[base]\nsupport = \"clamped\"\n{}{}{joint}\n[[load]]\nlink = 2\nfy = 1.0\n",
+            link(0.4, 1.8e7, 13.5, 0.0, 0.0, 0.025, 2),
+            link(0.4, 1.8e7, 13.5, 0.0, 0.0, 0.025, 2)
+        )
+    };
+    let tip = |text: &str| {
+        let (out, h) = simulate(&model(text));
+        assert!(matches!(out, Outcome::Completed { .. }), "{out:?}");
+        *h.column("link2_tip_y").unwrap().last().unwrap()
+    };
+    let perfect = tip(&base("[[joint]]\nbetween = [1, 2]\n"));
+    let mut diffs = Vec::new();
+    for k in [1e6, 1e7, 1e8, 1e9, 1e10, 1e11] {
+        let flex = tip(&base(&format!(
+            "[[joint]]\nbetween = [1, 2]\nkind = \"flexible\"\nradial_stiffness = {k:e}\n"
+        )));
+        diffs.push((flex - perfect).abs());
+        eprintln!("radial stiffness {k:e} N/m: tip y {flex:.9e} vs perfect {perfect:.9e}");
+    }
+    // measured: 6.5e-7, 9.2e-7, 6.6e-7 m (phase of the radial oscillation),
+    // then 9.5e-9, 1.1e-9, 1.3e-10 m: ∝ 1/k once k ≥ 1e9 N/m
+    assert!(diffs[3] > diffs[4] && diffs[4] > diffs[5], "{diffs:?}");
+    assert!(diffs[5] < 1e-8 * perfect.abs(), "{diffs:?}");
+    assert!(diffs[3] / diffs[5] > 30.0, "{diffs:?}");
+}
