@@ -300,3 +300,74 @@ fn sizes_that_would_exhaust_memory_or_time() {
         &["simulation.sample_interval", "samples"],
     );
 }
+
+fn two_links(extra: &str) -> String {
+    let link =
+        "\n[[link]]\nlength = 0.4\nea = 1.8e7\nei = 13.5\nmass_per_length = 0.72\nelements = 2\n";
+    format!("[simulation]\nend_time = 1e-3\ntime_step = 1e-6\n[base]\nsupport = \"pinned\"\n{link}{link}{link}{extra}")
+}
+
+#[test]
+fn bad_joints_are_refused() {
+    refused(
+        "jointlink",
+        &two_links("[[joint]]\nbetween = [1, 4]\n"),
+        &["joint[1].between", "existing links"],
+    );
+    refused(
+        "jointloop",
+        &two_links("[[joint]]\nbetween = [1, 2]\n[[joint]]\nbetween = [3, 1]\n"),
+        &["joint[2].between", "link k to link k + 1"],
+    );
+    refused(
+        "jointgap",
+        &two_links("[[joint]]\nbetween = [1, 2]\n"),
+        &["joint", "links 2 and 3 are not joined", "not connected"],
+    );
+    refused("jointtwice", &two_links("[[joint]]\nbetween = [1, 2]\n[[joint]]\nbetween = [1, 2]\n[[joint]]\nbetween = [2, 3]\n"), &["links 1 and 2 are joined more than once"]);
+    refused(
+        "jointflex",
+        &two_links(
+            "[[joint]]\nbetween = [1, 2]\nkind = \"flexible\"\n[[joint]]\nbetween = [2, 3]\n",
+        ),
+        &["joint[1].radial_stiffness", "must be > 0"],
+    );
+}
+
+#[test]
+fn bad_actuators_are_refused() {
+    let act = |joint: u32, profile: &str| {
+        format!("[[actuator]]\njoint = {joint}\ntorque = 1.0\nprofile = {profile}\n")
+    };
+    refused(
+        "acttwo",
+        &two_links(&(act(1, "{ kind = \"constant\" }") + &act(1, "{ kind = \"constant\" }"))),
+        &["actuator[2].joint", "already drives"],
+    );
+    refused(
+        "actjoint",
+        &two_links(&act(3, "{ kind = \"constant\" }")),
+        &["actuator[1].joint", "must be 0"],
+    );
+    refused(
+        "acttable",
+        &two_links(&act(
+            0,
+            "{ kind = \"table\", t = [0.0, 0.2, 0.1], value = [0.0, 1.0, 0.0] }",
+        )),
+        &["actuator[1].profile.t", "strictly increasing"],
+    );
+    refused(
+        "actpulse",
+        &two_links(&act(
+            0,
+            "{ kind = \"pulse\", t0 = 0.5, t1 = 0.5, t2 = 1.0 }",
+        )),
+        &["actuator[1].profile.t1", "greater than t0"],
+    );
+    refused(
+        "actnan",
+        &two_links("[[actuator]]\njoint = 0\ntorque = nan\n"),
+        &["actuator[1].torque", "finite"],
+    );
+}

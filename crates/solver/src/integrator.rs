@@ -24,6 +24,9 @@ pub struct State {
     /// Work of the neglected velocity-dependent inertia since t = 0 (J):
     /// `KE + U − W_ext + W_diss − W_M` is constant.
     pub neglected_inertia_work: f64,
+    /// Eq. (15)'s rigid system (angle relative to the base angle (rad), rate
+    /// (rad/s)), when the model has one.
+    pub rigid: [f64; 2],
 }
 
 /// RK4 stage buffers.
@@ -57,6 +60,7 @@ impl Rk4 {
     ) -> Result<(), SolverError> {
         let t = s.t;
         let mut pw = [[0.0f64; 3]; 4];
+        let mut kr = [[0.0f64; 2]; 4];
         let c = [0.0, 0.5, 0.5, 1.0];
         for stage in 0..4 {
             if stage == 0 {
@@ -80,6 +84,17 @@ impl Rk4 {
                 &mut self.kv[stage],
             )?;
             pw[stage] = [p.external, p.dissipated, p.neglected_inertia];
+            if let Some(re) = &model.rigid_equivalent {
+                let w = if stage == 0 {
+                    s.rigid[1]
+                } else {
+                    s.rigid[1] + c[stage] * h * kr[stage - 1][1]
+                };
+                let torque = re
+                    .actuator
+                    .map_or(0.0, |a| model.actuators[a].at(t + c[stage] * h));
+                kr[stage] = [w, torque / re.j - re.alpha * w];
+            }
         }
         let h6 = h / 6.0;
         let [k1, k2, k3, k4] = &self.kq;
@@ -91,6 +106,9 @@ impl Rk4 {
         s.external_work += h6 * (pw[0][0] + 2.0 * pw[1][0] + 2.0 * pw[2][0] + pw[3][0]);
         s.dissipated += h6 * (pw[0][1] + 2.0 * pw[1][1] + 2.0 * pw[2][1] + pw[3][1]);
         s.neglected_inertia_work += h6 * (pw[0][2] + 2.0 * pw[1][2] + 2.0 * pw[2][2] + pw[3][2]);
+        for i in 0..2 {
+            s.rigid[i] += h6 * (kr[0][i] + 2.0 * kr[1][i] + 2.0 * kr[2][i] + kr[3][i]);
+        }
         s.t = t + h;
         Ok(())
     }

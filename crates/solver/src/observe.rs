@@ -9,7 +9,9 @@
 //! `−sin θ_f·(x_t − x_f) + cos θ_f·(y_t − y_f)`. Per joint k (between links
 //! k and k + 1): `joint{k}_angle` (rad), θ of link k + 1's first node minus θ
 //! of link k's last node. Per actuator n (file order): `actuator{n}_torque`
-//! (N·m). Then `kinetic_energy`,
+//! (N·m). For a single pinned link, eq. (15)'s equivalent rigid system:
+//! `rigid_hub_theta` (rad; the rigid link's orientation, also its tip's),
+//! `rigid_tip_x`, `rigid_tip_y` (m). Then `kinetic_energy`,
 //! `strain_energy`, `external_work`, `dissipated_energy` and
 //! `neglected_inertia_work` (J): the energy balance
 //! `kinetic + strain − external_work + dissipated − neglected_inertia_work = 0`
@@ -51,6 +53,11 @@ pub fn signals(model: &Model) -> Vec<Signal> {
     for k in 1..=model.actuators.len() {
         v.push(s(format!("actuator{k}_torque"), "N·m"));
     }
+    if model.rigid_equivalent.is_some() {
+        v.push(s("rigid_hub_theta".into(), "rad"));
+        v.push(s("rigid_tip_x".into(), "m"));
+        v.push(s("rigid_tip_y".into(), "m"));
+    }
     for e in [
         "kinetic_energy",
         "strain_energy",
@@ -85,6 +92,11 @@ pub fn sample(model: &Model, ws: &mut Workspace, s: &State, out: &mut Vec<f64>) 
     }
     for a in &model.actuators {
         out.push(a.at(s.t));
+    }
+    if let Some(re) = &model.rigid_equivalent {
+        let b = &model.scenario.base;
+        let th = b.angle + s.rigid[0];
+        out.extend_from_slice(&[th, b.x + re.length * th.cos(), b.y + re.length * th.sin()]);
     }
     out.extend_from_slice(&[
         ke,

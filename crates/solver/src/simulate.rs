@@ -103,6 +103,7 @@ impl<'m> Run<'m> {
                 external_work: 0.0,
                 dissipated: 0.0,
                 neglected_inertia_work: 0.0,
+                rigid: [0.0, model.scenario.initial.angular_velocity],
             },
             ws: Workspace::new(model),
             rk4: Rk4::new(model.n_red()),

@@ -48,6 +48,20 @@ impl TorqueActuator {
     }
 }
 
+/// The equivalent rigid system of a single pinned link (eq. 15):
+/// `J·θ̈ = T_hub(t) − α·J·θ̇`, `J = ρ·L³/3` about the pin.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RigidEquivalent {
+    /// Polar moment of inertia about the pin (kg·m²).
+    pub j: f64,
+    /// Mass-proportional damping α (1/s).
+    pub alpha: f64,
+    /// Link length (m).
+    pub length: f64,
+    /// Index of the base actuator in [`Model::actuators`], if any.
+    pub actuator: Option<usize>,
+}
+
 /// A joint between consecutive links, for output.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointNodes {
@@ -93,6 +107,8 @@ pub struct Model {
     pub flexible_joints: Vec<FlexibleJoint>,
     /// Torque actuators, in file order.
     pub actuators: Vec<TorqueActuator>,
+    /// Eq. (15)'s rigid system, integrated beside a single pinned link.
+    pub rigid_equivalent: Option<RigidEquivalent>,
 }
 
 impl Model {
@@ -169,6 +185,17 @@ impl Model {
                 }
             })
             .collect();
+        let rigid_equivalent = (sc.base.support == crate::scenario::Support::Pinned
+            && sc.link.len() == 1)
+            .then(|| {
+                let l = &sc.link[0];
+                RigidEquivalent {
+                    j: l.mass_per_length * l.length.powi(3) / 3.0,
+                    alpha: l.alpha,
+                    length: l.length,
+                    actuator: sc.actuator.iter().position(|a| a.joint == 0),
+                }
+            });
         Ok(Model {
             scenario: sc.clone(),
             mesh,
@@ -185,6 +212,7 @@ impl Model {
             joints,
             flexible_joints,
             actuators,
+            rigid_equivalent,
         })
     }
 
