@@ -82,7 +82,7 @@ fn free_two_link_chain_conserves_angular_momentum_and_energy() {
     let mut energy = Vec::new();
     let mut run = Run::new(&m);
     let out = run.run_with(m.settings.n_steps, 2500, |s, ws| {
-        let (ke, u) = flexlink_solver::dynamics::energies(&m, ws, &s.q, &s.qd);
+        let (ke, u) = flexlink_solver::dynamics::energies(&m, ws, s.t, &s.q, &s.qd);
         energy.push((ke + u, s.neglected_inertia_work));
         // generalized momentum p = M·ẋ in full coordinates; H = Σ (x p_y − y p_x + p_θ)
         let mm = flexlink_solver::statics::mass_matrix(&m, &s.q);

@@ -189,7 +189,7 @@ fn free_vibration_from_the_static_shape_conserves_energy() {
     run.state.q.copy_from_slice(&q0);
     let mut e = Vec::new();
     let out = run.run_with(free.settings.n_steps, 500, |s, ws| {
-        let (ke, u) = flexlink_solver::dynamics::energies(&free, ws, &s.q, &s.qd);
+        let (ke, u) = flexlink_solver::dynamics::energies(&free, ws, s.t, &s.q, &s.qd);
         e.push((ke, u, s.neglected_inertia_work));
     });
     assert!(matches!(out, Outcome::Completed { .. }));

@@ -28,6 +28,8 @@ pub struct Workspace {
     pub xd: Vec<f64>,
     /// (cos θ, sin θ) of each node.
     pub cs: Vec<(f64, f64)>,
+    /// Accelerations `g̈(t)` of the prescribed motions, full coordinates.
+    pub gdd: Vec<f64>,
 }
 
 impl Workspace {
@@ -45,6 +47,7 @@ impl Workspace {
             x: vec![0.0; nf],
             xd: vec![0.0; nf],
             cs: vec![(1.0, 0.0); model.mesh.nodes.len()],
+            gdd: vec![0.0; nf],
         }
     }
 }
@@ -74,18 +77,63 @@ pub fn element_coords(node_i: usize, node_j: usize, x: &[f64]) -> [f64; 6] {
     ]
 }
 
-/// Fills `ws.x`, `ws.xd` and `ws.cs` from the reduced state.
+/// Fills `ws.x`, `ws.xd` and `ws.cs` from the reduced state at time `t`:
+/// `x = T·q + x_fixed + g(t)`, `ẋ = T·q̇ + ġ(t)` (`g` from prescribed motions).
 #[inline]
-pub fn expand_state(model: &Model, ws: &mut Workspace, q: &[f64], qd: &[f64]) {
+pub fn expand_state(model: &Model, ws: &mut Workspace, t: f64, q: &[f64], qd: &[f64]) {
     model.reduction.expand(q, &mut ws.x);
     model.reduction.expand_rate(qd, &mut ws.xd);
+    for &(d, i) in &model.reduction.driven {
+        if let Some(m) = &model.actuators[i].motion {
+            let (p, dp, _) = m.eval(t);
+            ws.x[d] += p;
+            ws.xd[d] += dp;
+        }
+    }
     for (k, cs) in ws.cs.iter_mut().enumerate() {
         let (s, c) = ws.x[3 * k + 2].sin_cos();
         *cs = (c, s);
     }
 }
 
+/// `g̈(t)` of the prescribed motions into `ws.gdd` (full coordinates).
+#[inline]
+fn fill_gdd(model: &Model, ws: &mut Workspace, t: f64) {
+    for &(d, i) in &model.reduction.driven {
+        ws.gdd[d] = model.actuators[i].motion.as_ref().map_or(0.0, |m| m.eval(t).2);
+    }
+}
+
+/// Element `e`'s global mass and its force on the six local DOFs — elastic,
+/// β- and α-damping — and the powers (dissipated, neglected inertia).
+#[inline(always)]
+fn element_terms(model: &Model, ws: &Workspace, e: usize) -> ([[f64; 6]; 6], [f64; 6], f64, f64) {
+    let el = &model.mesh.elements[e];
+    let me_local = &model.local_mass[e];
+    let qe = element_coords(el.node_i, el.node_j, &ws.x);
+    let qde = element_coords(el.node_i, el.node_j, &ws.xd);
+    let (ci, si) = ws.cs[el.node_i];
+    let (cj, sj) = ws.cs[el.node_j];
+    let me = global_mass(me_local, ci, si);
+    let neglected = 0.5 * qde[2] * mass_derivative_form(me_local, ci, si, &qde);
+    let kin = kinematics_sc(&el.props, &qe, ci, si, cj, sj);
+    let mut fe = [0.0; 6];
+    let (_, mut dissipated) = stiffness_and_damping_forces(&el.props, &kin, &qde, &mut fe);
+    let alpha = el.props.alpha;
+    if alpha != 0.0 {
+        for a in 0..6 {
+            let mv: f64 = (0..6).map(|b| me[a][b] * qde[b]).sum();
+            fe[a] -= alpha * mv;
+            dissipated += alpha * qde[a] * mv;
+        }
+    }
+    (me, fe, dissipated, neglected)
+}
+
 /// Reduced accelerations `q̈` at time `t`; returns the powers.
+///
+/// With prescribed motions `x = T·q + g(t)`, eq. (1) reduces to
+/// `Tᵀ·M·T·q̈ = Tᵀ·(F − M·g̈)`.
 pub fn accelerations(
     model: &Model,
     ws: &mut Workspace,
@@ -94,36 +142,26 @@ pub fn accelerations(
     qd: &[f64],
     qdd: &mut [f64],
 ) -> Result<Powers, SolverError> {
-    expand_state(model, ws, q, qd);
+    expand_state(model, ws, t, q, qd);
+    let driven = !model.reduction.driven.is_empty();
+    if driven {
+        fill_gdd(model, ws, t);
+    }
     ws.mass.clear();
     qdd.iter_mut().for_each(|v| *v = 0.0);
     let mut dissipated = 0.0;
     let mut neglected_inertia = 0.0;
-    for (e, ((el, dofs), me_local)) in model
-        .mesh
-        .elements
-        .iter()
-        .zip(&model.reduction.element_dofs)
-        .zip(&model.local_mass)
-        .enumerate()
-    {
-        let qe = element_coords(el.node_i, el.node_j, &ws.x);
-        let qde = element_coords(el.node_i, el.node_j, &ws.xd);
-        let (ci, si) = ws.cs[el.node_i];
-        let (cj, sj) = ws.cs[el.node_j];
-        let me = global_mass(me_local, ci, si);
+    for (e, (el, dofs)) in model.mesh.elements.iter().zip(&model.reduction.element_dofs).enumerate() {
+        let (me, mut fe, pd, pn) = element_terms(model, ws, e);
         ws.mass.add_element(e, dofs, &me);
-        neglected_inertia += 0.5 * qde[2] * mass_derivative_form(me_local, ci, si, &qde);
-        let kin = kinematics_sc(&el.props, &qe, ci, si, cj, sj);
-        let mut fe = [0.0; 6];
-        let (_, p_beta) = stiffness_and_damping_forces(&el.props, &kin, &qde, &mut fe);
-        dissipated += p_beta;
-        let alpha = el.props.alpha;
-        if alpha != 0.0 {
-            for a in 0..6 {
-                let mv: f64 = (0..6).map(|b| me[a][b] * qde[b]).sum();
-                fe[a] -= alpha * mv;
-                dissipated += alpha * qde[a] * mv;
+        dissipated += pd;
+        neglected_inertia += pn;
+        if driven {
+            let ge = element_coords(el.node_i, el.node_j, &ws.gdd);
+            if ge.iter().any(|&v| v != 0.0) {
+                for a in 0..6 {
+                    fe[a] -= (0..6).map(|b| me[a][b] * ge[b]).sum::<f64>();
+                }
             }
         }
         for a in 0..6 {
@@ -133,33 +171,48 @@ pub fn accelerations(
             }
         }
     }
-    let mut external = 0.0;
-    for ld in &model.loads {
-        let f = ld.force(t, ws.x[3 * ld.node + 2]);
-        for a in 0..3 {
-            let d = 3 * ld.node + a;
-            external += f[a] * ws.xd[d];
-            let r = model.reduction.full_to_red[d];
-            if r != FIXED {
-                qdd[r as usize] += f[a];
-            }
-        }
-    }
-    let (pe, pd) = joint_and_actuator_forces(model, &ws.x, &ws.xd, t, qdd);
-    external += pe;
-    dissipated += pd;
+    let (pe, pd) = external_forces(model, &ws.x, &ws.xd, t, |d, v| add_full(model, qdd, d, v));
     ws.mass.factor()?;
     ws.mass.solve_in_place(qdd);
-    Ok(Powers {
-        external,
-        dissipated,
-        neglected_inertia,
-    })
+    Ok(Powers { external: pe, dissipated: dissipated + pd, neglected_inertia })
+}
+
+/// Torques of the motion actuators (N·m, on the rotor; NaN for the other
+/// kinds): the constraint reactions `(M·ẍ − F)` at the rotors' θ, with
+/// `ẍ = T·q̈ + g̈`. Allocates; for output, not for the step loop.
+pub fn motion_torques(model: &Model, ws: &mut Workspace, t: f64, q: &[f64], qd: &[f64]) -> Result<Vec<f64>, SolverError> {
+    let mut out = vec![f64::NAN; model.actuators.len()];
+    if model.reduction.driven.is_empty() {
+        return Ok(out);
+    }
+    let mut qdd = vec![0.0; model.n_red()];
+    accelerations(model, ws, t, q, qd, &mut qdd)?;
+    let nf = model.mesh.n_full();
+    let mut xdd = vec![0.0; nf];
+    model.reduction.expand_rate(&qdd, &mut xdd);
+    for &(d, _) in &model.reduction.driven {
+        xdd[d] += ws.gdd[d];
+    }
+    let mut resid = vec![0.0; nf]; // M·ẍ − F in full coordinates
+    for e in 0..model.mesh.elements.len() {
+        let el = &model.mesh.elements[e];
+        let (me, fe, _, _) = element_terms(model, ws, e);
+        let ae = element_coords(el.node_i, el.node_j, &xdd);
+        let idx = [3 * el.node_i, 3 * el.node_i + 1, 3 * el.node_i + 2, 3 * el.node_j, 3 * el.node_j + 1, 3 * el.node_j + 2];
+        for a in 0..6 {
+            resid[idx[a]] += (0..6).map(|b| me[a][b] * ae[b]).sum::<f64>() - fe[a];
+        }
+    }
+    external_forces(model, &ws.x, &ws.xd, t, |d, v| resid[d] -= v);
+    for &(d, i) in &model.reduction.driven {
+        out[i] = resid[d];
+    }
+    Ok(out)
 }
 
 /// Kinetic energy `½·ẋᵀ·M(x)·ẋ` and strain energy `Σ U_e` (J) of a state.
-pub fn energies(model: &Model, ws: &mut Workspace, q: &[f64], qd: &[f64]) -> (f64, f64) {
-    expand_state(model, ws, q, qd);
+pub fn energies(model: &Model, ws: &mut Workspace, t: f64, q: &[f64], qd: &[f64]) -> (f64, f64) {
+    expand_state(model, ws, t, q, qd);
     let mut ke = 0.0;
     let mut u = 0.0;
     for (el, me_local) in model.mesh.elements.iter().zip(&model.local_mass) {
@@ -193,21 +246,26 @@ fn add_full(model: &Model, f: &mut [f64], d: usize, v: f64) {
     }
 }
 
-/// Flexible-joint spring/damper forces and actuator torques added to the
-/// reduced force `f`; returns (actuator power, joint damping power) (W).
+/// External loads, flexible-joint spring/damper forces and actuator torques,
+/// handed to `add(full DOF, force)`; returns (power of loads and actuators,
+/// joint damping power) (W).
 ///
 /// A flexible joint (Fig. 3b) pulls its two nodes together with
 /// `−k·Δr − c·Δṙ` on the outboard node and the opposite on the inboard one,
-/// `Δr = r_b − r_a` (they coincide at rest). A torque actuator applies `+τ`
-/// to the rotor's θ and `−τ` to the stator's θ (section 2).
+/// `Δr = r_b − r_a` (they coincide at rest). A torque or PD actuator applies
+/// `+τ` to the rotor's θ and `−τ` to the stator's θ (section 2); a motion
+/// actuator applies nothing here (its torque is the constraint reaction).
 #[inline]
-pub fn joint_and_actuator_forces(
-    model: &Model,
-    x: &[f64],
-    xd: &[f64],
-    t: f64,
-    f: &mut [f64],
-) -> (f64, f64) {
+pub fn external_forces(model: &Model, x: &[f64], xd: &[f64], t: f64, mut add: impl FnMut(usize, f64)) -> (f64, f64) {
+    let mut power = 0.0;
+    for ld in &model.loads {
+        let f = ld.force(t, x[3 * ld.node + 2]);
+        for a in 0..3 {
+            let d = 3 * ld.node + a;
+            power += f[a] * xd[d];
+            add(d, f[a]);
+        }
+    }
     let mut dissipated = 0.0;
     for fj in &model.flexible_joints {
         let (a, b) = (3 * fj.node_a, 3 * fj.node_b);
@@ -215,19 +273,21 @@ pub fn joint_and_actuator_forces(
             let dr = x[b + c] - x[a + c];
             let dv = xd[b + c] - xd[a + c];
             let force = -fj.stiffness * dr - fj.damping * dv;
-            add_full(model, f, b + c, force);
-            add_full(model, f, a + c, -force);
+            add(b + c, force);
+            add(a + c, -force);
             dissipated += fj.damping * dv * dv;
         }
     }
-    let mut power = 0.0;
     for act in &model.actuators {
-        let tau = act.at(t);
+        let tau = act.applied_torque(t, x, xd);
+        if tau == 0.0 {
+            continue;
+        }
         let r = 3 * act.rotor + 2;
-        add_full(model, f, r, tau);
+        add(r, tau);
         power += tau * xd[r];
         if let Some(st) = act.stator {
-            add_full(model, f, 3 * st + 2, -tau);
+            add(3 * st + 2, -tau);
             power -= tau * xd[3 * st + 2];
         }
     }

@@ -92,7 +92,7 @@ impl Rk4 {
                 };
                 let torque = re
                     .actuator
-                    .map_or(0.0, |a| model.actuators[a].at(t + c[stage] * h));
+                    .map_or(0.0, |a| model.actuators[a].prescribed_torque(t + c[stage] * h));
                 kr[stage] = [w, torque / re.j - re.alpha * w];
             }
         }

@@ -9,7 +9,11 @@
 //! `−sin θ_f·(x_t − x_f) + cos θ_f·(y_t − y_f)`. Per joint k (between links
 //! k and k + 1): `joint{k}_angle` (rad), θ of link k + 1's first node minus θ
 //! of link k's last node. Per actuator n (file order): `actuator{n}_torque`
-//! (N·m). For a single pinned link, eq. (15)'s equivalent rigid system:
+//! (N·m; for a motion actuator, the recovered torque the motion takes). When
+//! the base and every joint follow prescribed motions: the equivalent
+//! rigid-link manipulator's end effector `rigid_ee_x`, `rigid_ee_y` (m),
+//! `rigid_ee_theta` (rad) and `ee_deviation` (m), the distance from the last
+//! link's tip to it. For a single pinned link, eq. (15)'s equivalent rigid system:
 //! `rigid_hub_theta` (rad; the rigid link's orientation, also its tip's),
 //! `rigid_tip_x`, `rigid_tip_y` (m). Then `kinetic_energy`,
 //! `strain_energy`, `external_work`, `dissipated_energy` and
@@ -53,6 +57,12 @@ pub fn signals(model: &Model) -> Vec<Signal> {
     for k in 1..=model.actuators.len() {
         v.push(s(format!("actuator{k}_torque"), "N·m"));
     }
+    if model.fully_driven() {
+        v.push(s("rigid_ee_x".into(), "m"));
+        v.push(s("rigid_ee_y".into(), "m"));
+        v.push(s("rigid_ee_theta".into(), "rad"));
+        v.push(s("ee_deviation".into(), "m"));
+    }
     if model.rigid_equivalent.is_some() {
         v.push(s("rigid_hub_theta".into(), "rad"));
         v.push(s("rigid_tip_x".into(), "m"));
@@ -70,6 +80,31 @@ pub fn signals(model: &Model) -> Vec<Signal> {
     v
 }
 
+/// End effector `(x, y, θ)` of the equivalent rigid-link manipulator at time
+/// `t`: forward kinematics of the prescribed joint angles (every joint and the
+/// base driven by a motion actuator).
+pub fn rigid_end_effector(model: &Model, t: f64) -> (f64, f64, f64) {
+    let b = &model.scenario.base;
+    let phi = |j: u32| {
+        model
+            .scenario
+            .actuator
+            .iter()
+            .find(|a| a.joint == j)
+            .and_then(|a| a.motion.as_ref())
+            .map_or(0.0, |m| m.eval(t).0)
+    };
+    let (mut x, mut y, mut th) = (b.x, b.y, b.angle + phi(0));
+    for (k, l) in model.scenario.link.iter().enumerate() {
+        if k > 0 {
+            th += phi(k as u32);
+        }
+        x += l.length * th.cos();
+        y += l.length * th.sin();
+    }
+    (x, y, th)
+}
+
 /// Transverse deflection of link `k` (0-based) in full coordinates `x`.
 pub fn tip_deflection(model: &Model, k: usize, x: &[f64]) -> f64 {
     let ln = model.mesh.links[k];
@@ -80,7 +115,8 @@ pub fn tip_deflection(model: &Model, k: usize, x: &[f64]) -> f64 {
 
 /// Appends the values of [`signals`] for state `s` to `out`.
 pub fn sample(model: &Model, ws: &mut Workspace, s: &State, out: &mut Vec<f64>) {
-    let (ke, u) = energies(model, ws, &s.q, &s.qd);
+    let torques = crate::dynamics::motion_torques(model, ws, s.t, &s.q, &s.qd).unwrap_or_else(|_| vec![f64::NAN; model.actuators.len()]);
+    let (ke, u) = energies(model, ws, s.t, &s.q, &s.qd);
     out.extend_from_slice(&ws.x);
     for (k, ln) in model.mesh.links.iter().enumerate() {
         let t = 3 * ln.last;
@@ -90,8 +126,13 @@ pub fn sample(model: &Model, ws: &mut Workspace, s: &State, out: &mut Vec<f64>) 
     for j in &model.joints {
         out.push(ws.x[3 * j.node_b + 2] - ws.x[3 * j.node_a + 2]);
     }
-    for a in &model.actuators {
-        out.push(a.at(s.t));
+    for (a, tm) in model.actuators.iter().zip(&torques) {
+        out.push(if a.kind == crate::scenario::ActuatorKind::Motion { *tm } else { a.applied_torque(s.t, &ws.x, &ws.xd) });
+    }
+    if model.fully_driven() {
+        let (x, y, th) = rigid_end_effector(model, s.t);
+        let tip = 3 * model.mesh.links.last().map_or(0, |l| l.last);
+        out.extend_from_slice(&[x, y, th, (ws.x[tip] - x).hypot(ws.x[tip + 1] - y)]);
     }
     if let Some(re) = &model.rigid_equivalent {
         let b = &model.scenario.base;

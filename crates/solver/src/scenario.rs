@@ -102,20 +102,150 @@ pub enum JointKind {
     Flexible,
 }
 
-/// A perfect torque actuator (paper section 2): torque `torque × profile(t)`
-/// (N·m) on the rotor — the outboard link's first node — and the opposite on
-/// the stator — the inboard link's last node; at the base (`joint = 0`) on
-/// the first link against the ground.
+/// An actuator at the base (`joint = 0`, between the ground and link 1) or
+/// at joint k (between links k and k + 1). A perfect actuator (paper
+/// section 2) applies a torque on the rotor — the outboard link's first node
+/// — and the opposite on the stator — the inboard link's last node (the
+/// ground at the base).
+///
+/// * `kind = "torque"`: `torque × profile(t)` (N·m);
+/// * `kind = "motion"`: the relative angle follows `motion` exactly — a
+///   rheonomic linear constraint eliminated in the reduction — and the torque
+///   it takes is recovered as an output;
+/// * `kind = "pd"`: `kp·(φ_ref − φ) + kd·(φ̇_ref − φ̇)` with `φ_ref = motion`.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Actuator {
     /// 0 for the base, k for the joint between links k and k + 1.
     pub joint: u32,
-    /// Torque amplitude (N·m).
+    /// "torque" (default), "motion" or "pd".
+    #[serde(default)]
+    pub kind: ActuatorKind,
+    /// Torque amplitude of a torque actuator (N·m).
+    #[serde(default)]
     pub torque: f64,
     /// Time profile multiplying the torque.
     #[serde(default)]
     pub profile: Profile,
+    /// Prescribed relative angle (motion) or reference (pd).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motion: Option<Motion>,
+    /// Proportional gain of a PD servo (N·m/rad), ≥ 0.
+    #[serde(default)]
+    pub kp: f64,
+    /// Derivative gain of a PD servo (N·m·s/rad), ≥ 0.
+    #[serde(default)]
+    pub kd: f64,
+}
+
+/// Kind of actuator.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum ActuatorKind {
+    /// Prescribed torque.
+    #[default]
+    Torque,
+    /// Prescribed relative angle.
+    Motion,
+    /// PD servo on the relative angle.
+    Pd,
+}
+
+/// A prescribed relative angle φ(t) (rad) that starts at 0, at rest.
+/// `s = (t − t0)/rise_time` clamped to [0, 1]:
+/// * `parabolic`: constant acceleration then constant deceleration (the
+///   parabolic-blend rise of Example 3), `φ = angle·2s²` for s ≤ ½,
+///   `angle·(1 − 2(1 − s)²)` after;
+/// * `cubic`: `angle·(3s² − 2s³)`; `quintic`: `angle·(10s³ − 15s⁴ + 6s⁵)`;
+/// * `table`: piecewise linear through (t, value), value[0] = 0.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum Motion {
+    /// Parabolic blend.
+    Parabolic {
+        /// Final angle (rad).
+        angle: f64,
+        /// Rise time (s), > 0.
+        rise_time: f64,
+        /// Start (s), ≥ 0.
+        #[serde(default)]
+        t0: f64,
+    },
+    /// Cubic polynomial rise.
+    Cubic {
+        /// Final angle (rad).
+        angle: f64,
+        /// Rise time (s), > 0.
+        rise_time: f64,
+        /// Start (s), ≥ 0.
+        #[serde(default)]
+        t0: f64,
+    },
+    /// Quintic polynomial rise.
+    Quintic {
+        /// Final angle (rad).
+        angle: f64,
+        /// Rise time (s), > 0.
+        rise_time: f64,
+        /// Start (s), ≥ 0.
+        #[serde(default)]
+        t0: f64,
+    },
+    /// Piecewise linear (its acceleration is zero between the points).
+    Table {
+        /// Times (s), strictly increasing.
+        t: Vec<f64>,
+        /// Angles (rad), the first 0.
+        value: Vec<f64>,
+    },
+}
+
+impl Motion {
+    /// `(φ, φ̇, φ̈)` at time `t` (rad, rad/s, rad/s²).
+    pub fn eval(&self, t: f64) -> (f64, f64, f64) {
+        let rise = |angle: f64, rt: f64, t0: f64, f: &dyn Fn(f64) -> (f64, f64, f64)| {
+            let s = ((t - t0) / rt).clamp(0.0, 1.0);
+            let inside = t > t0 && t < t0 + rt;
+            let (p, dp, ddp) = f(s);
+            if inside {
+                (angle * p, angle * dp / rt, angle * ddp / (rt * rt))
+            } else {
+                (angle * p, 0.0, 0.0)
+            }
+        };
+        match self {
+            Motion::Parabolic { angle, rise_time, t0 } => rise(*angle, *rise_time, *t0, &|s| {
+                if s <= 0.5 {
+                    (2.0 * s * s, 4.0 * s, 4.0)
+                } else {
+                    (1.0 - 2.0 * (1.0 - s) * (1.0 - s), 4.0 * (1.0 - s), -4.0)
+                }
+            }),
+            Motion::Cubic { angle, rise_time, t0 } => {
+                rise(*angle, *rise_time, *t0, &|s| (3.0 * s * s - 2.0 * s * s * s, 6.0 * s - 6.0 * s * s, 6.0 - 12.0 * s))
+            }
+            Motion::Quintic { angle, rise_time, t0 } => rise(*angle, *rise_time, *t0, &|s| {
+                let (s2, s3) = (s * s, s * s * s);
+                (
+                    10.0 * s3 - 15.0 * s3 * s + 6.0 * s3 * s2,
+                    30.0 * s2 - 60.0 * s3 + 30.0 * s2 * s2,
+                    60.0 * s - 180.0 * s2 + 120.0 * s3,
+                )
+            }),
+            Motion::Table { t: ts, value } => {
+                let n = ts.len();
+                if t <= ts[0] {
+                    return (value[0], 0.0, 0.0);
+                }
+                if t >= ts[n - 1] {
+                    return (value[n - 1], 0.0, 0.0);
+                }
+                let k = ts.partition_point(|&x| x <= t);
+                let slope = (value[k] - value[k - 1]) / (ts[k] - ts[k - 1]);
+                (value[k - 1] + slope * (t - ts[k - 1]), slope, 0.0)
+            }
+        }
+    }
 }
 
 /// Run settings.
@@ -529,6 +659,21 @@ impl Scenario {
             }
             finite(&mut rule, &f("torque"), a.torque);
             check_profile(&mut rule, &f("profile"), &a.profile);
+            match (a.kind, &a.motion) {
+                (ActuatorKind::Torque, Some(_)) => {
+                    rule(f("motion"), "belongs to a \"motion\" or \"pd\" actuator")
+                }
+                (ActuatorKind::Motion | ActuatorKind::Pd, None) => {
+                    rule(f("motion"), "is required by a \"motion\" or \"pd\" actuator")
+                }
+                (_, Some(m)) => check_motion(&mut rule, &f("motion"), m),
+                _ => {}
+            }
+            non_negative(&mut rule, &f("kp"), a.kp);
+            non_negative(&mut rule, &f("kd"), a.kd);
+            if a.kind == ActuatorKind::Motion && a.joint == 0 && self.base.support == Support::Clamped {
+                rule(f("joint"), "a clamped base cannot be driven: use support = \"pinned\"");
+            }
         }
         for (k, l) in self.link.iter().enumerate() {
             let f = |name: &str| format!("link[{}].{name}", k + 1);
@@ -650,6 +795,25 @@ fn check_profile(rule: &mut impl FnMut(String, &str), field: &str, p: &Profile) 
             }
             if t.windows(2).any(|w| !(w[1] > w[0])) {
                 rule(f("t"), "times must be strictly increasing");
+            }
+        }
+    }
+}
+
+fn check_motion(rule: &mut impl FnMut(String, &str), field: &str, m: &Motion) {
+    let f = |name: &str| format!("{field}.{name}");
+    match m {
+        Motion::Parabolic { angle, rise_time, t0 }
+        | Motion::Cubic { angle, rise_time, t0 }
+        | Motion::Quintic { angle, rise_time, t0 } => {
+            finite(rule, &f("angle"), *angle);
+            positive(rule, &f("rise_time"), *rise_time);
+            non_negative(rule, &f("t0"), *t0);
+        }
+        Motion::Table { t, value } => {
+            check_profile(rule, field, &Profile::Table { t: t.clone(), value: value.clone() });
+            if value.first().is_some_and(|v| *v != 0.0) || t.first().is_some_and(|t0| *t0 > 0.0 && value[0] != 0.0) {
+                rule(f("value"), "must start at 0 rad (the links start straight)");
             }
         }
     }

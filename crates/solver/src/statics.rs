@@ -78,7 +78,7 @@ pub fn static_residual(model: &Model, q: &[f64], t: f64) -> Vec<f64> {
     let n = model.n_red();
     let mut ws = Workspace::new(model);
     let zero = vec![0.0; n];
-    expand_state(model, &mut ws, q, &zero);
+    expand_state(model, &mut ws, t, q, &zero);
     let mut r = vec![0.0; n];
     for (el, dofs) in model
         .mesh
@@ -98,16 +98,12 @@ pub fn static_residual(model: &Model, q: &[f64], t: f64) -> Vec<f64> {
             }
         }
     }
-    crate::dynamics::joint_and_actuator_forces(model, &ws.x, &ws.xd, t, &mut r);
-    for ld in &model.loads {
-        let f = ld.force(t, ws.x[3 * ld.node + 2]);
-        for a in 0..3 {
-            let rr = model.reduction.full_to_red[3 * ld.node + a];
-            if rr != FIXED {
-                r[rr as usize] += f[a];
-            }
+    crate::dynamics::external_forces(model, &ws.x, &ws.xd, t, |d, v| {
+        let rr = model.reduction.full_to_red[d];
+        if rr != FIXED {
+            r[rr as usize] += v;
         }
-    }
+    });
     r
 }
 

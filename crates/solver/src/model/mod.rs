@@ -13,6 +13,17 @@ pub use load::NodalLoad;
 pub use mesh::{Element, LinkNodes, Mesh, Node};
 pub use reduction::{Reduction, FIXED};
 
+impl Model {
+    /// Whether the base and every joint are driven by a prescribed motion
+    /// (then the equivalent rigid-link manipulator is known kinematically).
+    pub fn fully_driven(&self) -> bool {
+        let driven = |j: u32| {
+            self.scenario.actuator.iter().any(|a| a.joint == j && a.kind == crate::scenario::ActuatorKind::Motion)
+        };
+        (0..self.scenario.link.len() as u32).all(driven)
+    }
+}
+
 /// A flexible revolute joint: radial spring and damper between two nodes
 /// that coincide at rest (Fig. 3b).
 #[derive(Clone, Debug, PartialEq)]
@@ -27,24 +38,64 @@ pub struct FlexibleJoint {
     pub damping: f64,
 }
 
-/// A torque actuator resolved to nodes.
+/// An actuator resolved to nodes (see [`crate::scenario::Actuator`]).
 #[derive(Clone, Debug, PartialEq)]
-pub struct TorqueActuator {
+pub struct JointActuator {
+    /// Torque, motion or PD.
+    pub kind: crate::scenario::ActuatorKind,
     /// Stator node (inboard link's last node); `None` at the base.
     pub stator: Option<usize>,
     /// Rotor node (outboard link's first node).
     pub rotor: usize,
     /// Torque amplitude (N·m).
     pub torque: f64,
-    /// Time profile.
+    /// Time profile of the torque.
     pub profile: crate::scenario::Profile,
+    /// Prescribed angle or PD reference.
+    pub motion: Option<crate::scenario::Motion>,
+    /// PD gains (N·m/rad, N·m·s/rad).
+    pub kp: f64,
+    /// See `kp`.
+    pub kd: f64,
+    /// Base angle (rad): the stator's orientation at the base.
+    pub base_angle: f64,
 }
 
-impl TorqueActuator {
-    /// Torque at time `t` (N·m).
+impl JointActuator {
+    /// Relative angle and rate (rotor − stator) in full coordinates.
     #[inline]
-    pub fn at(&self, t: f64) -> f64 {
-        self.torque * self.profile.eval(t)
+    pub fn relative(&self, x: &[f64], xd: &[f64]) -> (f64, f64) {
+        let r = 3 * self.rotor + 2;
+        match self.stator {
+            Some(st) => (x[r] - x[3 * st + 2], xd[r] - xd[3 * st + 2]),
+            None => (x[r] - self.base_angle, xd[r]),
+        }
+    }
+
+    /// Torque of a torque actuator at time `t` (N·m), 0 for the other kinds.
+    #[inline]
+    pub fn prescribed_torque(&self, t: f64) -> f64 {
+        if self.kind == crate::scenario::ActuatorKind::Torque {
+            self.torque * self.profile.eval(t)
+        } else {
+            0.0
+        }
+    }
+
+    /// Torque of a torque or PD actuator at time `t` in state `(x, ẋ)` (N·m);
+    /// 0 for a motion actuator (its torque is a constraint reaction).
+    #[inline]
+    pub fn applied_torque(&self, t: f64, x: &[f64], xd: &[f64]) -> f64 {
+        use crate::scenario::ActuatorKind::*;
+        match self.kind {
+            Torque => self.torque * self.profile.eval(t),
+            Motion => 0.0,
+            Pd => {
+                let (phi, dphi, _) = self.motion.as_ref().map_or((0.0, 0.0, 0.0), |m| m.eval(t));
+                let (a, da) = self.relative(x, xd);
+                self.kp * (phi - a) + self.kd * (dphi - da)
+            }
+        }
     }
 }
 
@@ -106,7 +157,7 @@ pub struct Model {
     /// The flexible joints.
     pub flexible_joints: Vec<FlexibleJoint>,
     /// Torque actuators, in file order.
-    pub actuators: Vec<TorqueActuator>,
+    pub actuators: Vec<JointActuator>,
     /// Eq. (15)'s rigid system, integrated beside a single pinned link.
     pub rigid_equivalent: Option<RigidEquivalent>,
 }
@@ -177,11 +228,16 @@ impl Model {
                     let jn = joints[a.joint as usize - 1];
                     (Some(jn.node_a), jn.node_b)
                 };
-                TorqueActuator {
+                JointActuator {
+                    kind: a.kind,
                     stator,
                     rotor,
                     torque: a.torque,
                     profile: a.profile.clone(),
+                    motion: a.motion.clone(),
+                    kp: a.kp,
+                    kd: a.kd,
+                    base_angle: sc.base.angle,
                 }
             })
             .collect();

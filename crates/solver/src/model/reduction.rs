@@ -28,6 +28,9 @@ pub struct Reduction {
     pub element_dofs: Vec<[u32; 6]>,
     /// Half-bandwidth of `Tᵀ·M·T` (max |r − s| over coupled pairs).
     pub bandwidth: usize,
+    /// Rheonomic part `g(t)`: (full DOF, index of its motion actuator in the
+    /// scenario's `[[actuator]]` list); `x_d = (T·q)_d + φ(t)`.
+    pub driven: Vec<(usize, usize)>,
 }
 
 impl Reduction {
@@ -47,6 +50,23 @@ impl Reduction {
         for (a, b) in perfect_joints(sc, mesh) {
             same_as[3 * b] = Some(3 * a);
             same_as[3 * b + 1] = Some(3 * a + 1);
+        }
+        // Prescribed motion: the rotor's θ is the stator's θ plus φ(t) (at the
+        // base: the fixed base angle plus φ(t)), eliminated like a joint.
+        let mut driven = Vec::new();
+        for (i, act) in sc.actuator.iter().enumerate() {
+            if act.kind != crate::scenario::ActuatorKind::Motion {
+                continue;
+            }
+            if act.joint == 0 {
+                fixed[2] = true;
+                driven.push((2, i));
+            } else {
+                let k = act.joint as usize - 1;
+                let (a, b) = (mesh.links[k].last, mesh.links[k + 1].first);
+                same_as[3 * b + 2] = Some(3 * a + 2);
+                driven.push((3 * b + 2, i));
+            }
         }
         let mut full_to_red = vec![FIXED; n_full];
         let mut fixed_value = vec![0.0; n_full];
@@ -88,6 +108,7 @@ impl Reduction {
             red_to_full,
             element_dofs,
             bandwidth,
+            driven,
         }
     }
 
