@@ -587,3 +587,42 @@ fn ctrl_c_stops_cleanly_and_the_rest_resumes() {
     assert_eq!(read_rows(&out).len(), 30);
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn a_cell_without_a_bracket_is_not_verified() {
+    // a blow-up bound so tight that every run "blows up": no stable step found
+    let d = tmpdir("nobracket");
+    let text = small_grid("")
+        .replace("histories = true", "")
+        .replace(
+            "reference = { rigid_ratio = 0.0, elements_per_link = 4 }",
+            "",
+        )
+        .replace(
+            "sample_interval = 1e-4",
+            "sample_interval = 1e-4\nblowup_factor = 1e-9",
+        )
+        .replace("values = [0.0, 0.03125, 0.0625]", "values = [0.0625]")
+        .replace("values = [2, 4]", "values = [4]")
+        + "\n[stability]\nmax_runs = 4\n";
+    let g = write(&d, "g.toml", &text);
+    let out = d.join("out");
+    sweep(&[
+        "run",
+        g.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ])
+    .unwrap();
+    let rows = read_rows(&out);
+    assert_eq!(rows[0]["verified"], "false");
+    assert_eq!(rows[0]["dt_stable"], "null");
+    assert_eq!(rows[0]["runs"], "4");
+    assert!(
+        rows[0]["note"].contains("no bracket"),
+        "{}",
+        rows[0]["note"]
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}

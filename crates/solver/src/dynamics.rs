@@ -100,7 +100,10 @@ pub fn expand_state(model: &Model, ws: &mut Workspace, t: f64, q: &[f64], qd: &[
 #[inline]
 fn fill_gdd(model: &Model, ws: &mut Workspace, t: f64) {
     for &(d, i) in &model.reduction.driven {
-        ws.gdd[d] = model.actuators[i].motion.as_ref().map_or(0.0, |m| m.eval(t).2);
+        ws.gdd[d] = model.actuators[i]
+            .motion
+            .as_ref()
+            .map_or(0.0, |m| m.eval(t).2);
     }
 }
 
@@ -151,7 +154,13 @@ pub fn accelerations(
     qdd.iter_mut().for_each(|v| *v = 0.0);
     let mut dissipated = 0.0;
     let mut neglected_inertia = 0.0;
-    for (e, (el, dofs)) in model.mesh.elements.iter().zip(&model.reduction.element_dofs).enumerate() {
+    for (e, (el, dofs)) in model
+        .mesh
+        .elements
+        .iter()
+        .zip(&model.reduction.element_dofs)
+        .enumerate()
+    {
         let (me, mut fe, pd, pn) = element_terms(model, ws, e);
         ws.mass.add_element(e, dofs, &me);
         dissipated += pd;
@@ -174,13 +183,23 @@ pub fn accelerations(
     let (pe, pd) = external_forces(model, &ws.x, &ws.xd, t, |d, v| add_full(model, qdd, d, v));
     ws.mass.factor()?;
     ws.mass.solve_in_place(qdd);
-    Ok(Powers { external: pe, dissipated: dissipated + pd, neglected_inertia })
+    Ok(Powers {
+        external: pe,
+        dissipated: dissipated + pd,
+        neglected_inertia,
+    })
 }
 
 /// Torques of the motion actuators (N·m, on the rotor; NaN for the other
 /// kinds): the constraint reactions `(M·ẍ − F)` at the rotors' θ, with
 /// `ẍ = T·q̈ + g̈`. Allocates; for output, not for the step loop.
-pub fn motion_torques(model: &Model, ws: &mut Workspace, t: f64, q: &[f64], qd: &[f64]) -> Result<Vec<f64>, SolverError> {
+pub fn motion_torques(
+    model: &Model,
+    ws: &mut Workspace,
+    t: f64,
+    q: &[f64],
+    qd: &[f64],
+) -> Result<Vec<f64>, SolverError> {
     let mut out = vec![f64::NAN; model.actuators.len()];
     if model.reduction.driven.is_empty() {
         return Ok(out);
@@ -198,7 +217,14 @@ pub fn motion_torques(model: &Model, ws: &mut Workspace, t: f64, q: &[f64], qd: 
         let el = &model.mesh.elements[e];
         let (me, fe, _, _) = element_terms(model, ws, e);
         let ae = element_coords(el.node_i, el.node_j, &xdd);
-        let idx = [3 * el.node_i, 3 * el.node_i + 1, 3 * el.node_i + 2, 3 * el.node_j, 3 * el.node_j + 1, 3 * el.node_j + 2];
+        let idx = [
+            3 * el.node_i,
+            3 * el.node_i + 1,
+            3 * el.node_i + 2,
+            3 * el.node_j,
+            3 * el.node_j + 1,
+            3 * el.node_j + 2,
+        ];
         for a in 0..6 {
             resid[idx[a]] += (0..6).map(|b| me[a][b] * ae[b]).sum::<f64>() - fe[a];
         }
@@ -256,7 +282,13 @@ fn add_full(model: &Model, f: &mut [f64], d: usize, v: f64) {
 /// `+τ` to the rotor's θ and `−τ` to the stator's θ (section 2); a motion
 /// actuator applies nothing here (its torque is the constraint reaction).
 #[inline]
-pub fn external_forces(model: &Model, x: &[f64], xd: &[f64], t: f64, mut add: impl FnMut(usize, f64)) -> (f64, f64) {
+pub fn external_forces(
+    model: &Model,
+    x: &[f64],
+    xd: &[f64],
+    t: f64,
+    mut add: impl FnMut(usize, f64),
+) -> (f64, f64) {
     let mut power = 0.0;
     for ld in &model.loads {
         let f = ld.force(t, x[3 * ld.node + 2]);

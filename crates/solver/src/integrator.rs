@@ -90,9 +90,9 @@ impl Rk4 {
                 } else {
                     s.rigid[1] + c[stage] * h * kr[stage - 1][1]
                 };
-                let torque = re
-                    .actuator
-                    .map_or(0.0, |a| model.actuators[a].prescribed_torque(t + c[stage] * h));
+                let torque = re.actuator.map_or(0.0, |a| {
+                    model.actuators[a].prescribed_torque(t + c[stage] * h)
+                });
                 kr[stage] = [w, torque / re.j - re.alpha * w];
             }
         }

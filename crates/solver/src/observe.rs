@@ -115,7 +115,8 @@ pub fn tip_deflection(model: &Model, k: usize, x: &[f64]) -> f64 {
 
 /// Appends the values of [`signals`] for state `s` to `out`.
 pub fn sample(model: &Model, ws: &mut Workspace, s: &State, out: &mut Vec<f64>) {
-    let torques = crate::dynamics::motion_torques(model, ws, s.t, &s.q, &s.qd).unwrap_or_else(|_| vec![f64::NAN; model.actuators.len()]);
+    let torques = crate::dynamics::motion_torques(model, ws, s.t, &s.q, &s.qd)
+        .unwrap_or_else(|_| vec![f64::NAN; model.actuators.len()]);
     let (ke, u) = energies(model, ws, s.t, &s.q, &s.qd);
     out.extend_from_slice(&ws.x);
     for (k, ln) in model.mesh.links.iter().enumerate() {
@@ -127,7 +128,11 @@ pub fn sample(model: &Model, ws: &mut Workspace, s: &State, out: &mut Vec<f64>) 
         out.push(ws.x[3 * j.node_b + 2] - ws.x[3 * j.node_a + 2]);
     }
     for (a, tm) in model.actuators.iter().zip(&torques) {
-        out.push(if a.kind == crate::scenario::ActuatorKind::Motion { *tm } else { a.applied_torque(s.t, &ws.x, &ws.xd) });
+        out.push(if a.kind == crate::scenario::ActuatorKind::Motion {
+            *tm
+        } else {
+            a.applied_torque(s.t, &ws.x, &ws.xd)
+        });
     }
     if model.fully_driven() {
         let (x, y, th) = rigid_end_effector(model, s.t);

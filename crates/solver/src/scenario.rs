@@ -214,17 +214,33 @@ impl Motion {
             }
         };
         match self {
-            Motion::Parabolic { angle, rise_time, t0 } => rise(*angle, *rise_time, *t0, &|s| {
+            Motion::Parabolic {
+                angle,
+                rise_time,
+                t0,
+            } => rise(*angle, *rise_time, *t0, &|s| {
                 if s <= 0.5 {
                     (2.0 * s * s, 4.0 * s, 4.0)
                 } else {
                     (1.0 - 2.0 * (1.0 - s) * (1.0 - s), 4.0 * (1.0 - s), -4.0)
                 }
             }),
-            Motion::Cubic { angle, rise_time, t0 } => {
-                rise(*angle, *rise_time, *t0, &|s| (3.0 * s * s - 2.0 * s * s * s, 6.0 * s - 6.0 * s * s, 6.0 - 12.0 * s))
-            }
-            Motion::Quintic { angle, rise_time, t0 } => rise(*angle, *rise_time, *t0, &|s| {
+            Motion::Cubic {
+                angle,
+                rise_time,
+                t0,
+            } => rise(*angle, *rise_time, *t0, &|s| {
+                (
+                    3.0 * s * s - 2.0 * s * s * s,
+                    6.0 * s - 6.0 * s * s,
+                    6.0 - 12.0 * s,
+                )
+            }),
+            Motion::Quintic {
+                angle,
+                rise_time,
+                t0,
+            } => rise(*angle, *rise_time, *t0, &|s| {
                 let (s2, s3) = (s * s, s * s * s);
                 (
                     10.0 * s3 - 15.0 * s3 * s + 6.0 * s3 * s2,
@@ -663,16 +679,23 @@ impl Scenario {
                 (ActuatorKind::Torque, Some(_)) => {
                     rule(f("motion"), "belongs to a \"motion\" or \"pd\" actuator")
                 }
-                (ActuatorKind::Motion | ActuatorKind::Pd, None) => {
-                    rule(f("motion"), "is required by a \"motion\" or \"pd\" actuator")
-                }
+                (ActuatorKind::Motion | ActuatorKind::Pd, None) => rule(
+                    f("motion"),
+                    "is required by a \"motion\" or \"pd\" actuator",
+                ),
                 (_, Some(m)) => check_motion(&mut rule, &f("motion"), m),
                 _ => {}
             }
             non_negative(&mut rule, &f("kp"), a.kp);
             non_negative(&mut rule, &f("kd"), a.kd);
-            if a.kind == ActuatorKind::Motion && a.joint == 0 && self.base.support == Support::Clamped {
-                rule(f("joint"), "a clamped base cannot be driven: use support = \"pinned\"");
+            if a.kind == ActuatorKind::Motion
+                && a.joint == 0
+                && self.base.support == Support::Clamped
+            {
+                rule(
+                    f("joint"),
+                    "a clamped base cannot be driven: use support = \"pinned\"",
+                );
             }
         }
         for (k, l) in self.link.iter().enumerate() {
@@ -803,16 +826,37 @@ fn check_profile(rule: &mut impl FnMut(String, &str), field: &str, p: &Profile) 
 fn check_motion(rule: &mut impl FnMut(String, &str), field: &str, m: &Motion) {
     let f = |name: &str| format!("{field}.{name}");
     match m {
-        Motion::Parabolic { angle, rise_time, t0 }
-        | Motion::Cubic { angle, rise_time, t0 }
-        | Motion::Quintic { angle, rise_time, t0 } => {
+        Motion::Parabolic {
+            angle,
+            rise_time,
+            t0,
+        }
+        | Motion::Cubic {
+            angle,
+            rise_time,
+            t0,
+        }
+        | Motion::Quintic {
+            angle,
+            rise_time,
+            t0,
+        } => {
             finite(rule, &f("angle"), *angle);
             positive(rule, &f("rise_time"), *rise_time);
             non_negative(rule, &f("t0"), *t0);
         }
         Motion::Table { t, value } => {
-            check_profile(rule, field, &Profile::Table { t: t.clone(), value: value.clone() });
-            if value.first().is_some_and(|v| *v != 0.0) || t.first().is_some_and(|t0| *t0 > 0.0 && value[0] != 0.0) {
+            check_profile(
+                rule,
+                field,
+                &Profile::Table {
+                    t: t.clone(),
+                    value: value.clone(),
+                },
+            );
+            if value.first().is_some_and(|v| *v != 0.0)
+                || t.first().is_some_and(|t0| *t0 > 0.0 && value[0] != 0.0)
+            {
                 rule(f("value"), "must start at 0 rad (the links start straight)");
             }
         }

@@ -99,7 +99,15 @@ pub fn main_columns(plan: &Plan) -> Vec<Column> {
             "position of the case in the grid, from 0",
         ),
     ];
-    for name in &plan.param_names {
+    let computed: Vec<String> = if plan.is_stability() {
+        runner::stability_columns()
+            .into_iter()
+            .map(|c| c.name)
+            .collect()
+    } else {
+        Vec::new()
+    };
+    for name in plan.param_names.iter().filter(|n| !computed.contains(n)) {
         let kind = runner::value_kind(
             plan.cases
                 .iter()
@@ -108,11 +116,7 @@ pub fn main_columns(plan: &Plan) -> Vec<Column> {
         cols.push(Column::new(name, kind, "", "grid parameter"));
     }
     if plan.is_stability() {
-        for c in runner::stability_columns() {
-            if !cols.iter().any(|k| k.name == c.name) {
-                cols.push(c);
-            }
-        }
+        cols.extend(runner::stability_columns());
         return cols;
     }
     let mut resolved: Vec<(String, Kind)> = Vec::new();
@@ -140,14 +144,14 @@ pub fn main_columns(plan: &Plan) -> Vec<Column> {
     cols
 }
 
-/// Names of the runner's columns that `main_columns` keeps (a stability
-/// column that is also a grid parameter appears once, as the parameter).
+/// Names of the runner's columns (in a stability grid, a grid parameter
+/// named like a computed column — `rigid_ratio`, `ea`, … — appears once, as
+/// the computed column).
 fn runner_column_names(plan: &Plan) -> Vec<String> {
     if plan.is_stability() {
         runner::stability_columns()
             .into_iter()
             .map(|c| c.name)
-            .filter(|n| !plan.param_names.contains(n))
             .collect()
     } else {
         runner::metric_columns()
@@ -188,20 +192,7 @@ fn full_row(
             ));
         }
     }
-    if plan.is_stability() {
-        let keep = runner::stability_columns()
-            .into_iter()
-            .map(|c| !plan.param_names.contains(&c.name));
-        row.extend(
-            metrics
-                .into_iter()
-                .zip(keep)
-                .filter(|(_, k)| *k)
-                .map(|(m, _)| m),
-        );
-    } else {
-        row.extend(metrics);
-    }
+    row.extend(metrics);
     row
 }
 
@@ -248,7 +239,7 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
         .collect();
     let already = shard_cases.iter().filter(|c| done.contains(&c.id)).count();
     if already > 0 && !opts.resume {
-        return Err(SweepError::Write {
+        return Err(SweepError::Resume {
             path: out.display().to_string(),
             message: format!(
                 "holds results for {already} case(s) of this shard already; pass --resume to continue \
@@ -343,7 +334,7 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
         .map_err(|e| SweepError::Usage(format!("cannot start {threads} threads: {e}")))?;
     let (tx, rx) = mpsc::channel::<(usize, Vec<Cell>, Vec<Vec<Cell>>, Status)>();
     let flush_rows = plan.grid.grid.flush_rows;
-    let result: Result<(), SweepError> = std::thread::scope(|s| {
+    let result: Result<usize, SweepError> = std::thread::scope(|s| {
         let todo = &todo;
         let reference = reference.as_ref();
         let hist_cols = &hist_cols;
@@ -403,34 +394,49 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
             });
             drop(tx);
         });
-        for (index, metrics, hist, status) in rx {
-            let row = full_row(plan, &cols, &plan.cases[index], metrics);
-            debug_assert_eq!(row.len(), cols.len());
-            rows.push(row);
-            if !hist_done.contains(&plan.cases[index].id) {
-                hist_rows.extend(hist);
+        let mut received = 0usize;
+        loop {
+            let msg = match rx.recv_timeout(Duration::from_millis(500)) {
+                Ok(m) => Some(m),
+                Err(mpsc::RecvTimeoutError::Timeout) => None,
+                Err(mpsc::RecvTimeoutError::Disconnected) => break,
+            };
+            if let Some((index, metrics, hist, status)) = msg {
+                received += 1;
+                let row = full_row(plan, &cols, &plan.cases[index], metrics);
+                debug_assert_eq!(row.len(), cols.len());
+                rows.push(row);
+                if !hist_done.contains(&plan.cases[index].id) {
+                    hist_rows.extend(hist);
+                }
+                match status {
+                    Status::Completed => summary.completed += 1,
+                    Status::Unstable => summary.unstable += 1,
+                    Status::Failed => summary.failed += 1,
+                }
+                bar.inc(1);
+                bar.set_message(format!(
+                    "{} unstable, {} failed",
+                    summary.unstable, summary.failed
+                ));
             }
-            match status {
-                Status::Completed => summary.completed += 1,
-                Status::Unstable => summary.unstable += 1,
-                Status::Failed => summary.failed += 1,
-            }
-            bar.inc(1);
-            bar.set_message(format!(
-                "{} unstable, {} failed",
-                summary.unstable, summary.failed
-            ));
-            if rows.len() >= flush_rows || last_flush.elapsed() > Duration::from_secs(10) {
-                flush(&mut rows, &mut hist_rows, &mut summary)?;
+            // flush full buffers, and what is finished every 10 s even while a long case runs
+            if rows.len() >= flush_rows
+                || (!rows.is_empty() && last_flush.elapsed() > Duration::from_secs(10))
+            {
+                if let Err(e) = flush(&mut rows, &mut hist_rows, &mut summary) {
+                    STOP.store(true, Ordering::SeqCst); // no new case starts
+                    return Err(e);
+                }
                 last_flush = Instant::now();
             }
         }
-        Ok(())
+        Ok(received)
     });
-    result?;
+    let received = result?;
     flush(&mut rows, &mut hist_rows, &mut summary)?;
     bar.finish_and_clear();
-    summary.interrupted = STOP.load(Ordering::SeqCst);
+    summary.interrupted = received < todo.len();
     Ok(summary)
 }
 

@@ -164,6 +164,7 @@ pub fn stability_columns() -> Vec<Column> {
             "dt_stable / dt_paper (dt_predicted / dt_paper when not verified)",
         ),
         Column::new("wall_time", F64, "s", "wall-clock time of the cell"),
+        Column::new("note", Str, "", "why a cell is not verified, if it is not"),
     ]
 }
 
@@ -406,6 +407,7 @@ pub fn run_stability(case: &Case, cfg: &StabilitySection) -> (Vec<Cell>, Status)
                 Cell::F64(paper),
                 Cell::F64(None),
                 Cell::F64(Some(start.elapsed().as_secs_f64())),
+                Cell::Str(Some("prediction failed".into())),
             ];
             return (row, Status::Failed);
         }
@@ -413,8 +415,13 @@ pub fn run_stability(case: &Case, cfg: &StabilitySection) -> (Vec<Cell>, Status)
     let h = pred.dt;
     let mut runs = 0u32;
     let (mut lo, mut hi): (Option<f64>, Option<f64>) = (None, None);
-    let verified = h.is_finite() && end / h <= cfg.max_verify_steps;
-    if verified {
+    let attempt = h.is_finite() && h > 0.0 && end / h <= cfg.max_verify_steps;
+    let mut note = if attempt {
+        String::new()
+    } else {
+        "predicted only: verification exceeds max_verify_steps".to_string()
+    };
+    if attempt {
         let test = |dt: f64, lo: &mut Option<f64>, hi: &mut Option<f64>, runs: &mut u32| {
             *runs += 1;
             if bounded(m, dt) {
@@ -438,7 +445,12 @@ pub fn run_stability(case: &Case, cfg: &StabilitySection) -> (Vec<Cell>, Status)
                     }
                     (Some(l), None) => l * 1.25,
                     (None, Some(u)) => u * 0.8,
-                    _ => break,
+                    (Some(l), Some(u)) => {
+                        note =
+                            format!("non-monotone: bounded at {l:.4e} s but blew up at {u:.4e} s");
+                        break;
+                    }
+                    (None, None) => break,
                 };
                 if end / cand > cfg.max_verify_steps {
                     break;
@@ -446,6 +458,22 @@ pub fn run_stability(case: &Case, cfg: &StabilitySection) -> (Vec<Cell>, Status)
                 test(cand, &mut lo, &mut hi, &mut runs);
             }
         }
+    }
+    // verified only with a proper bracket, as narrow as asked (or as the
+    // two verification runs at (1 ∓ ε)·h make it)
+    let width = cfg.rel_width.max(2.0 * cfg.epsilon / (1.0 - cfg.epsilon)) * (1.0 + 1e-9);
+    let verified = match (lo, hi) {
+        (Some(l), Some(u)) => u > l && u / l - 1.0 <= width,
+        _ => false,
+    };
+    if attempt && !verified && note.is_empty() {
+        note = format!("no bracket within {} runs", cfg.max_runs);
+    }
+    if pred.unstable_eigenvalues > 0 {
+        note = format!(
+            "{} eigenvalue(s) with a positive real part; {note}",
+            pred.unstable_eigenvalues
+        );
     }
     let ratio_paper = paper.and_then(|p| {
         if verified {
@@ -470,6 +498,7 @@ pub fn run_stability(case: &Case, cfg: &StabilitySection) -> (Vec<Cell>, Status)
         Cell::F64(paper),
         Cell::F64(ratio_paper),
         Cell::F64(Some(start.elapsed().as_secs_f64())),
+        Cell::Str(Some(note)),
     ];
     (row, status)
 }

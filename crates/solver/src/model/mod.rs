@@ -18,7 +18,10 @@ impl Model {
     /// (then the equivalent rigid-link manipulator is known kinematically).
     pub fn fully_driven(&self) -> bool {
         let driven = |j: u32| {
-            self.scenario.actuator.iter().any(|a| a.joint == j && a.kind == crate::scenario::ActuatorKind::Motion)
+            self.scenario
+                .actuator
+                .iter()
+                .any(|a| a.joint == j && a.kind == crate::scenario::ActuatorKind::Motion)
         };
         (0..self.scenario.link.len() as u32).all(driven)
     }

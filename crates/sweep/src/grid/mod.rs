@@ -174,6 +174,9 @@ pub struct Plan {
     pub compare: String,
 }
 
+/// Largest number of cases in one grid.
+pub const MAX_CASES: usize = 1_000_000;
+
 /// FNV-1a 64-bit hash as 16 hex digits (stable across versions and platforms).
 pub fn fnv1a(bytes: &[u8]) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -233,7 +236,6 @@ impl Plan {
             .clone()
             .try_into()
             .map_err(|e: toml::de::Error| err(vec![format!("base scenario: {e}")]))?;
-        let _ = base_sc;
 
         let mut problems = Vec::new();
         // axes → list of assignment lists
@@ -358,6 +360,11 @@ impl Plan {
                 problems
                     .push("a stability grid searches the time step: it cannot be an axis".into());
             }
+            if base_sc.link.len() != 1 {
+                problems.push(
+                    "a stability grid describes one link (Table III's cantilever); the base scenario has several".into(),
+                );
+            }
         }
         if grid.grid.flush_rows == 0 {
             problems.push("grid.flush_rows: must be ≥ 1".into());
@@ -366,6 +373,11 @@ impl Plan {
             return Err(err(problems));
         }
 
+        let total: f64 =
+            axes.iter().map(|e| e.len() as f64).product::<f64>() + grid.case.len() as f64;
+        if total > MAX_CASES as f64 {
+            return Err(err(vec![format!("the grid has {total:e} cases; at most {MAX_CASES} are allowed (split it into several grids)")]));
+        }
         // cartesian product, first axis slowest, then explicit cases
         let mut combos: Vec<Vec<(String, Value)>> = vec![Vec::new()];
         for entries in &axes {
@@ -398,6 +410,11 @@ impl Plan {
             }
             let label = describe(&assignment);
             if let Some(b) = bad {
+                let b = b
+                    .replace("Unknown(", "unknown parameter ")
+                    .replace("BadValue(", "")
+                    .trim_end_matches(')')
+                    .to_string();
                 invalid.push(format!("case {} ({label}): {b}", index + 1));
                 continue;
             }
@@ -480,9 +497,23 @@ impl Plan {
                 Some(matches[0])
             }
         };
+        // the fingerprint covers the cases and the table layout (parameter
+        // names and kinds), so parts of one folder always share a schema
         let mut fp = String::new();
         for c in &cases {
             fp.push_str(&c.id);
+        }
+        for n in &param_names {
+            let kinds: Vec<String> = cases
+                .iter()
+                .filter_map(|c| {
+                    c.params
+                        .iter()
+                        .find(|(k, _)| k == n)
+                        .map(|p| p.1.type_str().to_string())
+                })
+                .collect();
+            fp.push_str(&format!("|{n}:{kinds:?}"));
         }
         fp.push_str(&format!(
             "{:?}{:?}{}",
