@@ -151,3 +151,180 @@ fn a_stiff_flexible_joint_converges_to_the_perfect_joint() {
     assert!(diffs[5] < 1e-8 * perfect.abs(), "{diffs:?}");
     assert!(diffs[3] / diffs[5] > 30.0, "{diffs:?}");
 }
+
+/// Planar recursive Newton–Euler for a serial chain of uniform rigid links
+/// (mass ρL, centre at L/2, inertia mL²/12 about it), horizontal plane:
+/// joint torques for relative angles q, rates qd, accelerations qdd.
+fn rne(lengths: &[f64], q: &[f64], qd: &[f64], qdd: &[f64]) -> Vec<f64> {
+    let n = lengths.len();
+    let cross = |a: (f64, f64), b: (f64, f64)| a.0 * b.1 - a.1 * b.0;
+    let (mut th, mut w, mut al) = (0.0, 0.0, 0.0);
+    let mut ap = (0.0, 0.0); // acceleration of the joint origin
+    let mut p = (0.0, 0.0);
+    let mut data = Vec::new();
+    for k in 0..n {
+        th += q[k];
+        w += qd[k];
+        al += qdd[k];
+        let e = (th.cos(), th.sin());
+        let l = lengths[k];
+        let acc = |r: f64| {
+            (
+                ap.0 - al * r * e.1 - w * w * r * e.0,
+                ap.1 + al * r * e.0 - w * w * r * e.1,
+            )
+        };
+        let ac = acc(l / 2.0);
+        let next_ap = acc(l);
+        data.push((p, e, l, ac, al));
+        ap = next_ap;
+        p = (p.0 + l * e.0, p.1 + l * e.1);
+    }
+    let mut tau = vec![0.0; n];
+    let (mut f_next, mut n_next) = ((0.0, 0.0), 0.0);
+    for k in (0..n).rev() {
+        let (_p, e, l, ac, al) = data[k];
+        let m = RHO * l;
+        let f = (m * ac.0 + f_next.0, m * ac.1 + f_next.1);
+        let rc = (l / 2.0 * e.0, l / 2.0 * e.1);
+        let rn = (l * e.0, l * e.1);
+        let nk =
+            m * l * l / 12.0 * al + cross(rc, (m * ac.0, m * ac.1)) + cross(rn, f_next) + n_next;
+        tau[k] = nk;
+        f_next = f;
+        n_next = nk;
+    }
+    tau
+}
+
+fn quintic(angle: f64, rise: f64, t: f64) -> (f64, f64, f64) {
+    flexlink_solver::scenario::Motion::Quintic {
+        angle,
+        rise_time: rise,
+        t0: 0.0,
+    }
+    .eval(t)
+}
+
+#[test]
+fn prescribed_joint_angles_are_exact_and_stiff_links_need_the_rigid_torques() {
+    // two stiff links (EI 10⁵ × Table I's), base and joint driven by quintic
+    // rises. What remains of the torque error is the links' vibration, excited
+    // by the rise's jerk, which falls as the links stiffen: measured 5.6 % of
+    // the peak torque with EI = 1.35e4 N·m², 0.72 % with 1.35e6.
+    let (a0, a1, rise) = (0.6, -0.4, 0.4);
+    let act = |j: u32, a: f64| {
+        format!("[[actuator]]\njoint = {j}\nkind = \"motion\"\nmotion = {{ kind = \"quintic\", angle = {a:e}, rise_time = {rise:e} }}\n")
+    };
+    let text = format!(
+        "[simulation]\nend_time = 0.45\ntime_step = 3e-7\nsample_interval = 0.01\n[base]\nsupport = \"pinned\"\n{}{}{}{}",
+        link(0.5, 1.8e9, 1.35e6, 0.0, 0.0, 0.03, 3),
+        link(0.4, 1.8e9, 1.35e6, 0.0, 0.0, 0.03, 3),
+        act(0, a0),
+        act(1, a1)
+    );
+    let m = model(&text);
+    let (out, h) = simulate(&m);
+    assert!(matches!(out, Outcome::Completed { .. }), "{out:?}");
+    let (base, joint) = (
+        h.column("node0_theta").unwrap(),
+        h.column("joint1_angle").unwrap(),
+    );
+    let (tau0, tau1) = (
+        h.column("actuator1_torque").unwrap(),
+        h.column("actuator2_torque").unwrap(),
+    );
+    let (mut worst_angle, mut worst_tau, mut peak): (f64, f64, f64) = (0.0, 0.0, 0.0);
+    for (k, &t) in h.t.iter().enumerate() {
+        let (p0, v0, c0) = quintic(a0, rise, t);
+        let (p1, v1, c1) = quintic(a1, rise, t);
+        worst_angle = worst_angle
+            .max((base[k] - p0).abs())
+            .max((joint[k] - p1).abs());
+        let want = rne(&[0.5, 0.4], &[p0, p1], &[v0, v1], &[c0, c1]);
+        peak = peak.max(want[0].abs()).max(want[1].abs());
+        worst_tau = worst_tau
+            .max((tau0[k] - want[0]).abs())
+            .max((tau1[k] - want[1]).abs());
+        if std::env::var("FLEXLINK_DEBUG").is_ok() && k % 4 == 0 {
+            eprintln!(
+                "t {t:.2}: tau0 {:.5} rne {:.5} | tau1 {:.5} rne {:.5}",
+                tau0[k], want[0], tau1[k], want[1]
+            );
+        }
+    }
+    eprintln!("prescribed: joint angle error {worst_angle:.2e} rad; torque error {worst_tau:.3e} N·m of peak {peak:.3e} ({:.2e})", worst_tau / peak);
+    assert!(
+        worst_angle < 1e-12,
+        "joint angles follow the profile to rounding: {worst_angle}"
+    );
+    assert!(
+        worst_tau < 0.01 * peak,
+        "recovered torques vs rigid inverse dynamics: {worst_tau} of {peak}"
+    );
+    // the equivalent rigid manipulator's end effector, and the flexible one near it
+    let dev = h
+        .column("ee_deviation")
+        .unwrap()
+        .iter()
+        .cloned()
+        .fold(0.0, f64::max);
+    assert!(dev < 1e-3, "stiff links stay on the rigid path: {dev}");
+}
+
+#[test]
+fn shipped_examples_2_and_3_are_the_papers_and_start_running() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let sc = flexlink_solver::Scenario::from_file(std::path::Path::new(&format!(
+        "{root}/sweeps/example3.toml"
+    )))
+    .unwrap();
+    assert_eq!(sc.link.len(), 3);
+    for l in &sc.link {
+        assert_eq!(
+            (l.length, l.ea, l.ei, l.mass_per_length, l.alpha, l.beta),
+            (0.8, 1.8e9, 13.5, 0.72, 0.0, 0.0)
+        );
+        assert_eq!((l.rigid_left, l.rigid_right, l.elements), (0.05, 0.05, 4));
+    }
+    assert_eq!(sc.simulation.end_time, 6.0);
+    assert_eq!(sc.actuator.len(), 3);
+    let m = flexlink_solver::Model::build(&sc, "example3.toml").unwrap();
+    assert!(m.fully_driven());
+    let p = flexlink_solver::stability::predict(&m).unwrap();
+    assert!(
+        m.settings.dt < p.dt,
+        "the shipped step is below the predicted limit"
+    );
+    let mut short = m.clone();
+    short.settings.n_steps = 5000;
+    let (out, h) = simulate(&short);
+    assert!(matches!(out, Outcome::Completed { .. }), "{out:?}");
+    for k in 1..=2 {
+        assert!(h.column(&format!("joint{k}_angle")).is_some());
+    }
+    for c in [
+        "rigid_ee_x",
+        "ee_deviation",
+        "actuator3_torque",
+        "link3_tip_theta",
+    ] {
+        assert!(h.column(c).is_some(), "{c}");
+    }
+    for f in [
+        "example2.toml",
+        "example2-beta.toml",
+        "example2-undamped.toml",
+    ] {
+        let sc = flexlink_solver::Scenario::from_file(std::path::Path::new(&format!(
+            "{root}/sweeps/{f}"
+        )))
+        .unwrap();
+        let m = flexlink_solver::Model::build(&sc, f).unwrap();
+        assert!(m.rigid_equivalent.is_some(), "{f}");
+        assert!(
+            m.settings.dt < flexlink_solver::stability::predict(&m).unwrap().dt,
+            "{f}"
+        );
+    }
+}

@@ -371,3 +371,43 @@ fn bad_actuators_are_refused() {
         &["actuator[1].torque", "finite"],
     );
 }
+
+#[test]
+fn bad_motions_are_refused() {
+    let m =
+        |motion: &str| format!("[[actuator]]\njoint = 1\nkind = \"motion\"\nmotion = {motion}\n");
+    refused(
+        "rise0",
+        &two_links(&m("{ kind = \"parabolic\", angle = 0.5, rise_time = 0.0 }")),
+        &["actuator[1].motion.rise_time", "must be > 0"],
+    );
+    refused(
+        "riseneg",
+        &two_links(&m("{ kind = \"quintic\", angle = 0.5, rise_time = -1.0 }")),
+        &["actuator[1].motion.rise_time", "must be > 0"],
+    );
+    refused(
+        "nomotion",
+        &two_links("[[actuator]]\njoint = 1\nkind = \"motion\"\n"),
+        &["actuator[1].motion", "is required"],
+    );
+    refused(
+        "torquemotion",
+        &two_links("[[actuator]]\njoint = 1\ntorque = 1.0\nmotion = { kind = \"cubic\", angle = 0.5, rise_time = 1.0 }\n"),
+        &["actuator[1].motion", "belongs to"],
+    );
+    refused(
+        "motiontable",
+        &two_links(&m(
+            "{ kind = \"table\", t = [0.0, 1.0, 1.0], value = [0.0, 0.5, 0.6] }",
+        )),
+        &["actuator[1].motion.t", "strictly increasing"],
+    );
+    refused(
+        "motionstart",
+        &two_links(&m(
+            "{ kind = \"table\", t = [0.0, 1.0], value = [0.2, 0.5] }",
+        )),
+        &["actuator[1].motion.value", "start at 0"],
+    );
+}

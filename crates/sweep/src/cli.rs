@@ -88,6 +88,14 @@ pub fn run(cli: Cli) -> Result<i32, SweepError> {
                 model.settings.n_steps,
                 model.settings.dt
             );
+            match flexlink_solver::stability::predict(&model) {
+                Ok(p) => println!(
+                    "predicted RK4 stability limit at the initial state: {:.4e} s (time_step is {:.3} of it)",
+                    p.dt,
+                    model.settings.dt / p.dt
+                ),
+                Err(e) => println!("no stability prediction: {e}"),
+            }
             Ok(0)
         }
         Command::Simulate {
