@@ -328,3 +328,22 @@ fn shipped_examples_2_and_3_are_the_papers_and_start_running() {
         );
     }
 }
+
+#[test]
+fn a_pd_servo_at_the_hub_settles_on_its_reference() {
+    // stiff link, PD at the base: kp, kd chosen for critical damping of the
+    // rigid link, J·θ̈ = kp(φ − θ) − kd·θ̇ (J = ρL³/3), then held
+    let j = RHO * 0.5f64.powi(3) / 3.0;
+    let (kp, kd) = (j * 400.0, 2.0 * j * 20.0); // ω = 20 rad/s, ζ = 1
+    let text = format!(
+        "[simulation]\nend_time = 1.5\ntime_step = 1e-6\nsample_interval = 0.01\n[base]\nsupport = \"pinned\"\n{}[[actuator]]\njoint = 0\nkind = \"pd\"\nkp = {kp:e}\nkd = {kd:e}\nmotion = {{ kind = \"cubic\", angle = 0.3, rise_time = 0.5 }}\n",
+        link(0.5, 1.8e9, 1.35e4, 0.0, 0.0, 0.03, 3)
+    );
+    let (out, h) = simulate(&model(&text));
+    assert!(matches!(out, Outcome::Completed { .. }), "{out:?}");
+    let th = *h.column("link1_tip_theta").unwrap().last().unwrap();
+    let tau = *h.column("actuator1_torque").unwrap().last().unwrap();
+    eprintln!("pd: final angle {th:.6} rad (reference 0.3), final torque {tau:.3e} N·m");
+    assert!((th - 0.3).abs() < 1e-3, "settled at {th}");
+    assert!(tau.abs() < 1e-2, "no torque needed at rest: {tau}");
+}

@@ -12,7 +12,7 @@
 //! | `support` | `base.support` |
 //! | `section.field` | a field of a section (`simulation.time_step`, `base.x`, `initial.angular_velocity`) |
 //! | `link.field` | that field on every link |
-//! | `linkK.field`, `loadK.field[.sub]` | link K or load K (from 1), e.g. `load1.fy`, `load1.profile.t0` |
+//! | `linkK.field`, `loadK.field[.sub]`, `jointK.field`, `actuatorK.field[.sub]` | the K-th (from 1) `[[link]]`, `[[load]]`, `[[joint]]` or `[[actuator]]`, e.g. `load1.fy`, `load1.profile.t0`, `actuator1.torque`, `actuator2.motion.rise_time`, `joint1.radial_stiffness` |
 
 use toml::Value;
 
@@ -80,7 +80,12 @@ pub fn apply(sc: &mut Value, name: &str, value: &Value) -> Result<(), ParamError
             if head == "link" {
                 return set_all_links_path(sc, &parts[1..], value);
             }
-            for (prefix, key) in [("link", "link"), ("load", "load")] {
+            for (prefix, key) in [
+                ("link", "link"),
+                ("load", "load"),
+                ("joint", "joint"),
+                ("actuator", "actuator"),
+            ] {
                 if let Some(k) = head
                     .strip_prefix(prefix)
                     .and_then(|k| k.parse::<usize>().ok())
