@@ -1,11 +1,16 @@
 #!/usr/bin/env bash
 # The whole test suite: Rust tests (release profile, the only profile the
-# project builds), then a Python check that reads a history file back with
-# pyarrow, as pandas and polars users do. Installs pyarrow into target/pyenv.
+# project builds), then Python checks that read a history file and a
+# two-shard results folder back with pyarrow, as pandas and polars users do.
+# Installs pyarrow into target/pyenv. Ends with one "N passed, M failed" line.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-cargo test --release --workspace
+log=$(mktemp)
+trap 'rm -f "$log"' EXIT
+cargo test --release --workspace 2>&1 | tee "$log"
+rust_passed=$(awk '/^test result:/ {s += $4} END {print s + 0}' "$log")
+rust_failed=$(awk '/^test result:/ {s += $6} END {print s + 0}' "$log")
 
 cargo build --release -p flexlink-sweep --bin sweep
 if [ ! -x target/pyenv/bin/python ]; then
@@ -13,9 +18,11 @@ if [ ! -x target/pyenv/bin/python ]; then
   target/pyenv/bin/python -m pip install --quiet --disable-pip-version-check "pyarrow>=14"
 fi
 out=$(mktemp -d)
-trap 'rm -rf "$out"' EXIT
+trap 'rm -rf "$out" "$log"' EXIT
 ./target/release/sweep simulate tests/data/short_cantilever.toml --out "$out/history.parquet"
 target/pyenv/bin/python tests/python/read_history.py "$out/history.parquet"
 ./target/release/sweep run tests/data/small_grid.toml --out "$out/grid" --shard 1/2 -q
 ./target/release/sweep run tests/data/small_grid.toml --out "$out/grid" --shard 2/2 -q
 target/pyenv/bin/python tests/python/read_grid.py "$out/grid"
+# one closing line for the whole suite (Rust tests + the two Python checks)
+echo "flexlink: $((rust_passed + 2)) passed, ${rust_failed} failed"
