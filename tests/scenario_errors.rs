@@ -411,3 +411,25 @@ fn bad_motions_are_refused() {
         &["actuator[1].motion.value", "start at 0"],
     );
 }
+
+#[test]
+fn actuators_that_cannot_act_are_refused() {
+    // a motion table without values: refused, not a panic
+    let t = two_links("[[actuator]]\njoint = 1\nkind = \"motion\"\nmotion = { kind = \"table\", t = [0.5], value = [] }\n");
+    refused(
+        "motionempty",
+        &t,
+        &["actuator[1].motion.value", "as many entries"],
+    );
+    // a motion at the base with an initial spin
+    let t = two_links("[initial]\nangular_velocity = 1.0\n[[actuator]]\njoint = 0\nkind = \"motion\"\nmotion = { kind = \"cubic\", angle = 0.5, rise_time = 1.0 }\n");
+    refused("motionspin", &t, &["actuator[1].joint", "starts at rest"]);
+    // any actuator on a clamped base
+    let t = two_links("[[actuator]]\njoint = 0\ntorque = 1.0\n")
+        .replace("support = \"pinned\"", "support = \"clamped\"");
+    refused(
+        "clampedtorque",
+        &t,
+        &["actuator[1].joint", "clamped base cannot be actuated"],
+    );
+}

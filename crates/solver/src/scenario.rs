@@ -205,7 +205,7 @@ impl Motion {
     pub fn eval(&self, t: f64) -> (f64, f64, f64) {
         let rise = |angle: f64, rt: f64, t0: f64, f: &dyn Fn(f64) -> (f64, f64, f64)| {
             let s = ((t - t0) / rt).clamp(0.0, 1.0);
-            let inside = t > t0 && t < t0 + rt;
+            let inside = t >= t0 && t < t0 + rt;
             let (p, dp, ddp) = f(s);
             if inside {
                 (angle * p, angle * dp / rt, angle * ddp / (rt * rt))
@@ -688,13 +688,19 @@ impl Scenario {
             }
             non_negative(&mut rule, &f("kp"), a.kp);
             non_negative(&mut rule, &f("kd"), a.kd);
+            if a.joint == 0 && self.base.support == Support::Clamped {
+                rule(
+                    f("joint"),
+                    "a clamped base cannot be actuated: use support = \"pinned\"",
+                );
+            }
             if a.kind == ActuatorKind::Motion
                 && a.joint == 0
-                && self.base.support == Support::Clamped
+                && self.initial.angular_velocity != 0.0
             {
                 rule(
                     f("joint"),
-                    "a clamped base cannot be driven: use support = \"pinned\"",
+                    "a base driven by a motion starts at rest: initial.angular_velocity must be 0",
                 );
             }
         }
@@ -854,9 +860,7 @@ fn check_motion(rule: &mut impl FnMut(String, &str), field: &str, m: &Motion) {
                     value: value.clone(),
                 },
             );
-            if value.first().is_some_and(|v| *v != 0.0)
-                || t.first().is_some_and(|t0| *t0 > 0.0 && value[0] != 0.0)
-            {
+            if value.first().is_some_and(|v| *v != 0.0) {
                 rule(f("value"), "must start at 0 rad (the links start straight)");
             }
         }

@@ -258,7 +258,7 @@ fn tip_signal(model: &Model) -> String {
 /// Linear static tip deflection under the loads at the end time, when that
 /// is meaningful (clamped base; loads constant, step or ramp).
 fn static_tip(model: &Model) -> Option<f64> {
-    if model.scenario.base.support != Support::Clamped {
+    if model.scenario.base.support != Support::Clamped || !model.reduction.driven.is_empty() {
         return None;
     }
     if model
@@ -308,6 +308,7 @@ pub fn run_case(
         emax = emax.max(ke[k] + u[k]);
     }
     let stat = static_tip(&case.model);
+    let driven_free = case.model.reduction.driven.is_empty();
     let fin = tip.last().copied();
     let (status, outcome_s, blowup, msg) = match &outcome {
         Outcome::Completed { .. } => (Status::Completed, "completed", None, None),
@@ -341,8 +342,9 @@ pub fn run_case(
             (Some(f), Some(s)) => Some(f - s),
             _ => None,
         }),
-        Cell::F64(Some(bal)),
-        Cell::F64(Some(if emax > 0.0 { bal / emax } else { 0.0 })),
+        // the work of prescribed motions is not integrated: no balance to report
+        Cell::F64(driven_free.then_some(bal)),
+        Cell::F64(driven_free.then_some(if emax > 0.0 { bal / emax } else { 0.0 })),
         Cell::F64(wm.last().copied()),
         Cell::F64(rmax),
         Cell::F64(rrms),

@@ -102,7 +102,8 @@ impl JointActuator {
     }
 }
 
-/// The equivalent rigid system of a single pinned link (eq. 15):
+/// The equivalent rigid system of a single pinned link driven by a torque
+/// actuator, or by none (eq. 15):
 /// `J·θ̈ = T_hub(t) − α·J·θ̇`, `J = ρ·L³/3` about the pin.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RigidEquivalent {
@@ -245,16 +246,20 @@ impl Model {
             })
             .collect();
         let rigid_equivalent = (sc.base.support == crate::scenario::Support::Pinned
-            && sc.link.len() == 1)
-            .then(|| {
-                let l = &sc.link[0];
-                RigidEquivalent {
-                    j: l.mass_per_length * l.length.powi(3) / 3.0,
-                    alpha: l.alpha,
-                    length: l.length,
-                    actuator: sc.actuator.iter().position(|a| a.joint == 0),
-                }
-            });
+            && sc.link.len() == 1
+            && sc
+                .actuator
+                .iter()
+                .all(|a| a.kind == crate::scenario::ActuatorKind::Torque))
+        .then(|| {
+            let l = &sc.link[0];
+            RigidEquivalent {
+                j: l.mass_per_length * l.length.powi(3) / 3.0,
+                alpha: l.alpha,
+                length: l.length,
+                actuator: sc.actuator.iter().position(|a| a.joint == 0),
+            }
+        });
         Ok(Model {
             scenario: sc.clone(),
             mesh,
