@@ -347,3 +347,36 @@ fn a_pd_servo_at_the_hub_settles_on_its_reference() {
     assert!((th - 0.3).abs() < 1e-3, "settled at {th}");
     assert!(tau.abs() < 1e-2, "no torque needed at rest: {tau}");
 }
+
+#[test]
+fn the_energy_balance_closes_with_prescribed_motions() {
+    // two flexible links (Table I stiffness), base and joint rising by
+    // parabolic blends: the motions' work τ·φ̇ enters external_work
+    let act = |j: u32, a: f64| {
+        format!("[[actuator]]\njoint = {j}\nkind = \"motion\"\nmotion = {{ kind = \"parabolic\", angle = {a:e}, rise_time = 0.3 }}\n")
+    };
+    let text = format!(
+        "[simulation]\nend_time = 0.5\ntime_step = 1e-6\nsample_interval = 0.005\n[base]\nsupport = \"pinned\"\n{}{}{}{}",
+        link(0.4, 1.8e7, 13.5, 0.0, 0.0, 0.025, 3),
+        link(0.4, 1.8e7, 13.5, 0.0, 0.0, 0.025, 3),
+        act(0, 0.5),
+        act(1, 0.5)
+    );
+    let (out, h) = simulate(&model(&text));
+    assert!(matches!(out, Outcome::Completed { .. }), "{out:?}");
+    let c = |n: &str| h.column(n).unwrap();
+    let (ke, u, w, d, wm) = (
+        c("kinetic_energy"),
+        c("strain_energy"),
+        c("external_work"),
+        c("dissipated_energy"),
+        c("neglected_inertia_work"),
+    );
+    let emax = (0..h.t.len()).map(|k| ke[k] + u[k]).fold(0.0, f64::max);
+    let bal = (0..h.t.len())
+        .map(|k| (ke[k] + u[k] - w[k] + d[k] - wm[k]).abs())
+        .fold(0.0, f64::max);
+    eprintln!("prescribed motions: max |KE + U − W + D − W_M| = {bal:.3e} J of max KE + U = {emax:.3e} J ({:.2e})", bal / emax);
+    assert!(emax > 1e-3);
+    assert!(bal < 1e-6 * emax, "energy balance {bal} of {emax}");
+}

@@ -30,6 +30,13 @@ pub struct Workspace {
     pub cs: Vec<(f64, f64)>,
     /// Accelerations `g̈(t)` of the prescribed motions, full coordinates.
     pub gdd: Vec<f64>,
+    /// Full accelerations `ẍ = T·q̈ + g̈` (filled only with prescribed motions).
+    pub xdd: Vec<f64>,
+    /// Element masses and forces of the last evaluation (prescribed motions only).
+    pub elem: Vec<([[f64; 6]; 6], [f64; 6])>,
+    /// Torque of each actuator at the last evaluation: the constraint reaction
+    /// for motion actuators (N·m), NaN for the others.
+    pub motion_tau: Vec<f64>,
 }
 
 impl Workspace {
@@ -48,6 +55,13 @@ impl Workspace {
             xd: vec![0.0; nf],
             cs: vec![(1.0, 0.0); model.mesh.nodes.len()],
             gdd: vec![0.0; nf],
+            xdd: vec![0.0; nf],
+            elem: if model.reduction.driven.is_empty() {
+                Vec::new()
+            } else {
+                vec![([[0.0; 6]; 6], [0.0; 6]); model.mesh.elements.len()]
+            },
+            motion_tau: vec![f64::NAN; model.actuators.len()],
         }
     }
 }
@@ -166,6 +180,7 @@ pub fn accelerations(
         dissipated += pd;
         neglected_inertia += pn;
         if driven {
+            ws.elem[e] = (me, fe);
             let ge = element_coords(el.node_i, el.node_j, &ws.gdd);
             if ge.iter().any(|&v| v != 0.0) {
                 for a in 0..6 {
@@ -180,9 +195,12 @@ pub fn accelerations(
             }
         }
     }
-    let (pe, pd) = external_forces(model, &ws.x, &ws.xd, t, |d, v| add_full(model, qdd, d, v));
+    let (mut pe, pd) = external_forces(model, &ws.x, &ws.xd, t, |d, v| add_full(model, qdd, d, v));
     ws.mass.factor()?;
     ws.mass.solve_in_place(qdd);
+    if driven {
+        pe += motion_reactions(model, ws, t, qdd);
+    }
     Ok(Powers {
         external: pe,
         dissipated: dissipated + pd,
@@ -190,9 +208,48 @@ pub fn accelerations(
     })
 }
 
+/// After the solve: the torque each motion actuator applies, the constraint
+/// reaction `(M·ẍ − F)` at its rotor's θ with `ẍ = T·q̈ + g̈`, into
+/// `ws.motion_tau`; returns their power `Σ τ·φ̇` (W), which enters the
+/// external work so that the energy balance closes with prescribed motions.
+fn motion_reactions(model: &Model, ws: &mut Workspace, t: f64, qdd: &[f64]) -> f64 {
+    model.reduction.expand_rate(qdd, &mut ws.xdd);
+    for &(d, _) in &model.reduction.driven {
+        ws.xdd[d] += ws.gdd[d];
+    }
+    let mut power = 0.0;
+    for &(d, i) in &model.reduction.driven {
+        let node = d / 3;
+        let mut r = 0.0;
+        for (e, el) in model.mesh.elements.iter().enumerate() {
+            let a = if el.node_i == node {
+                d % 3
+            } else if el.node_j == node {
+                3 + d % 3
+            } else {
+                continue;
+            };
+            let (me, fe) = &ws.elem[e];
+            let ae = element_coords(el.node_i, el.node_j, &ws.xdd);
+            r += (0..6).map(|b| me[a][b] * ae[b]).sum::<f64>() - fe[a];
+        }
+        external_forces(model, &ws.x, &ws.xd, t, |dd, v| {
+            if dd == d {
+                r -= v;
+            }
+        });
+        ws.motion_tau[i] = r;
+        let dphi = model.actuators[i]
+            .motion
+            .as_ref()
+            .map_or(0.0, |m| m.eval(t).1);
+        power += r * dphi;
+    }
+    power
+}
+
 /// Torques of the motion actuators (N·m, on the rotor; NaN for the other
-/// kinds): the constraint reactions `(M·ẍ − F)` at the rotors' θ, with
-/// `ẍ = T·q̈ + g̈`. Allocates; for output, not for the step loop.
+/// kinds) in state `(q, q̇)` at time `t`. For output, not for the step loop.
 pub fn motion_torques(
     model: &Model,
     ws: &mut Workspace,
@@ -200,40 +257,12 @@ pub fn motion_torques(
     q: &[f64],
     qd: &[f64],
 ) -> Result<Vec<f64>, SolverError> {
-    let mut out = vec![f64::NAN; model.actuators.len()];
     if model.reduction.driven.is_empty() {
-        return Ok(out);
+        return Ok(vec![f64::NAN; model.actuators.len()]);
     }
     let mut qdd = vec![0.0; model.n_red()];
     accelerations(model, ws, t, q, qd, &mut qdd)?;
-    let nf = model.mesh.n_full();
-    let mut xdd = vec![0.0; nf];
-    model.reduction.expand_rate(&qdd, &mut xdd);
-    for &(d, _) in &model.reduction.driven {
-        xdd[d] += ws.gdd[d];
-    }
-    let mut resid = vec![0.0; nf]; // M·ẍ − F in full coordinates
-    for e in 0..model.mesh.elements.len() {
-        let el = &model.mesh.elements[e];
-        let (me, fe, _, _) = element_terms(model, ws, e);
-        let ae = element_coords(el.node_i, el.node_j, &xdd);
-        let idx = [
-            3 * el.node_i,
-            3 * el.node_i + 1,
-            3 * el.node_i + 2,
-            3 * el.node_j,
-            3 * el.node_j + 1,
-            3 * el.node_j + 2,
-        ];
-        for a in 0..6 {
-            resid[idx[a]] += (0..6).map(|b| me[a][b] * ae[b]).sum::<f64>() - fe[a];
-        }
-    }
-    external_forces(model, &ws.x, &ws.xd, t, |d, v| resid[d] -= v);
-    for &(d, i) in &model.reduction.driven {
-        out[i] = resid[d];
-    }
-    Ok(out)
+    Ok(ws.motion_tau.clone())
 }
 
 /// Kinetic energy `½·ẋᵀ·M(x)·ẋ` and strain energy `Σ U_e` (J) of a state.

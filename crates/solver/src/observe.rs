@@ -19,8 +19,8 @@
 //! `strain_energy`, `external_work`, `dissipated_energy` and
 //! `neglected_inertia_work` (J): the energy balance
 //! `kinetic + strain − external_work + dissipated − neglected_inertia_work = 0`
-//! holds to integration accuracy, except with motion actuators, whose work
-//! `external_work` does not count. The last term is the work of the
+//! holds to integration accuracy (`external_work` counts loads and every
+//! actuator, prescribed motions included: `τ·φ̇` with the recovered `τ`). The last term is the work of the
 //! velocity-dependent inertia that the paper's mass matrix neglects
 //! (`∫½·ẋᵀ·Ṁ·ẋ dt`); it measures the approximation.
 

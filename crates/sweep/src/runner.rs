@@ -308,7 +308,6 @@ pub fn run_case(
         emax = emax.max(ke[k] + u[k]);
     }
     let stat = static_tip(&case.model);
-    let driven_free = case.model.reduction.driven.is_empty();
     let fin = tip.last().copied();
     let (status, outcome_s, blowup, msg) = match &outcome {
         Outcome::Completed { .. } => (Status::Completed, "completed", None, None),
@@ -342,9 +341,8 @@ pub fn run_case(
             (Some(f), Some(s)) => Some(f - s),
             _ => None,
         }),
-        // the work of prescribed motions is not integrated: no balance to report
-        Cell::F64(driven_free.then_some(bal)),
-        Cell::F64(driven_free.then_some(if emax > 0.0 { bal / emax } else { 0.0 })),
+        Cell::F64(Some(bal)),
+        Cell::F64(Some(if emax > 0.0 { bal / emax } else { 0.0 })),
         Cell::F64(wm.last().copied()),
         Cell::F64(rmax),
         Cell::F64(rrms),
