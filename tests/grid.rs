@@ -56,6 +56,19 @@ values = [2, 4]
     )
 }
 
+/// One cell of the small grid (6.25 %, 4 elements), without histories or a
+/// reference, for stability searches (append a `[stability]` section).
+fn stability_cell() -> String {
+    small_grid("")
+        .replace("histories = true", "")
+        .replace(
+            "reference = { rigid_ratio = 0.0, elements_per_link = 4 }",
+            "",
+        )
+        .replace("values = [0.0, 0.03125, 0.0625]", "values = [0.0625]")
+        .replace("values = [2, 4]", "values = [4]")
+}
+
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
@@ -352,15 +365,7 @@ fn killed_run_resumes_with_every_case_exactly_once() {
 #[test]
 fn stability_cell_brackets_the_prediction() {
     let d = tmpdir("stab");
-    let text = small_grid("")
-        .replace("histories = true", "")
-        .replace(
-            "reference = { rigid_ratio = 0.0, elements_per_link = 4 }",
-            "",
-        )
-        .replace("end_time = 0.01", "end_time = 0.05")
-        .replace("values = [0.0, 0.03125, 0.0625]", "values = [0.0625]")
-        .replace("values = [2, 4]", "values = [4]")
+    let text = stability_cell().replace("end_time = 0.01", "end_time = 0.05")
         + "\n[stability]\npaper = \"table3\"\n";
     let g = write(&d, "g.toml", &text);
     let out = d.join("out");
@@ -592,19 +597,10 @@ fn ctrl_c_stops_cleanly_and_the_rest_resumes() {
 fn a_cell_without_a_bracket_is_not_verified() {
     // a blow-up bound so tight that every run "blows up": no stable step found
     let d = tmpdir("nobracket");
-    let text = small_grid("")
-        .replace("histories = true", "")
-        .replace(
-            "reference = { rigid_ratio = 0.0, elements_per_link = 4 }",
-            "",
-        )
-        .replace(
-            "sample_interval = 1e-4",
-            "sample_interval = 1e-4\nblowup_factor = 1e-9",
-        )
-        .replace("values = [0.0, 0.03125, 0.0625]", "values = [0.0625]")
-        .replace("values = [2, 4]", "values = [4]")
-        + "\n[stability]\nmax_runs = 4\n";
+    let text = stability_cell().replace(
+        "sample_interval = 1e-4",
+        "sample_interval = 1e-4\nblowup_factor = 1e-9",
+    ) + "\n[stability]\nmax_runs = 4\n";
     let g = write(&d, "g.toml", &text);
     let out = d.join("out");
     sweep(&[

@@ -318,6 +318,20 @@ pub fn external_forces(
     t: f64,
     mut add: impl FnMut(usize, f64),
 ) -> (f64, f64) {
+    let power = applied_forces(model, x, xd, t, &mut add);
+    let dissipated = joint_forces(model, x, xd, &mut add);
+    (power, dissipated)
+}
+
+/// Loads and torque/PD actuator torques; returns their power (W).
+#[inline]
+pub fn applied_forces(
+    model: &Model,
+    x: &[f64],
+    xd: &[f64],
+    t: f64,
+    mut add: impl FnMut(usize, f64),
+) -> f64 {
     let mut power = 0.0;
     for ld in &model.loads {
         let f = ld.force(t, x[3 * ld.node + 2]);
@@ -325,18 +339,6 @@ pub fn external_forces(
             let d = 3 * ld.node + a;
             power += f[a] * xd[d];
             add(d, f[a]);
-        }
-    }
-    let mut dissipated = 0.0;
-    for fj in &model.flexible_joints {
-        let (a, b) = (3 * fj.node_a, 3 * fj.node_b);
-        for c in 0..2 {
-            let dr = x[b + c] - x[a + c];
-            let dv = xd[b + c] - xd[a + c];
-            let force = -fj.stiffness * dr - fj.damping * dv;
-            add(b + c, force);
-            add(a + c, -force);
-            dissipated += fj.damping * dv * dv;
         }
     }
     for act in &model.actuators {
@@ -352,5 +354,23 @@ pub fn external_forces(
             power -= tau * xd[3 * st + 2];
         }
     }
-    (power, dissipated)
+    power
+}
+
+/// Flexible-joint spring and damper forces; returns the damping power (W).
+#[inline]
+pub fn joint_forces(model: &Model, x: &[f64], xd: &[f64], mut add: impl FnMut(usize, f64)) -> f64 {
+    let mut dissipated = 0.0;
+    for fj in &model.flexible_joints {
+        let (a, b) = (3 * fj.node_a, 3 * fj.node_b);
+        for c in 0..2 {
+            let dr = x[b + c] - x[a + c];
+            let dv = xd[b + c] - xd[a + c];
+            let force = -fj.stiffness * dr - fj.damping * dv;
+            add(b + c, force);
+            add(a + c, -force);
+            dissipated += fj.damping * dv * dv;
+        }
+    }
+    dissipated
 }

@@ -75,6 +75,12 @@ pub fn mass_matrix(model: &Model, q: &[f64]) -> Mat<f64> {
 
 /// Reduced elastic plus external force `Tᵀ·(f_int(x) + f_ext(x, t))`.
 pub fn static_residual(model: &Model, q: &[f64], t: f64) -> Vec<f64> {
+    scaled_residual(model, q, t, 1.0)
+}
+
+/// `Tᵀ·(f_int(x) + λ·f_ext(x, t))`: the internal part (elements, flexible
+/// joints) in full, loads and actuator torques scaled by `λ`.
+fn scaled_residual(model: &Model, q: &[f64], t: f64, lambda: f64) -> Vec<f64> {
     let n = model.n_red();
     let mut ws = Workspace::new(model);
     let zero = vec![0.0; n];
@@ -98,12 +104,14 @@ pub fn static_residual(model: &Model, q: &[f64], t: f64) -> Vec<f64> {
             }
         }
     }
-    crate::dynamics::external_forces(model, &ws.x, &ws.xd, t, |d, v| {
+    let mut add = |d: usize, v: f64| {
         let rr = model.reduction.full_to_red[d];
         if rr != FIXED {
             r[rr as usize] += v;
         }
-    });
+    };
+    crate::dynamics::joint_forces(model, &ws.x, &ws.xd, &mut add);
+    crate::dynamics::applied_forces(model, &ws.x, &ws.xd, t, |d, v| add(d, lambda * v));
     r
 }
 
@@ -152,8 +160,7 @@ pub fn nonlinear_static(
         let lambda = inc as f64 / LOAD_STEPS as f64;
         let mut converged = false;
         for _ in 0..max_iter {
-            let ri = static_residual_parts(model, &q, t);
-            let r: Vec<f64> = (0..n).map(|i| ri.0[i] + lambda * ri.1[i]).collect();
+            let r = scaled_residual(model, &q, t, lambda);
             let k = tangent_stiffness_matrix(model, &q);
             let rhs = Mat::from_fn(n, 1, |i, _| r[i]);
             let dq = k.partial_piv_lu().solve(&rhs);
@@ -182,16 +189,6 @@ pub fn nonlinear_static(
 
 /// Load increments of [`nonlinear_static`].
 pub const LOAD_STEPS: usize = 4;
-
-/// Reduced elastic and external forces, separately.
-fn static_residual_parts(model: &Model, q: &[f64], t: f64) -> (Vec<f64>, Vec<f64>) {
-    let total = static_residual(model, q, t);
-    let mut ext_only = model.clone();
-    ext_only.loads.clear();
-    let int = static_residual(&ext_only, q, t);
-    let ext = total.iter().zip(&int).map(|(a, b)| a - b).collect();
-    (int, ext)
-}
 
 /// Natural angular frequencies (rad/s, ascending) of the undamped system
 /// linearized at reduced coordinates `q`: `K·φ = ω²·M·φ`.

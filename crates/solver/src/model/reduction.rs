@@ -112,12 +112,6 @@ impl Reduction {
         }
     }
 
-    /// Whether full DOF `d` is a copy of an earlier one (a perfect joint).
-    pub fn is_copy(&self, d: usize) -> bool {
-        let r = self.full_to_red[d];
-        r != FIXED && self.red_to_full[r as usize] != d
-    }
-
     /// Number of reduced coordinates.
     pub fn n_red(&self) -> usize {
         self.red_to_full.len()
