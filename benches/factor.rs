@@ -23,7 +23,7 @@ fn main() {
         let (dof, bw) = (model.n_red(), model.reduction.bandwidth);
         let mut times = Vec::new();
         for kind in [MassSolverKind::Dense, MassSolverKind::Banded] {
-            let mut mm = MassMatrix::new(kind, dof, bw);
+            let mut mm = MassMatrix::new(kind, dof, bw, &model.reduction.blocks);
             let mut rhs = vec![1.0; dof];
             let (_, med) = common::time_ns(
                 || {

@@ -11,14 +11,14 @@ use flexlink_solver::{Model, Scenario};
 
 fn main() {
     println!(
-        "{:>8} {:>6} {:>4} {:>14} {:>14} {:>16}",
-        "elements", "dof", "bw", "dense ns/step", "banded ns/step", "banded ns/step/dof"
+        "{:>8} {:>6} {:>4} {:>14} {:>14} {:>14} {:>12}",
+        "elements", "dof", "bw", "dense ns/step", "banded ns/step", "block ns/step", "block ns/dof"
     );
     for n in [2u32, 4, 8, 12, 16, 32, 64] {
         let mut row = Vec::new();
         let mut dof = 0;
         let mut bw = 0;
-        for solver in ["dense", "banded"] {
+        for solver in ["dense", "banded", "block_tridiagonal"] {
             let text = common::cantilever(n, solver);
             let sc = Scenario::from_toml_str(&text, "bench").unwrap();
             let model = Model::build(&sc, "bench").unwrap();
@@ -39,10 +39,11 @@ fn main() {
             row.push(med / 100.0);
         }
         println!(
-            "{n:>8} {dof:>6} {bw:>4} {:>14.1} {:>14.1} {:>16.2}",
+            "{n:>8} {dof:>6} {bw:>4} {:>14.1} {:>14.1} {:>14.1} {:>12.2}",
             row[0],
             row[1],
-            row[1] / dof as f64
+            row[2],
+            row[2] / dof as f64
         );
     }
 }

@@ -36,7 +36,7 @@ fn allocations() -> u64 {
 
 #[test]
 fn rk4_steps_do_not_allocate() {
-    for solver in ["banded", "dense"] {
+    for solver in ["block_tridiagonal", "banded", "dense"] {
         let text = cantilever_toml(0.05, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 1e-2).replace(
             "[simulation]",
             &format!("[simulation]\nmass_solver = \"{solver}\""),

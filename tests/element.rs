@@ -422,3 +422,39 @@ fn mass_derivative_form_is_the_angle_derivative_of_the_rotated_mass() {
         assert!((fd - got).abs() < 1e-8 * p.rho * p.leo, "{got} vs fd {fd}");
     }
 }
+
+/// The fused stage kernel equals the separate kernels (each checked above
+/// against finite differences and statics): mass, elastic + β + α forces,
+/// dissipated power and the neglected-inertia power, for random deformed
+/// states and velocities, with and without α.
+#[test]
+fn fused_stage_kernel_equals_the_separate_kernels() {
+    let mut rng = Rng::new(31);
+    for k in 0..200 {
+        let mut p = random_props(&mut rng);
+        p.alpha = if k % 2 == 0 { 0.0 } else { rng.range(0.01, 5.0) };
+        let me = local_mass(&p);
+        let q = random_deformed(&mut rng, &p);
+        let qd: [f64; 6] = std::array::from_fn(|_| rng.range(-2.0, 2.0));
+        let (si, ci) = q[2].sin_cos();
+        let (sj, cj) = q[5].sin_cos();
+        let got = stage_terms(&p, &me, &q, &qd, (ci, si), (cj, sj));
+        let m = global_mass(&me, ci, si);
+        let kin = kinematics_sc(&p, &q, ci, si, cj, sj);
+        let mut f = [0.0; 6];
+        let (_, mut pd) = stiffness_and_damping_forces(&p, &kin, &qd, &mut f);
+        for a in 0..6 {
+            let mv: f64 = (0..6).map(|b| m[a][b] * qd[b]).sum();
+            f[a] -= p.alpha * mv;
+            pd += p.alpha * qd[a] * mv;
+        }
+        let pn = 0.5 * qd[2] * mass_derivative_form(&me, ci, si, &qd);
+        assert_eq!(got.mass, m);
+        let fscale = f.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+        for a in 0..6 {
+            assert!((got.force[a] - f[a]).abs() < 1e-12 * fscale, "force {a}: {} vs {}", got.force[a], f[a]);
+        }
+        assert!((got.dissipated - pd).abs() < 1e-12 * pd.abs().max(1e-6), "{} vs {pd}", got.dissipated);
+        assert!((got.neglected - pn).abs() < 1e-12 * p.rho * p.leo * 16.0, "{} vs {pn}", got.neglected);
+    }
+}

@@ -1,8 +1,18 @@
-//! Banded and dense Cholesky agree with each other and solve random SPD band
-//! systems to a residual of order n·ε.
+//! Banded, block-tridiagonal and dense Cholesky agree with each other and
+//! solve random SPD band and block systems to a residual of order n·ε.
 
 use crate::common::Rng;
-use flexlink_solver::linalg::{MassMatrix, MassSolverKind};
+use flexlink_solver::linalg::{BlockLayout, MassMatrix, MassSolverKind};
+
+/// Layout with one block per run of `sizes`.
+fn layout(sizes: &[usize]) -> BlockLayout {
+    let groups: Vec<u32> = sizes
+        .iter()
+        .enumerate()
+        .flat_map(|(k, &s)| std::iter::repeat_n(k as u32, s))
+        .collect();
+    BlockLayout::from_groups(&groups, &[])
+}
 
 #[test]
 fn banded_and_dense_solve_random_spd_band_systems() {
@@ -36,7 +46,7 @@ fn banded_and_dense_solve_random_spd_band_systems() {
         let b: Vec<f64> = (0..n).map(|_| rng.range(-1.0, 1.0)).collect();
         let mut sols = Vec::new();
         for kind in [MassSolverKind::Dense, MassSolverKind::Banded] {
-            let mut m = MassMatrix::new(kind, n, bw);
+            let mut m = MassMatrix::new(kind, n, bw, &layout(&[n]));
             for i in 0..n {
                 for j in 0..=i {
                     if i - j <= bw {
@@ -63,10 +73,85 @@ fn banded_and_dense_solve_random_spd_band_systems() {
     }
 }
 
+/// Random SPD block-tridiagonal systems with blocks of 1 to 4 coordinates:
+/// the block kernel (padded to 3 or 4) agrees with faer's dense LLᵀ and its
+/// residual is of order n·ε.
+#[test]
+fn block_tridiagonal_solves_random_spd_block_systems() {
+    let mut rng = Rng::new(23);
+    for sizes in [
+        vec![3usize],
+        vec![3, 3, 3, 3],
+        vec![1, 3, 3, 3, 3],
+        vec![3, 3, 4, 3, 3, 4, 3],
+        vec![2, 4, 1, 4, 3],
+        vec![3; 21],
+    ] {
+        let n: usize = sizes.iter().sum();
+        let lay = layout(&sizes);
+        let block: Vec<usize> = lay.block_of.iter().map(|&b| b as usize).collect();
+        let mut s = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..=i {
+                if block[i] - block[j] <= 1 {
+                    let v = rng.range(-1.0, 1.0);
+                    s[i * n + j] = v;
+                    s[j * n + i] = v;
+                }
+            }
+            s[i * n + i] = 4.0 * 4.0 + rng.range(0.0, 1.0);
+        }
+        let b: Vec<f64> = (0..n).map(|_| rng.range(-1.0, 1.0)).collect();
+        let mut sols = Vec::new();
+        for kind in [MassSolverKind::Dense, MassSolverKind::BlockTridiagonal] {
+            let mut m = MassMatrix::new(kind, n, n - 1, &lay);
+            for i in 0..n {
+                for j in 0..=i {
+                    if s[i * n + j] != 0.0 {
+                        m.add(i, j, s[i * n + j]);
+                    }
+                }
+            }
+            assert_eq!(m.to_dense(), s, "{kind:?} storage, blocks {sizes:?}");
+            m.factor().unwrap();
+            let mut x = b.clone();
+            m.solve_in_place(&mut x);
+            for i in 0..n {
+                let r: f64 = (0..n).map(|j| s[i * n + j] * x[j]).sum::<f64>() - b[i];
+                assert!(r.abs() < 1e-14 * n as f64 * 10.0, "{kind:?} {sizes:?} residual {r}");
+            }
+            sols.push(x);
+        }
+        for (x, y) in sols[0].iter().zip(&sols[1]) {
+            assert!((x - y).abs() < 1e-13, "{sizes:?}: {x} vs {y}");
+        }
+    }
+}
+
+/// Groups are merged until every element couples neighbouring blocks only:
+/// a perfect joint's outboard θ (a group of one) joins a block of 4.
+#[test]
+fn block_layout_merges_groups_spanning_more_than_two_blocks() {
+    // reduced DOFs: node A (x, y, θ) = 0..3, node B (θ) = 3, node C (x, y, θ) = 4..7;
+    // an element from B (sharing A's x, y) to C touches groups A, B and C.
+    let groups = [0, 0, 0, 1, 2, 2, 2];
+    let lay = BlockLayout::from_groups(&groups, &[[0, 1, 3, 4, 5, 6]]);
+    assert_eq!(lay.n_blocks, 2);
+    assert_eq!(lay.max_block, 4);
+    assert_eq!(lay.block_of, vec![0, 0, 0, 1, 1, 1, 1]);
+    // without the element the three groups stay
+    let lay = BlockLayout::from_groups(&groups, &[]);
+    assert_eq!((lay.n_blocks, lay.max_block), (3, 3));
+}
+
 #[test]
 fn non_positive_definite_is_an_error_not_a_panic() {
-    for kind in [MassSolverKind::Dense, MassSolverKind::Banded] {
-        let mut m = MassMatrix::new(kind, 3, 1);
+    for kind in [
+        MassSolverKind::Dense,
+        MassSolverKind::Banded,
+        MassSolverKind::BlockTridiagonal,
+    ] {
+        let mut m = MassMatrix::new(kind, 3, 1, &layout(&[1, 1, 1]));
         m.add(0, 0, 1.0);
         m.add(1, 1, -1.0);
         m.add(2, 2, 1.0);

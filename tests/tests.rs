@@ -11,5 +11,6 @@ mod grid;
 mod linalg;
 mod loads;
 mod scenario_errors;
+mod solvers;
 mod stability;
 mod statics;

@@ -10,9 +10,7 @@
 //! integrated beside the state to close the energy balance. All buffers live in a [`Workspace`]
 //! owned by the run; nothing allocates here.
 
-use crate::element::{
-    global_mass, kinematics_sc, mass_derivative_form, stiffness_and_damping_forces,
-};
+use crate::element::{global_mass, kinematics_sc, stage_terms, StageTerms};
 use crate::error::SolverError;
 use crate::linalg::MassMatrix;
 use crate::model::{Model, FIXED};
@@ -49,6 +47,7 @@ impl Workspace {
                 model.settings.mass_solver,
                 n,
                 model.reduction.bandwidth,
+                &model.reduction.blocks,
                 &model.reduction.element_dofs,
             ),
             x: vec![0.0; nf],
@@ -124,27 +123,18 @@ fn fill_gdd(model: &Model, ws: &mut Workspace, t: f64) {
 /// Element `e`'s global mass and its force on the six local DOFs — elastic,
 /// β- and α-damping — and the powers (dissipated, neglected inertia).
 #[inline(always)]
-fn element_terms(model: &Model, ws: &Workspace, e: usize) -> ([[f64; 6]; 6], [f64; 6], f64, f64) {
+fn element_terms(model: &Model, ws: &Workspace, e: usize) -> StageTerms {
     let el = &model.mesh.elements[e];
-    let me_local = &model.local_mass[e];
     let qe = element_coords(el.node_i, el.node_j, &ws.x);
     let qde = element_coords(el.node_i, el.node_j, &ws.xd);
-    let (ci, si) = ws.cs[el.node_i];
-    let (cj, sj) = ws.cs[el.node_j];
-    let me = global_mass(me_local, ci, si);
-    let neglected = 0.5 * qde[2] * mass_derivative_form(me_local, ci, si, &qde);
-    let kin = kinematics_sc(&el.props, &qe, ci, si, cj, sj);
-    let mut fe = [0.0; 6];
-    let (_, mut dissipated) = stiffness_and_damping_forces(&el.props, &kin, &qde, &mut fe);
-    let alpha = el.props.alpha;
-    if alpha != 0.0 {
-        for a in 0..6 {
-            let mv: f64 = (0..6).map(|b| me[a][b] * qde[b]).sum();
-            fe[a] -= alpha * mv;
-            dissipated += alpha * qde[a] * mv;
-        }
-    }
-    (me, fe, dissipated, neglected)
+    stage_terms(
+        &el.props,
+        &model.local_mass[e],
+        &qe,
+        &qde,
+        ws.cs[el.node_i],
+        ws.cs[el.node_j],
+    )
 }
 
 /// Reduced accelerations `q̈` at time `t`; returns the powers.
@@ -175,7 +165,12 @@ pub fn accelerations(
         .zip(&model.reduction.element_dofs)
         .enumerate()
     {
-        let (me, mut fe, pd, pn) = element_terms(model, ws, e);
+        let StageTerms {
+            mass: me,
+            force: mut fe,
+            dissipated: pd,
+            neglected: pn,
+        } = element_terms(model, ws, e);
         ws.mass.add_element(e, dofs, &me);
         dissipated += pd;
         neglected_inertia += pn;

@@ -386,3 +386,98 @@ pub fn mass_derivative_form(me: &[[f64; 6]; 6], c: f64, s: f64, qd: &[f64; 6]) -
     }
     e
 }
+
+/// Everything one RK4 stage needs from one element, computed together in the
+/// element axes of node *i* (the frame in which eq. 3's mass is sparse).
+#[derive(Clone, Copy, Debug)]
+pub struct StageTerms {
+    /// Global element mass `Rᵀ·[m]_e·R` (eqs. 2–4), as [`global_mass`].
+    pub mass: [[f64; 6]; 6],
+    /// Force on the six local DOFs: elastic and β-damping `−Jᵀ·K·(d + β·ḋ)`
+    /// plus α-damping `−α·m·ẋ` (N, N, N·m).
+    pub force: [f64; 6],
+    /// Dissipated power `β·ḋᵀ·K·ḋ + α·ẋᵀ·m·ẋ` (W).
+    pub dissipated: f64,
+    /// Power of the neglected velocity-dependent inertia
+    /// `½·θ̇_i·ẋᵀ·(∂m/∂θ_i)·ẋ` (W), as [`mass_derivative_form`].
+    pub neglected: f64,
+}
+
+/// The fused stage kernel: [`global_mass`], [`kinematics_sc`],
+/// [`stiffness_and_damping_forces`], the α-damping force and
+/// [`mass_derivative_form`] in one pass. The velocities are rotated once into
+/// the element axes, `u = R·ẋ`; there `w = [m]_e·u` gives the α-force
+/// `−α·Rᵀ·w`, the power `α·u·w`, the deformation rate
+/// `ḋ = (u_j − u_i + …)` of eq. (11) and, since `∂R/∂θ·ẋ = (u_v, −u_u, 0)` per
+/// node, `ẋᵀ·(∂m/∂θ_i)·ẋ = 2·Σ_nodes (u_v·w_u − u_u·w_v)`. Checked against the
+/// separate kernels in `tests/element.rs`.
+#[inline(always)]
+pub fn stage_terms(
+    p: &ElementProps,
+    me: &[[f64; 6]; 6],
+    q: &[f64; 6],
+    qd: &[f64; 6],
+    (ci, si): (f64, f64),
+    (cj, sj): (f64, f64),
+) -> StageTerms {
+    // velocities in the element axes of node i
+    let u = [
+        ci * qd[0] + si * qd[1],
+        -si * qd[0] + ci * qd[1],
+        qd[2],
+        ci * qd[3] + si * qd[4],
+        -si * qd[3] + ci * qd[4],
+        qd[5],
+    ];
+    // w = [m]_e·u with eq. (3)'s sparsity (no u–v, u–θ coupling)
+    let w = [
+        me[0][0] * u[0] + me[0][3] * u[3],
+        me[1][1] * u[1] + me[1][2] * u[2] + me[1][4] * u[4] + me[1][5] * u[5],
+        me[2][1] * u[1] + me[2][2] * u[2] + me[2][4] * u[4] + me[2][5] * u[5],
+        me[3][0] * u[0] + me[3][3] * u[3],
+        me[4][1] * u[1] + me[4][2] * u[2] + me[4][4] * u[4] + me[4][5] * u[5],
+        me[5][1] * u[1] + me[5][2] * u[2] + me[5][4] * u[4] + me[5][5] * u[5],
+    ];
+    let uw = u[0] * w[0] + u[1] * w[1] + u[2] * w[2] + u[3] * w[3] + u[4] * w[4] + u[5] * w[5];
+    let form = 2.0 * ((u[1] * w[0] - u[0] * w[1]) + (u[4] * w[3] - u[3] * w[4]));
+    // eq. (6)
+    let wx = q[3] - q[0] - p.lrr * cj;
+    let wy = q[4] - q[1] - p.lrr * sj;
+    let wu = ci * wx + si * wy;
+    let wv = -si * wx + ci * wy;
+    let d = [wu + p.lrr - p.leo, wv, q[5] - q[2]];
+    let cphi = ci * cj + si * sj;
+    let sphi = ci * sj - si * cj;
+    // eq. (11): ḋ = J·ẋ
+    let dd = [
+        (u[3] - u[0]) + wv * u[2] + p.lrr * sphi * u[5],
+        (u[4] - u[1]) - wu * u[2] - p.lrr * cphi * u[5],
+        u[5] - u[2],
+    ];
+    let ge = p.local_forces(&d);
+    let gd = p.local_forces(&dd);
+    let g = [
+        ge[0] + p.beta * gd[0],
+        ge[1] + p.beta * gd[1],
+        ge[2] + p.beta * gd[2],
+    ];
+    let a = p.alpha;
+    // forces in the element axes on the translations, then rotated back
+    let (fi0, fi1) = (g[0] - a * w[0], g[1] - a * w[1]);
+    let (fj0, fj1) = (-g[0] - a * w[3], -g[1] - a * w[4]);
+    let force = [
+        ci * fi0 - si * fi1,
+        si * fi0 + ci * fi1,
+        -wv * g[0] + wu * g[1] + g[2] - a * w[2],
+        ci * fj0 - si * fj1,
+        si * fj0 + ci * fj1,
+        -p.lrr * (sphi * g[0] - cphi * g[1]) - g[2] - a * w[5],
+    ];
+    let pbeta = p.beta * (dd[0] * gd[0] + dd[1] * gd[1] + dd[2] * gd[2]);
+    StageTerms {
+        mass: global_mass(me, ci, si),
+        force,
+        dissipated: pbeta + a * uw,
+        neglected: 0.5 * u[2] * form,
+    }
+}

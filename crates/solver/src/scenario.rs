@@ -280,7 +280,8 @@ pub struct Simulation {
     /// "unstable" when a nodal displacement exceeds it. Default 10.
     #[serde(default = "default_blowup")]
     pub blowup_factor: f64,
-    /// Linear solver for the reduced mass matrix: "auto", "dense" or "banded".
+    /// Linear solver for the reduced mass matrix: "auto" (block tridiagonal),
+    /// "block_tridiagonal", "banded" or "dense".
     #[serde(default)]
     pub mass_solver: MassSolverChoice,
 }
@@ -300,6 +301,9 @@ pub enum MassSolverChoice {
     Dense,
     /// Banded Cholesky with the band found once from the mesh.
     Banded,
+    /// Block-tridiagonal LDLᵀ on node blocks.
+    #[serde(rename = "block_tridiagonal")]
+    BlockTridiagonal,
 }
 
 /// Base support of the first link's first node.

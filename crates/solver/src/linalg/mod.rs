@@ -5,13 +5,18 @@
 //! * [`dense`]: faer's dense LLᵀ (`cholesky_in_place`, sequential), O(n³);
 //! * [`banded`]: a band Cholesky whose symbolic part — the half-bandwidth —
 //!   is found once from the mesh ([`crate::model::Reduction::bandwidth`]),
-//!   O(n·b²).
+//!   O(n·b²);
+//! * [`blocktri`]: block LDLᵀ on the node blocks of a chain (block
+//!   tridiagonal, blocks padded to 3 or 4), O(n·B²) with a short serial chain.
 //!
 //! [`MassSolverKind::resolve`] turns the scenario's choice into one (`auto` is the
 //! band kernel: see `benches/factor.rs` for the measurement behind the rule). Nothing here allocates after construction.
 
 pub mod banded;
+pub mod blocktri;
 pub mod dense;
+
+pub use blocktri::BlockLayout;
 
 use crate::error::SolverError;
 use crate::model::FIXED;
@@ -24,23 +29,27 @@ pub enum MassSolverKind {
     Dense,
     /// Band Cholesky.
     Banded,
+    /// Block-tridiagonal LDLᵀ on node blocks.
+    BlockTridiagonal,
 }
 
 impl MassSolverKind {
-    /// Resolves the scenario's choice for size `n` and half-bandwidth `bw`.
-    pub fn resolve(choice: MassSolverChoice, n: usize, bw: usize) -> MassSolverKind {
+    /// Resolves the scenario's choice for a mesh with this block layout.
+    /// `block_tridiagonal` (and `auto`) fall back to the band kernel when a
+    /// block has more than 4 coordinates (no topology of the scenario format
+    /// makes one: a link node has 3, a perfect joint 4).
+    pub fn resolve(choice: MassSolverChoice, layout: &BlockLayout) -> MassSolverKind {
+        let block_ok = layout.max_block <= 4;
         match choice {
             MassSolverChoice::Dense => MassSolverKind::Dense,
             MassSolverChoice::Banded => MassSolverKind::Banded,
-            // Measured by benches/factor.rs and benches/step.rs (2026-12-12, 2-core
-            // x86-64): the band kernel beats faer's dense LLᵀ at every size,
-            // from 1.8× at n = 3 (where the band is the whole matrix) to 12× at
-            // n = 192, so `auto` always picks it; n and bw are kept in the
-            // signature for meshes (joints, later) whose band may be wide.
-            MassSolverChoice::Auto => {
-                let _ = (n, bw);
-                MassSolverKind::Banded
+            // Measured by benches/factor.rs and benches/step.rs (see
+            // README.md, "Performance"): the block kernel beats the band
+            // kernel, which beats faer's dense LLᵀ, at every size.
+            MassSolverChoice::BlockTridiagonal | MassSolverChoice::Auto if block_ok => {
+                MassSolverKind::BlockTridiagonal
             }
+            MassSolverChoice::BlockTridiagonal | MassSolverChoice::Auto => MassSolverKind::Banded,
         }
     }
 }
@@ -53,47 +62,47 @@ pub enum MassMatrix {
     Dense(dense::DenseLlt),
     /// Band storage, with each element's scatter precomputed.
     Banded(banded::BandLlt, ElementScatter),
+    /// Block-tridiagonal storage with blocks of 3.
+    Block3(blocktri::BlockTri<3>, ElementScatter),
+    /// Block-tridiagonal storage with blocks of 4.
+    Block4(blocktri::BlockTri<4>, ElementScatter),
 }
 
 impl MassMatrix {
-    /// Storage for an `n × n` matrix with half-bandwidth `bw`, without
-    /// element offsets (use [`MassMatrix::add`]).
-    pub fn new(kind: MassSolverKind, n: usize, bw: usize) -> MassMatrix {
-        MassMatrix::for_elements(kind, n, bw, &[])
+    /// Storage for an `n × n` matrix with half-bandwidth `bw` and block
+    /// layout `layout`, without element offsets (use [`MassMatrix::add`]).
+    pub fn new(kind: MassSolverKind, n: usize, bw: usize, layout: &BlockLayout) -> MassMatrix {
+        MassMatrix::for_elements(kind, n, bw, layout, &[])
     }
 
-    /// Storage for an `n × n` matrix with half-bandwidth `bw` that
-    /// [`MassMatrix::add_element`] fills from elements with these reduced DOFs.
+    /// Storage for an `n × n` matrix with half-bandwidth `bw` and block
+    /// layout `layout` that [`MassMatrix::add_element`] fills from elements
+    /// with these reduced DOFs.
     pub fn for_elements(
         kind: MassSolverKind,
         n: usize,
         bw: usize,
+        layout: &BlockLayout,
         element_dofs: &[[u32; 6]],
     ) -> MassMatrix {
         match kind {
             MassSolverKind::Dense => MassMatrix::Dense(dense::DenseLlt::new(n)),
             MassSolverKind::Banded => {
                 let band = banded::BandLlt::new(n, bw);
-                let mut sc = ElementScatter {
-                    entries: Vec::new(),
-                    ranges: Vec::new(),
-                };
-                for dofs in element_dofs {
-                    let start = sc.entries.len() as u32;
-                    for a in 0..6 {
-                        for b in 0..6 {
-                            let (ra, rb) = (dofs[a], dofs[b]);
-                            if ra != FIXED && rb != FIXED && rb <= ra {
-                                sc.entries.push((
-                                    band.offset(ra as usize, rb as usize) as u32,
-                                    (6 * a + b) as u32,
-                                ));
-                            }
-                        }
-                    }
-                    sc.ranges.push((start, sc.entries.len() as u32));
-                }
+                let sc = ElementScatter::build(element_dofs, |i, j| (band.offset(i, j), None));
                 MassMatrix::Banded(band, sc)
+            }
+            MassSolverKind::BlockTridiagonal if layout.max_block <= 3 => {
+                let b = blocktri::BlockTri::<3>::new(layout);
+                let mut sc = ElementScatter::build(element_dofs, |i, j| b.offsets(i, j));
+                sc.direct = element_dofs.iter().map(|d| b.direct_placement(d)).collect();
+                MassMatrix::Block3(b, sc)
+            }
+            MassSolverKind::BlockTridiagonal => {
+                let b = blocktri::BlockTri::<4>::new(layout);
+                let mut sc = ElementScatter::build(element_dofs, |i, j| b.offsets(i, j));
+                sc.direct = element_dofs.iter().map(|d| b.direct_placement(d)).collect();
+                MassMatrix::Block4(b, sc)
             }
         }
     }
@@ -103,6 +112,8 @@ impl MassMatrix {
         match self {
             MassMatrix::Dense(m) => m.clear(),
             MassMatrix::Banded(m, _) => m.clear(),
+            MassMatrix::Block3(m, _) => m.clear(),
+            MassMatrix::Block4(m, _) => m.clear(),
         }
     }
 
@@ -113,14 +124,15 @@ impl MassMatrix {
     pub fn add_element(&mut self, e: usize, dofs: &[u32; 6], m: &[[f64; 6]; 6]) {
         match self {
             MassMatrix::Dense(d) => scatter(dofs, m, |i, j, v| d.add(i, j, v)),
-            MassMatrix::Banded(b, sc) => {
-                let (s, t) = sc.ranges[e];
-                let a = b.storage_mut();
-                let m = m.as_flattened();
-                for &(off, k) in &sc.entries[s as usize..t as usize] {
-                    a[off as usize] += m[k as usize];
-                }
-            }
+            MassMatrix::Banded(b, sc) => sc.apply(e, b.storage_mut(), m),
+            MassMatrix::Block3(b, sc) => match sc.direct.get(e) {
+                Some(&Some(at)) => b.add_direct(at, m),
+                _ => sc.apply(e, b.storage_mut(), m),
+            },
+            MassMatrix::Block4(b, sc) => match sc.direct.get(e) {
+                Some(&Some(at)) => b.add_direct(at, m),
+                _ => sc.apply(e, b.storage_mut(), m),
+            },
         }
     }
 
@@ -129,6 +141,8 @@ impl MassMatrix {
         match self {
             MassMatrix::Dense(d) => d.add(i, j, v),
             MassMatrix::Banded(b, _) => b.add(i, j, v),
+            MassMatrix::Block3(b, _) => b.add(i, j, v),
+            MassMatrix::Block4(b, _) => b.add(i, j, v),
         }
     }
 
@@ -137,6 +151,8 @@ impl MassMatrix {
         match self {
             MassMatrix::Dense(d) => d.factor(),
             MassMatrix::Banded(b, _) => b.factor(),
+            MassMatrix::Block3(b, _) => b.factor(),
+            MassMatrix::Block4(b, _) => b.factor(),
         }
     }
 
@@ -145,6 +161,8 @@ impl MassMatrix {
         match self {
             MassMatrix::Dense(d) => d.solve_in_place(rhs),
             MassMatrix::Banded(b, _) => b.solve_in_place(rhs),
+            MassMatrix::Block3(b, _) => b.solve_in_place(rhs),
+            MassMatrix::Block4(b, _) => b.solve_in_place(rhs),
         }
     }
 
@@ -153,17 +171,62 @@ impl MassMatrix {
         match self {
             MassMatrix::Dense(d) => d.to_dense(),
             MassMatrix::Banded(b, _) => b.to_dense(),
+            MassMatrix::Block3(b, _) => b.to_dense(),
+            MassMatrix::Block4(b, _) => b.to_dense(),
         }
     }
 }
 
-/// Precomputed scatter of element blocks into band storage: for element `e`,
-/// `entries[ranges[e].0 .. ranges[e].1]` are (storage offset, flat index
-/// `6·a + b` into the element block) for the free lower-triangle entries.
+/// Precomputed scatter of element blocks into band or block storage: for
+/// element `e`, `entries[ranges[e].0 .. ranges[e].1]` are (storage offset,
+/// flat index `6·a + b` into the element block) for the free lower-triangle
+/// entries (twice for an entry stored in both triangles).
 #[derive(Debug, Clone)]
 pub struct ElementScatter {
     entries: Vec<(u32, u32)>,
     ranges: Vec<(u32, u32)>,
+    /// Block storage only: elements added directly, without the table (see
+    /// [`blocktri::BlockTri::direct_placement`]).
+    direct: Vec<Option<(u32, u8, u8)>>,
+}
+
+impl ElementScatter {
+    fn build(
+        element_dofs: &[[u32; 6]],
+        offsets: impl Fn(usize, usize) -> (usize, Option<usize>),
+    ) -> ElementScatter {
+        let mut sc = ElementScatter {
+            entries: Vec::new(),
+            ranges: Vec::new(),
+            direct: Vec::new(),
+        };
+        for dofs in element_dofs {
+            let start = sc.entries.len() as u32;
+            for a in 0..6 {
+                for b in 0..6 {
+                    let (ra, rb) = (dofs[a], dofs[b]);
+                    if ra != FIXED && rb != FIXED && rb <= ra {
+                        let (o, m) = offsets(ra as usize, rb as usize);
+                        sc.entries.push((o as u32, (6 * a + b) as u32));
+                        if let Some(m) = m {
+                            sc.entries.push((m as u32, (6 * a + b) as u32));
+                        }
+                    }
+                }
+            }
+            sc.ranges.push((start, sc.entries.len() as u32));
+        }
+        sc
+    }
+
+    #[inline(always)]
+    fn apply(&self, e: usize, a: &mut [f64], m: &[[f64; 6]; 6]) {
+        let (s, t) = self.ranges[e];
+        let m = m.as_flattened();
+        for &(off, k) in &self.entries[s as usize..t as usize] {
+            a[off as usize] += m[k as usize];
+        }
+    }
 }
 
 #[inline(always)]

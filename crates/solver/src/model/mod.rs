@@ -195,8 +195,7 @@ impl Model {
         let n_steps = ((s.end_time / dt) - 1e-9).ceil().max(1.0) as u64;
         let si = s.sample_interval.unwrap_or(s.end_time / 500.0);
         let sample_every = ((si / dt).round() as u64).max(1);
-        let n_red = reduction.n_red();
-        let mass_solver = MassSolverKind::resolve(s.mass_solver, n_red, reduction.bandwidth);
+        let mass_solver = MassSolverKind::resolve(s.mass_solver, &reduction.blocks);
         let local_mass = mesh
             .elements
             .iter()

@@ -10,6 +10,7 @@
 //! half-bandwidth found once here.
 
 use super::mesh::Mesh;
+use crate::linalg::BlockLayout;
 use crate::scenario::{Scenario, Support};
 
 /// Marker for a full DOF that is fixed.
@@ -28,6 +29,10 @@ pub struct Reduction {
     pub element_dofs: Vec<[u32; 6]>,
     /// Half-bandwidth of `Tᵀ·M·T` (max |r − s| over coupled pairs).
     pub bandwidth: usize,
+    /// Block-tridiagonal layout of `Tᵀ·M·T`: the reduced coordinates of each
+    /// node, merged where an element would couple non-neighbouring blocks
+    /// (at a perfect joint the outboard node's θ joins a neighbour's block).
+    pub blocks: BlockLayout,
     /// Rheonomic part `g(t)`: (full DOF, index of its motion actuator in the
     /// scenario's `[[actuator]]` list); `x_d = (T·q)_d + φ(t)`.
     pub driven: Vec<(usize, usize)>,
@@ -102,7 +107,10 @@ impl Reduction {
                 }
             }
         }
+        let node_of: Vec<u32> = red_to_full.iter().map(|&d| (d / 3) as u32).collect();
+        let blocks = BlockLayout::from_groups(&node_of, &element_dofs);
         Reduction {
+            blocks,
             full_to_red,
             fixed_value,
             red_to_full,

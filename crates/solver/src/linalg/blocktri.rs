@@ -1,0 +1,417 @@
+//! Block-tridiagonal solver for the reduced mass matrix: the reduced
+//! coordinates of one node (or of a joint's shared nodes) form a block, and a
+//! chain of elements couples only neighbouring blocks, so `M_r` is
+//! block tridiagonal with small blocks (3 coordinates for a link, 4 at a
+//! perfect joint, 1 at a pinned base). Every block is padded to the fixed
+//! size `B` with an identity, so the kernels work on `[[f64; B]; B]` arrays the
+//! compiler unrolls.
+//!
+//! Factorization (block LDLᵀ, the Schur complements of the Thomas algorithm):
+//! `S_0 = D_0`, `W_k = L_k·S_{k−1}⁻¹`, `S_k = D_k − W_k·L_kᵀ`, with `L_k` the
+//! block (k, k−1). Each `S_k` is symmetric positive definite when `M_r` is;
+//! it is inverted explicitly (closed-form cofactors for `B = 3`: one division
+//! per block instead of three dependent ones, which shortens the serial chain
+//! of the factorization). Solve: `y_k = b_k − W_k·y_{k−1}` forward,
+//! `x_k = S_k⁻¹·(y_k − L_{k+1}ᵀ·x_{k+1})` backward. Cost O(n·B²), no
+//! allocation after construction. Positive definiteness is checked by the
+//! leading minors of each `S_k` (Sylvester).
+
+use crate::error::SolverError;
+
+/// Block layout of the reduced coordinates: block index of each reduced
+/// coordinate (non-decreasing, consecutive) and the number of blocks.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct BlockLayout {
+    /// Block of each reduced coordinate.
+    pub block_of: Vec<u32>,
+    /// Number of blocks.
+    pub n_blocks: usize,
+    /// Largest block size.
+    pub max_block: usize,
+}
+
+impl BlockLayout {
+    /// The coarsest-needed layout for the sparsity of `element_dofs`
+    /// (reduced indices, `u32::MAX` = fixed), starting from an initial
+    /// grouping `group_of` (non-decreasing; one group per node): groups are
+    /// merged until every element spans at most two neighbouring blocks.
+    pub fn from_groups(group_of: &[u32], element_dofs: &[[u32; 6]]) -> BlockLayout {
+        let n = group_of.len();
+        let mut g: Vec<u32> = renumber(group_of);
+        loop {
+            let mut changed = false;
+            for dofs in element_dofs {
+                let free = dofs.iter().filter(|&&r| r != u32::MAX);
+                let (lo, hi) = free.fold((u32::MAX, 0), |(lo, hi), &r| {
+                    (lo.min(g[r as usize]), hi.max(g[r as usize]))
+                });
+                if lo != u32::MAX && hi > lo + 1 {
+                    // merge groups lo+1 ..= hi into one
+                    for v in g.iter_mut() {
+                        if *v > lo && *v <= hi {
+                            *v = lo + 1;
+                        }
+                    }
+                    g = renumber(&g);
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        let n_blocks = g.last().map_or(0, |&v| v as usize + 1);
+        let mut sizes = vec![0usize; n_blocks];
+        for &v in &g {
+            sizes[v as usize] += 1;
+        }
+        let _ = n;
+        BlockLayout {
+            block_of: g,
+            n_blocks,
+            max_block: sizes.into_iter().max().unwrap_or(0),
+        }
+    }
+}
+
+/// Renumbers non-decreasing labels to 0, 1, 2, … without gaps.
+fn renumber(labels: &[u32]) -> Vec<u32> {
+    let mut out = Vec::with_capacity(labels.len());
+    let mut next = 0u32;
+    let mut prev = None;
+    for &l in labels {
+        if let Some(p) = prev {
+            if l != p {
+                next += 1;
+            }
+        }
+        prev = Some(l);
+        out.push(next);
+    }
+    out
+}
+
+type Blk<const B: usize> = [[f64; B]; B];
+
+/// Block-tridiagonal storage (`D_k` and `L_k` for each block) and its factor.
+#[derive(Clone, Debug)]
+pub struct BlockTri<const B: usize> {
+    nb: usize,
+    n: usize,
+    /// `a[2k] = D_k`, `a[2k + 1] = L_k` (block (k, k−1); zero for k = 0).
+    a: Vec<Blk<B>>,
+    /// `a` after `clear`: identity on the padding of each diagonal block.
+    template: Vec<Blk<B>>,
+    w: Vec<Blk<B>>,
+    sinv: Vec<Blk<B>>,
+    /// Padded position `B·k + slot` of each reduced coordinate.
+    pos: Vec<u32>,
+    /// First reduced coordinate of each block (for error messages).
+    first: Vec<usize>,
+    z: Vec<f64>,
+}
+
+impl<const B: usize> BlockTri<B> {
+    /// Zero matrix with this layout; `layout.max_block ≤ B`.
+    pub fn new(layout: &BlockLayout) -> BlockTri<B> {
+        assert!(layout.max_block <= B, "block of {} > {B}", layout.max_block);
+        let nb = layout.n_blocks;
+        let mut slot = vec![0usize; nb];
+        let mut first = vec![usize::MAX; nb];
+        let mut pos = Vec::with_capacity(layout.block_of.len());
+        for (r, &k) in layout.block_of.iter().enumerate() {
+            let k = k as usize;
+            pos.push((B * k + slot[k]) as u32);
+            first[k] = first[k].min(r);
+            slot[k] += 1;
+        }
+        let mut template = vec![[[0.0; B]; B]; 2 * nb];
+        for k in 0..nb {
+            for s in slot[k]..B {
+                template[2 * k][s][s] = 1.0;
+            }
+        }
+        BlockTri {
+            nb,
+            n: layout.block_of.len(),
+            a: template.clone(),
+            template,
+            w: vec![[[0.0; B]; B]; nb],
+            sinv: vec![[[0.0; B]; B]; nb],
+            pos,
+            first,
+            z: vec![0.0; B * nb],
+        }
+    }
+
+    /// Size (reduced coordinates, without padding).
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Resets to zero (identity on the padding).
+    #[inline]
+    pub fn clear(&mut self) {
+        self.a.copy_from_slice(&self.template);
+    }
+
+    /// Flat storage offsets of entry (i, j), i ≥ j: one, or two for an
+    /// off-diagonal entry of a diagonal block (both triangles are stored).
+    pub fn offsets(&self, i: usize, j: usize) -> (usize, Option<usize>) {
+        let (pi, pj) = (self.pos[i] as usize, self.pos[j] as usize);
+        let (ki, si) = (pi / B, pi % B);
+        let (kj, sj) = (pj / B, pj % B);
+        let bb = B * B;
+        if ki == kj {
+            let o = 2 * ki * bb + si * B + sj;
+            let m = 2 * ki * bb + sj * B + si;
+            (o, (si != sj).then_some(m))
+        } else if ki == kj + 1 {
+            ((2 * ki + 1) * bb + si * B + sj, None)
+        } else if kj == ki + 1 {
+            ((2 * kj + 1) * bb + sj * B + si, None)
+        } else {
+            panic!("({i}, {j}) outside the block-tridiagonal structure")
+        }
+    }
+
+    /// Where element blocks can be added without a scatter table: for an
+    /// element whose six reduced coordinates are node *i*'s three, in order,
+    /// in one block and node *j*'s three, in order, in the next, returns
+    /// (block of *i*, first slot of *i*, first slot of *j*).
+    pub fn direct_placement(&self, dofs: &[u32; 6]) -> Option<(u32, u8, u8)> {
+        if dofs.iter().any(|&r| r == u32::MAX) {
+            return None;
+        }
+        let p: [usize; 6] = std::array::from_fn(|a| self.pos[dofs[a] as usize] as usize);
+        let (ki, si) = (p[0] / B, p[0] % B);
+        let (kj, sj) = (p[3] / B, p[3] % B);
+        let regular = kj == ki + 1
+            && si + 3 <= B
+            && sj + 3 <= B
+            && (0..3).all(|a| p[a] == p[0] + a && p[3 + a] == p[3] + a);
+        regular.then_some((ki as u32, si as u8, sj as u8))
+    }
+
+    /// Adds a symmetric element block at a [`BlockTri::direct_placement`].
+    #[inline(always)]
+    pub fn add_direct(&mut self, (k, si, sj): (u32, u8, u8), m: &[[f64; 6]; 6]) {
+        let (k, si, sj) = (k as usize, si as usize, sj as usize);
+        let [di, _, dj, lj] = &mut self.a[2 * k..2 * k + 4] else {
+            unreachable!("placement inside the storage")
+        };
+        for a in 0..3 {
+            for b in 0..3 {
+                di[si + a][si + b] += m[a][b];
+                dj[sj + a][sj + b] += m[3 + a][3 + b];
+                lj[sj + a][si + b] += m[3 + a][b];
+            }
+        }
+    }
+
+    /// The raw storage, flattened (offsets from [`BlockTri::offsets`]).
+    #[inline(always)]
+    pub fn storage_mut(&mut self) -> &mut [f64] {
+        self.a.as_flattened_mut().as_flattened_mut()
+    }
+
+    /// Adds `v` at (i, j) (and (j, i)).
+    pub fn add(&mut self, i: usize, j: usize, v: f64) {
+        let (o, m) = self.offsets(i, j);
+        let a = self.storage_mut();
+        a[o] += v;
+        if let Some(m) = m {
+            a[m] += v;
+        }
+    }
+
+    /// Factors (the assembled matrix is kept).
+    pub fn factor(&mut self) -> Result<(), SolverError> {
+        for k in 0..self.nb {
+            let mut s = self.a[2 * k];
+            if k > 0 {
+                let l = &self.a[2 * k + 1];
+                let w = mul(l, &self.sinv[k - 1]);
+                for i in 0..B {
+                    for j in 0..=i {
+                        let mut acc = 0.0;
+                        for m in 0..B {
+                            acc += w[i][m] * l[j][m];
+                        }
+                        s[i][j] -= acc;
+                    }
+                }
+                self.w[k] = w;
+            }
+            match inv_spd(&s) {
+                Some(v) => self.sinv[k] = v,
+                None => {
+                    return Err(SolverError::MassNotPositiveDefinite {
+                        index: self.first[k],
+                    })
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Solves `M·x = b` in place (after [`BlockTri::factor`]).
+    pub fn solve_in_place(&mut self, x: &mut [f64]) {
+        let nb = self.nb;
+        if nb == 0 {
+            return;
+        }
+        let z = &mut self.z;
+        for (r, &p) in self.pos.iter().enumerate() {
+            z[p as usize] = x[r];
+        }
+        let zb: &mut [[f64; B]] = z.as_chunks_mut::<B>().0;
+        for k in 1..nb {
+            let w = &self.w[k];
+            let prev = zb[k - 1];
+            for i in 0..B {
+                let mut acc = 0.0;
+                for m in 0..B {
+                    acc += w[i][m] * prev[m];
+                }
+                zb[k][i] -= acc;
+            }
+        }
+        let mut next = matvec(&self.sinv[nb - 1], &zb[nb - 1]);
+        zb[nb - 1] = next;
+        for k in (0..nb - 1).rev() {
+            let l = &self.a[2 * (k + 1) + 1];
+            let mut t = zb[k];
+            for i in 0..B {
+                let mut acc = 0.0;
+                for m in 0..B {
+                    acc += l[m][i] * next[m];
+                }
+                t[i] -= acc;
+            }
+            next = matvec(&self.sinv[k], &t);
+            zb[k] = next;
+        }
+        for (r, &p) in self.pos.iter().enumerate() {
+            x[r] = z[p as usize];
+        }
+    }
+
+    /// Dense row-major copy of the stored (unfactored) matrix, without padding.
+    pub fn to_dense(&self) -> Vec<f64> {
+        let n = self.n;
+        let flat = self.a.as_flattened().as_flattened();
+        let mut d = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                let (hi, lo) = if i >= j { (i, j) } else { (j, i) };
+                let (pi, pj) = (self.pos[hi] as usize / B, self.pos[lo] as usize / B);
+                if pi - pj <= 1 {
+                    let (o, _) = self.offsets(hi, lo);
+                    d[i * n + j] = flat[o];
+                }
+            }
+        }
+        d
+    }
+}
+
+#[inline(always)]
+fn mul<const B: usize>(a: &Blk<B>, b: &Blk<B>) -> Blk<B> {
+    let mut c = [[0.0; B]; B];
+    for i in 0..B {
+        for j in 0..B {
+            let mut acc = 0.0;
+            for m in 0..B {
+                acc += a[i][m] * b[m][j];
+            }
+            c[i][j] = acc;
+        }
+    }
+    c
+}
+
+#[inline(always)]
+fn matvec<const B: usize>(a: &Blk<B>, x: &[f64; B]) -> [f64; B] {
+    let mut y = [0.0; B];
+    for i in 0..B {
+        let mut acc = 0.0;
+        for m in 0..B {
+            acc += a[i][m] * x[m];
+        }
+        y[i] = acc;
+    }
+    y
+}
+
+/// Inverse of a symmetric positive definite block from its lower triangle,
+/// or `None` when a leading minor is not positive.
+#[inline(always)]
+fn inv_spd<const B: usize>(s: &Blk<B>) -> Option<Blk<B>> {
+    let mut out = [[0.0; B]; B];
+    if B == 3 {
+        let (s00, s10, s11, s20, s21, s22) = (s[0][0], s[1][0], s[1][1], s[2][0], s[2][1], s[2][2]);
+        let c00 = s11 * s22 - s21 * s21;
+        let c10 = s20 * s21 - s10 * s22;
+        let c20 = s10 * s21 - s20 * s11;
+        let c11 = s00 * s22 - s20 * s20;
+        let c21 = s10 * s20 - s00 * s21;
+        let c22 = s00 * s11 - s10 * s10;
+        let det = s00 * c00 + s10 * c10 + s20 * c20;
+        if !(s00 > 0.0 && c22 > 0.0 && det > 0.0) {
+            return None;
+        }
+        let r = 1.0 / det;
+        let v = [
+            [c00 * r, c10 * r, c20 * r],
+            [c10 * r, c11 * r, c21 * r],
+            [c20 * r, c21 * r, c22 * r],
+        ];
+        for i in 0..3 {
+            for j in 0..3 {
+                out[i][j] = v[i][j];
+            }
+        }
+        return Some(out);
+    }
+    // General B: Cholesky s = L·Lᵀ, then s⁻¹ = L⁻ᵀ·L⁻¹.
+    let mut l = [[0.0; B]; B];
+    for i in 0..B {
+        for j in 0..=i {
+            let mut acc = s[i][j];
+            for m in 0..j {
+                acc -= l[i][m] * l[j][m];
+            }
+            if i == j {
+                if !(acc > 0.0) {
+                    return None;
+                }
+                l[i][i] = acc.sqrt();
+            } else {
+                l[i][j] = acc / l[j][j];
+            }
+        }
+    }
+    let mut li = [[0.0; B]; B];
+    for j in 0..B {
+        li[j][j] = 1.0 / l[j][j];
+        for i in j + 1..B {
+            let mut acc = 0.0;
+            for m in j..i {
+                acc -= l[i][m] * li[m][j];
+            }
+            li[i][j] = acc / l[i][i];
+        }
+    }
+    for i in 0..B {
+        for j in 0..=i {
+            let mut acc = 0.0;
+            for m in i..B {
+                acc += li[m][i] * li[m][j];
+            }
+            out[i][j] = acc;
+            out[j][i] = acc;
+        }
+    }
+    Some(out)
+}

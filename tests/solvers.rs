@@ -1,0 +1,80 @@
+//! Every mass solver (faer dense LLᵀ, band Cholesky, block-tridiagonal LDLᵀ)
+//! gives the same motion on every topology the scenario format can describe:
+//! clamped and pinned links, chains with perfect joints (blocks of 4), with
+//! flexible joints, with torque actuators and with prescribed motions. The
+//! dense solver is the independent reference.
+
+use flexlink_solver::linalg::MassSolverKind;
+use flexlink_solver::scenario::MassSolverChoice;
+use flexlink_solver::simulate::Run;
+use flexlink_solver::{Model, Scenario};
+
+fn link(elements: u32) -> String {
+    format!(
+        "\n[[link]]\nlength = 0.8\nea = 1.8e7\nei = 13.5\nmass_per_length = 0.72\nalpha = 0.1\nbeta = 1e-5\nrigid_left = 0.05\nrigid_right = 0.05\nelements = {elements}\n"
+    )
+}
+
+fn topologies() -> Vec<(&'static str, String, usize)> {
+    let sim = "[simulation]\nend_time = 1.0\ntime_step = 2e-7\n";
+    let tip = "\n[[load]]\nlink = 1\nfy = 1.0\n";
+    let chain_tip = "\n[[load]]\nlink = 3\nfy = 1.0\nfx = 0.5\n";
+    let torques = "\n[[actuator]]\njoint = 0\ntorque = 2.0\n[[actuator]]\njoint = 1\ntorque = -1.0\nprofile = { kind = \"sine\", frequency = 5.0 }\n";
+    let ex3 = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/sweeps/example3.toml"))
+        .unwrap();
+    vec![
+        ("clamped link", format!("{sim}{}{tip}", link(4)), 3),
+        (
+            "pinned link, hub torque",
+            format!("{sim}[base]\nsupport = \"pinned\"\n{}\n[[actuator]]\njoint = 0\ntorque = 1.0\n", link(6)),
+            3,
+        ),
+        (
+            "three links, perfect joints, torques",
+            format!("{sim}[base]\nsupport = \"pinned\"\n{}{}{}{chain_tip}{torques}", link(3), link(2), link(4)),
+            4,
+        ),
+        (
+            "three links, flexible and perfect joints",
+            format!(
+                "{sim}[base]\nsupport = \"pinned\"\n{}{}{}{chain_tip}{torques}\n[[joint]]\nbetween = [1, 2]\nkind = \"flexible\"\nradial_stiffness = 1e6\nradial_damping = 10.0\n[[joint]]\nbetween = [2, 3]\nkind = \"perfect\"\n",
+                link(3), link(3), link(3)
+            ),
+            4,
+        ),
+        ("Example 3 (prescribed motions)", ex3, 3),
+    ]
+}
+
+fn final_state(text: &str, choice: MassSolverChoice, steps: u64) -> (MassSolverKind, Vec<f64>) {
+    let mut sc = Scenario::from_toml_str(text, "test").unwrap();
+    sc.simulation.mass_solver = choice;
+    let m = Model::build(&sc, "test").unwrap();
+    let mut run = Run::new(&m);
+    let out = run.run_with(steps, u64::MAX, |_, _| {});
+    assert!(matches!(out, flexlink_solver::Outcome::Completed { .. }), "{out:?}");
+    let mut v = run.state.q.clone();
+    v.extend(&run.state.qd);
+    (m.settings.mass_solver, v)
+}
+
+#[test]
+fn every_mass_solver_gives_the_same_motion_on_every_topology() {
+    for (name, text, block) in topologies() {
+        let sc = Scenario::from_toml_str(&text, "test").unwrap();
+        let m = Model::build(&sc, "test").unwrap();
+        assert_eq!(m.reduction.blocks.max_block, block, "{name}: block size");
+        assert_eq!(m.settings.mass_solver, MassSolverKind::BlockTridiagonal, "{name}: auto");
+        let (_, dense) = final_state(&text, MassSolverChoice::Dense, 3000);
+        let scale = dense.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        for choice in [MassSolverChoice::Banded, MassSolverChoice::BlockTridiagonal] {
+            let (kind, v) = final_state(&text, choice, 3000);
+            let worst = v
+                .iter()
+                .zip(&dense)
+                .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+            eprintln!("{name}: {kind:?} vs dense: {worst:.2e} (scale {scale:.2e})");
+            assert!(worst <= 1e-11 * scale, "{name}: {kind:?} differs by {worst:e}");
+        }
+    }
+}
