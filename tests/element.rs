@@ -424,7 +424,7 @@ fn mass_derivative_form_is_the_angle_derivative_of_the_rotated_mass() {
 }
 
 /// The fused stage kernel equals the separate kernels (each checked above
-/// against finite differences and statics): mass, elastic + β + α forces,
+/// against finite differences and statics): elastic + β + α forces,
 /// dissipated power and the neglected-inertia power, for random deformed
 /// states and velocities, with and without α.
 #[test]
@@ -449,7 +449,6 @@ fn fused_stage_kernel_equals_the_separate_kernels() {
             pd += p.alpha * qd[a] * mv;
         }
         let pn = 0.5 * qd[2] * mass_derivative_form(&me, ci, si, &qd);
-        assert_eq!(got.mass, m);
         let fscale = f.iter().fold(1.0f64, |a, v| a.max(v.abs()));
         for a in 0..6 {
             assert!((got.force[a] - f[a]).abs() < 1e-12 * fscale, "force {a}: {} vs {}", got.force[a], f[a]);

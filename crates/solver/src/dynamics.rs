@@ -50,9 +50,14 @@ impl Workspace {
                 &model.reduction.blocks,
                 &model.reduction.element_dofs,
             ),
-            x: vec![0.0; nf],
+            x: model.reduction.fixed_value.clone(),
             xd: vec![0.0; nf],
-            cs: vec![(1.0, 0.0); model.mesh.nodes.len()],
+            cs: (0..model.mesh.nodes.len())
+                .map(|k| {
+                    let (s, c) = model.reduction.fixed_value[3 * k + 2].sin_cos();
+                    (c, s)
+                })
+                .collect(),
             gdd: vec![0.0; nf],
             xdd: vec![0.0; nf],
             elem: if model.reduction.driven.is_empty() {
@@ -92,20 +97,32 @@ pub fn element_coords(node_i: usize, node_j: usize, x: &[f64]) -> [f64; 6] {
 
 /// Fills `ws.x`, `ws.xd` and `ws.cs` from the reduced state at time `t`:
 /// `x = T·q + x_fixed + g(t)`, `ẋ = T·q̇ + ġ(t)` (`g` from prescribed motions).
+/// The fixed coordinates and the angles that never change were written when
+/// the workspace was made; only the free and driven ones are written here.
 #[inline]
 pub fn expand_state(model: &Model, ws: &mut Workspace, t: f64, q: &[f64], qd: &[f64]) {
-    model.reduction.expand(q, &mut ws.x);
-    model.reduction.expand_rate(qd, &mut ws.xd);
-    for &(d, i) in &model.reduction.driven {
+    let red = &model.reduction;
+    for &(d, r) in &red.free_pairs {
+        ws.x[d as usize] = q[r as usize];
+        ws.xd[d as usize] = qd[r as usize];
+    }
+    for &(d, i) in &red.driven {
         if let Some(m) = &model.actuators[i].motion {
             let (p, dp, _) = m.eval(t);
-            ws.x[d] += p;
-            ws.xd[d] += dp;
+            let r = red.full_to_red[d];
+            let (x0, v0) = if r == FIXED {
+                (red.fixed_value[d], 0.0)
+            } else {
+                (q[r as usize], qd[r as usize])
+            };
+            ws.x[d] = x0 + p;
+            ws.xd[d] = v0 + dp;
         }
     }
-    for (k, cs) in ws.cs.iter_mut().enumerate() {
+    for &k in &red.varying_angles {
+        let k = k as usize;
         let (s, c) = ws.x[3 * k + 2].sin_cos();
-        *cs = (c, s);
+        ws.cs[k] = (c, s);
     }
 }
 
@@ -120,8 +137,8 @@ fn fill_gdd(model: &Model, ws: &mut Workspace, t: f64) {
     }
 }
 
-/// Element `e`'s global mass and its force on the six local DOFs — elastic,
-/// β- and α-damping — and the powers (dissipated, neglected inertia).
+/// Element `e`'s force on its six local DOFs — elastic, β- and α-damping —
+/// and its powers (dissipated, neglected inertia).
 #[inline(always)]
 fn element_terms(model: &Model, ws: &Workspace, e: usize) -> StageTerms {
     let el = &model.mesh.elements[e];
@@ -141,6 +158,11 @@ fn element_terms(model: &Model, ws: &Workspace, e: usize) -> StageTerms {
 ///
 /// With prescribed motions `x = T·q + g(t)`, eq. (1) reduces to
 /// `Tᵀ·M·T·q̈ = Tᵀ·(F − M·g̈)`.
+///
+/// The mass is assembled and factored before the forces are computed: the
+/// factorization is a serial chain of dependent operations, and the force
+/// kernels, which do not depend on it, then fill the processor's pipeline
+/// while it runs.
 pub fn accelerations(
     model: &Model,
     ws: &mut Workspace,
@@ -154,7 +176,24 @@ pub fn accelerations(
     if driven {
         fill_gdd(model, ws, t);
     }
+    // eqs. (2)–(4): M_r = Tᵀ·M·T, then its factor
     ws.mass.clear();
+    for (e, (el, dofs)) in model
+        .mesh
+        .elements
+        .iter()
+        .zip(&model.reduction.element_dofs)
+        .enumerate()
+    {
+        let (c, s) = ws.cs[el.node_i];
+        let me = global_mass(&model.local_mass[e], c, s);
+        ws.mass.add_element(e, dofs, &me);
+        if driven {
+            ws.elem[e].0 = me;
+        }
+    }
+    let factored = ws.mass.factor();
+    // Tᵀ·F
     qdd.iter_mut().for_each(|v| *v = 0.0);
     let mut dissipated = 0.0;
     let mut neglected_inertia = 0.0;
@@ -166,16 +205,15 @@ pub fn accelerations(
         .enumerate()
     {
         let StageTerms {
-            mass: me,
             force: mut fe,
             dissipated: pd,
             neglected: pn,
         } = element_terms(model, ws, e);
-        ws.mass.add_element(e, dofs, &me);
         dissipated += pd;
         neglected_inertia += pn;
         if driven {
-            ws.elem[e] = (me, fe);
+            ws.elem[e].1 = fe;
+            let me = &ws.elem[e].0;
             let ge = element_coords(el.node_i, el.node_j, &ws.gdd);
             if ge.iter().any(|&v| v != 0.0) {
                 for a in 0..6 {
@@ -191,7 +229,7 @@ pub fn accelerations(
         }
     }
     let (mut pe, pd) = external_forces(model, &ws.x, &ws.xd, t, |d, v| add_full(model, qdd, d, v));
-    ws.mass.factor()?;
+    factored?;
     ws.mass.solve_in_place(qdd);
     if driven {
         pe += motion_reactions(model, ws, t, qdd);

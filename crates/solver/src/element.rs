@@ -387,12 +387,11 @@ pub fn mass_derivative_form(me: &[[f64; 6]; 6], c: f64, s: f64, qd: &[f64; 6]) -
     e
 }
 
-/// Everything one RK4 stage needs from one element, computed together in the
-/// element axes of node *i* (the frame in which eq. 3's mass is sparse).
+/// The forces and powers one RK4 stage needs from one element, computed
+/// together in the element axes of node *i* (the frame in which eq. 3's mass
+/// is sparse). The mass itself is [`global_mass`].
 #[derive(Clone, Copy, Debug)]
 pub struct StageTerms {
-    /// Global element mass `Rᵀ·[m]_e·R` (eqs. 2–4), as [`global_mass`].
-    pub mass: [[f64; 6]; 6],
     /// Force on the six local DOFs: elastic and β-damping `−Jᵀ·K·(d + β·ḋ)`
     /// plus α-damping `−α·m·ẋ` (N, N, N·m).
     pub force: [f64; 6],
@@ -403,7 +402,7 @@ pub struct StageTerms {
     pub neglected: f64,
 }
 
-/// The fused stage kernel: [`global_mass`], [`kinematics_sc`],
+/// The fused stage kernel: [`kinematics_sc`],
 /// [`stiffness_and_damping_forces`], the α-damping force and
 /// [`mass_derivative_form`] in one pass. The velocities are rotated once into
 /// the element axes, `u = R·ẋ`; there `w = [m]_e·u` gives the α-force
@@ -475,7 +474,6 @@ pub fn stage_terms(
     ];
     let pbeta = p.beta * (dd[0] * gd[0] + dd[1] * gd[1] + dd[2] * gd[2]);
     StageTerms {
-        mass: global_mass(me, ci, si),
         force,
         dissipated: pbeta + a * uw,
         neglected: 0.5 * u[2] * form,

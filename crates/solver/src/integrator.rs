@@ -29,11 +29,11 @@ pub struct State {
     pub rigid: [f64; 2],
 }
 
-/// RK4 stage buffers.
+/// RK4 stage buffers: the stage coordinates, and each stage's velocities
+/// (`kq`, also the stage's `q̇` argument) and accelerations (`kv`).
 #[derive(Clone, Debug)]
 pub struct Rk4 {
     qs: Vec<f64>,
-    vs: Vec<f64>,
     kq: [Vec<f64>; 4],
     kv: [Vec<f64>; 4],
 }
@@ -44,7 +44,6 @@ impl Rk4 {
         let z = || vec![0.0; n];
         Rk4 {
             qs: z(),
-            vs: z(),
             kq: [z(), z(), z(), z()],
             kv: [z(), z(), z(), z()],
         }
@@ -63,26 +62,31 @@ impl Rk4 {
         let mut kr = [[0.0f64; 2]; 4];
         let c = [0.0, 0.5, 0.5, 1.0];
         for stage in 0..4 {
-            if stage == 0 {
-                self.qs.copy_from_slice(&s.q);
-                self.vs.copy_from_slice(&s.qd);
-            } else {
+            let (prev, cur) = self.kq.split_at_mut(stage);
+            let vs = &mut cur[0];
+            if stage > 0 {
                 let a = c[stage] * h;
-                let (kqp, kvp) = (&self.kq[stage - 1], &self.kv[stage - 1]);
-                for i in 0..s.q.len() {
-                    self.qs[i] = s.q[i] + a * kqp[i];
-                    self.vs[i] = s.qd[i] + a * kvp[i];
+                let kqp: &[f64] = if stage == 1 { &s.qd } else { &prev[stage - 1] };
+                let kvp = &self.kv[stage - 1];
+                for ((((qs, vs), q), qd), (kq, kv)) in self
+                    .qs
+                    .iter_mut()
+                    .zip(vs.iter_mut())
+                    .zip(&s.q)
+                    .zip(&s.qd)
+                    .zip(kqp.iter().zip(kvp))
+                {
+                    *qs = q + a * kq;
+                    *vs = qd + a * kv;
                 }
             }
-            self.kq[stage].copy_from_slice(&self.vs);
-            let p = accelerations(
-                model,
-                ws,
-                t + c[stage] * h,
-                &self.qs,
-                &self.vs,
-                &mut self.kv[stage],
-            )?;
+            // stage 1 is evaluated at the state itself
+            let (qs, vs): (&[f64], &[f64]) = if stage == 0 {
+                (&s.q, &s.qd)
+            } else {
+                (&self.qs, &self.kq[stage])
+            };
+            let p = accelerations(model, ws, t + c[stage] * h, qs, vs, &mut self.kv[stage])?;
             pw[stage] = [p.external, p.dissipated, p.neglected_inertia];
             if let Some(re) = &model.rigid_equivalent {
                 let w = if stage == 0 {
@@ -97,11 +101,16 @@ impl Rk4 {
             }
         }
         let h6 = h / 6.0;
-        let [k1, k2, k3, k4] = &self.kq;
+        let [_, k2, k3, k4] = &self.kq;
         let [v1, v2, v3, v4] = &self.kv;
-        for i in 0..s.q.len() {
-            s.q[i] += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-            s.qd[i] += h6 * (v1[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
+        let n = s.q.len();
+        let (k2, k3, k4) = (&k2[..n], &k3[..n], &k4[..n]);
+        let (v1, v2, v3, v4) = (&v1[..n], &v2[..n], &v3[..n], &v4[..n]);
+        let (q, qd) = (&mut s.q[..n], &mut s.qd[..n]);
+        for i in 0..n {
+            // k1 = q̇ itself, read before it is updated
+            q[i] += h6 * (qd[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            qd[i] += h6 * (v1[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
         }
         s.external_work += h6 * (pw[0][0] + 2.0 * pw[1][0] + 2.0 * pw[2][0] + pw[3][0]);
         s.dissipated += h6 * (pw[0][1] + 2.0 * pw[1][1] + 2.0 * pw[2][1] + pw[3][1]);

@@ -33,6 +33,12 @@ pub struct Reduction {
     /// node, merged where an element would couple non-neighbouring blocks
     /// (at a perfect joint the outboard node's θ joins a neighbour's block).
     pub blocks: BlockLayout,
+    /// (full DOF, reduced coordinate) of every full DOF that is not fixed,
+    /// in full order: the non-zero entries of `T`.
+    pub free_pairs: Vec<(u32, u32)>,
+    /// Nodes whose angle changes during a run (free or driven θ); the others
+    /// keep their reference angle, whose sine and cosine are computed once.
+    pub varying_angles: Vec<u32>,
     /// Rheonomic part `g(t)`: (full DOF, index of its motion actuator in the
     /// scenario's `[[actuator]]` list); `x_d = (T·q)_d + φ(t)`.
     pub driven: Vec<(usize, usize)>,
@@ -109,7 +115,19 @@ impl Reduction {
         }
         let node_of: Vec<u32> = red_to_full.iter().map(|&d| (d / 3) as u32).collect();
         let blocks = BlockLayout::from_groups(&node_of, &element_dofs);
+        let free_pairs = full_to_red
+            .iter()
+            .enumerate()
+            .filter(|(_, &r)| r != FIXED)
+            .map(|(d, &r)| (d as u32, r))
+            .collect();
+        let varying_angles = (0..mesh.nodes.len())
+            .filter(|&k| full_to_red[3 * k + 2] != FIXED || driven.iter().any(|&(d, _)| d == 3 * k + 2))
+            .map(|k| k as u32)
+            .collect();
         Reduction {
+            free_pairs,
+            varying_angles,
             blocks,
             full_to_red,
             fixed_value,
