@@ -186,10 +186,12 @@ pub fn accelerations(
         .enumerate()
     {
         let (c, s) = ws.cs[el.node_i];
-        let me = global_mass(&model.local_mass[e], c, s);
-        ws.mass.add_element(e, dofs, &me);
         if driven {
+            let me = global_mass(&model.local_mass[e], c, s);
+            ws.mass.add_element(e, dofs, &me);
             ws.elem[e].0 = me;
+        } else {
+            ws.mass.add_element_rotated(e, dofs, &model.local_mass[e], c, s);
         }
     }
     let factored = ws.mass.factor();

@@ -340,26 +340,31 @@ pub fn local_mass(p: &ElementProps) -> [[f64; 6]; 6] {
 /// `tests/element.rs`).
 #[inline(always)]
 pub fn global_mass(me: &[[f64; 6]; 6], c: f64, s: f64) -> [[f64; 6]; 6] {
-    let (cc, ss, cs) = (c * c, s * s, c * s);
     let mut out = [[0.0; 6]; 6];
     for a in [0usize, 3] {
         for b in [0usize, 3] {
-            let (p, q) = (me[a][b], me[a + 1][b + 1]);
-            let pq = (p - q) * cs;
-            out[a][b] = p * cc + q * ss;
-            out[a][b + 1] = pq;
-            out[a + 1][b] = pq;
-            out[a + 1][b + 1] = p * ss + q * cc;
-            let w = me[a + 1][b + 2];
-            out[a][b + 2] = -s * w;
-            out[a + 1][b + 2] = c * w;
-            let w = me[a + 2][b + 1];
-            out[a + 2][b] = -s * w;
-            out[a + 2][b + 1] = c * w;
-            out[a + 2][b + 2] = me[a + 2][b + 2];
+            let blk = rotated_block(me, a, b, c, s);
+            for r in 0..3 {
+                out[a + r][b..b + 3].copy_from_slice(&blk[r]);
+            }
         }
     }
     out
+}
+
+/// The 3×3 block of [`global_mass`] at rows `a..a+3`, columns `b..b+3`
+/// (`a, b` ∈ {0, 3}: the node pair (i, i), (i, j), (j, i) or (j, j)).
+#[inline(always)]
+pub fn rotated_block(me: &[[f64; 6]; 6], a: usize, b: usize, c: f64, s: f64) -> [[f64; 3]; 3] {
+    let (cc, ss, cs) = (c * c, s * s, c * s);
+    let (p, q) = (me[a][b], me[a + 1][b + 1]);
+    let pq = (p - q) * cs;
+    let (w1, w2) = (me[a + 1][b + 2], me[a + 2][b + 1]);
+    [
+        [p * cc + q * ss, pq, -s * w1],
+        [pq, p * ss + q * cc, c * w1],
+        [-s * w2, c * w2, me[a + 2][b + 2]],
+    ]
 }
 
 /// `ẋᵀ·(∂m/∂θ_i)·ẋ` for the element mass of [`global_mass`] and element

@@ -108,6 +108,8 @@ pub struct BlockTri<const B: usize> {
     pos: Vec<u32>,
     /// First reduced coordinate of each block (for error messages).
     first: Vec<usize>,
+    /// Every block full and in order: the padded vector is the reduced one.
+    identity: bool,
     z: Vec<f64>,
 }
 
@@ -131,7 +133,10 @@ impl<const B: usize> BlockTri<B> {
                 template[2 * k][s][s] = 1.0;
             }
         }
+        let identity = pos.iter().enumerate().all(|(r, &p)| p as usize == r)
+            && pos.len() == B * nb;
         BlockTri {
+            identity,
             nb,
             n: layout.block_of.len(),
             a: template.clone(),
@@ -193,18 +198,25 @@ impl<const B: usize> BlockTri<B> {
         regular.then_some((ki as u32, si as u8, sj as u8))
     }
 
-    /// Adds a symmetric element block at a [`BlockTri::direct_placement`].
+    /// Adds an element's blocks at a [`BlockTri::direct_placement`]: `ii`
+    /// (node *i* with itself), `jj` and `ji` (the lower coupling block).
     #[inline(always)]
-    pub fn add_direct(&mut self, (k, si, sj): (u32, u8, u8), m: &[[f64; 6]; 6]) {
+    pub fn add_direct(
+        &mut self,
+        (k, si, sj): (u32, u8, u8),
+        ii: &[[f64; 3]; 3],
+        jj: &[[f64; 3]; 3],
+        ji: &[[f64; 3]; 3],
+    ) {
         let (k, si, sj) = (k as usize, si as usize, sj as usize);
         let [di, _, dj, lj] = &mut self.a[2 * k..2 * k + 4] else {
             unreachable!("placement inside the storage")
         };
         for a in 0..3 {
             for b in 0..3 {
-                di[si + a][si + b] += m[a][b];
-                dj[sj + a][sj + b] += m[3 + a][3 + b];
-                lj[sj + a][si + b] += m[3 + a][b];
+                di[si + a][si + b] += ii[a][b];
+                dj[sj + a][sj + b] += jj[a][b];
+                lj[sj + a][si + b] += ji[a][b];
             }
         }
     }
@@ -227,60 +239,81 @@ impl<const B: usize> BlockTri<B> {
 
     /// Factors (the assembled matrix is kept).
     pub fn factor(&mut self) -> Result<(), SolverError> {
-        for k in 0..self.nb {
-            let mut s = self.a[2 * k];
+        let nb = self.nb;
+        let (a, w, sinv) = (&self.a[..2 * nb], &mut self.w[..nb], &mut self.sinv[..nb]);
+        let mut prev = [[0.0; B]; B];
+        for k in 0..nb {
+            let mut s = a[2 * k];
             if k > 0 {
-                let l = &self.a[2 * k + 1];
-                let w = mul(l, &self.sinv[k - 1]);
+                let l = &a[2 * k + 1];
+                let wk = mul(l, &prev);
                 for i in 0..B {
                     for j in 0..=i {
                         let mut acc = 0.0;
                         for m in 0..B {
-                            acc += w[i][m] * l[j][m];
+                            acc += wk[i][m] * l[j][m];
                         }
                         s[i][j] -= acc;
                     }
                 }
-                self.w[k] = w;
+                w[k] = wk;
             }
-            match inv_spd(&s) {
-                Some(v) => self.sinv[k] = v,
-                None => {
-                    return Err(SolverError::MassNotPositiveDefinite {
-                        index: self.first[k],
-                    })
-                }
+            if !inv_spd(&s, &mut prev) {
+                return Err(SolverError::MassNotPositiveDefinite {
+                    index: self.first[k],
+                });
             }
+            sinv[k] = prev;
         }
         Ok(())
     }
 
     /// Solves `M·x = b` in place (after [`BlockTri::factor`]).
     pub fn solve_in_place(&mut self, x: &mut [f64]) {
-        let nb = self.nb;
-        if nb == 0 {
+        if self.nb == 0 {
             return;
         }
-        let z = &mut self.z;
-        for (r, &p) in self.pos.iter().enumerate() {
-            z[p as usize] = x[r];
+        if self.identity {
+            let (xb, _) = x[..self.n].as_chunks_mut::<B>();
+            self.sweep(xb);
+        } else {
+            let z = &mut self.z;
+            for (r, &p) in self.pos.iter().enumerate() {
+                z[p as usize] = x[r];
+            }
+            let mut z = std::mem::take(&mut self.z);
+            self.sweep(z.as_chunks_mut::<B>().0);
+            for (r, &p) in self.pos.iter().enumerate() {
+                x[r] = z[p as usize];
+            }
+            self.z = z;
         }
-        let zb: &mut [[f64; B]] = z.as_chunks_mut::<B>().0;
+    }
+
+    /// Forward and backward block substitution on the padded vector `zb`.
+    #[inline(always)]
+    fn sweep(&self, zb: &mut [[f64; B]]) {
+        let nb = self.nb;
+        let zb = &mut zb[..nb];
+        let (a, w, sinv) = (&self.a[..2 * nb], &self.w[..nb], &self.sinv[..nb]);
+        let mut prev = zb[0];
         for k in 1..nb {
-            let w = &self.w[k];
-            let prev = zb[k - 1];
+            let wk = &w[k];
+            let mut cur = zb[k];
             for i in 0..B {
                 let mut acc = 0.0;
                 for m in 0..B {
-                    acc += w[i][m] * prev[m];
+                    acc += wk[i][m] * prev[m];
                 }
-                zb[k][i] -= acc;
+                cur[i] -= acc;
             }
+            zb[k] = cur;
+            prev = cur;
         }
-        let mut next = matvec(&self.sinv[nb - 1], &zb[nb - 1]);
+        let mut next = matvec(&sinv[nb - 1], &prev);
         zb[nb - 1] = next;
         for k in (0..nb - 1).rev() {
-            let l = &self.a[2 * (k + 1) + 1];
+            let l = &a[2 * (k + 1) + 1];
             let mut t = zb[k];
             for i in 0..B {
                 let mut acc = 0.0;
@@ -289,11 +322,8 @@ impl<const B: usize> BlockTri<B> {
                 }
                 t[i] -= acc;
             }
-            next = matvec(&self.sinv[k], &t);
+            next = matvec(&sinv[k], &t);
             zb[k] = next;
-        }
-        for (r, &p) in self.pos.iter().enumerate() {
-            x[r] = z[p as usize];
         }
     }
 
@@ -344,11 +374,10 @@ fn matvec<const B: usize>(a: &Blk<B>, x: &[f64; B]) -> [f64; B] {
     y
 }
 
-/// Inverse of a symmetric positive definite block from its lower triangle,
-/// or `None` when a leading minor is not positive.
+/// Inverse of a symmetric positive definite block from its lower triangle
+/// into `out`; false when a leading minor is not positive.
 #[inline(always)]
-fn inv_spd<const B: usize>(s: &Blk<B>) -> Option<Blk<B>> {
-    let mut out = [[0.0; B]; B];
+fn inv_spd<const B: usize>(s: &Blk<B>, out: &mut Blk<B>) -> bool {
     if B == 3 {
         let (s00, s10, s11, s20, s21, s22) = (s[0][0], s[1][0], s[1][1], s[2][0], s[2][1], s[2][2]);
         let c00 = s11 * s22 - s21 * s21;
@@ -359,7 +388,7 @@ fn inv_spd<const B: usize>(s: &Blk<B>) -> Option<Blk<B>> {
         let c22 = s00 * s11 - s10 * s10;
         let det = s00 * c00 + s10 * c10 + s20 * c20;
         if !(s00 > 0.0 && c22 > 0.0 && det > 0.0) {
-            return None;
+            return false;
         }
         let r = 1.0 / det;
         let v = [
@@ -372,7 +401,7 @@ fn inv_spd<const B: usize>(s: &Blk<B>) -> Option<Blk<B>> {
                 out[i][j] = v[i][j];
             }
         }
-        return Some(out);
+        return true;
     }
     // General B: Cholesky s = L·Lᵀ, then s⁻¹ = L⁻ᵀ·L⁻¹.
     let mut l = [[0.0; B]; B];
@@ -384,7 +413,7 @@ fn inv_spd<const B: usize>(s: &Blk<B>) -> Option<Blk<B>> {
             }
             if i == j {
                 if !(acc > 0.0) {
-                    return None;
+                    return false;
                 }
                 l[i][i] = acc.sqrt();
             } else {
@@ -413,5 +442,5 @@ fn inv_spd<const B: usize>(s: &Blk<B>) -> Option<Blk<B>> {
             out[j][i] = acc;
         }
     }
-    Some(out)
+    true
 }

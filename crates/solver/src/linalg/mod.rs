@@ -125,14 +125,43 @@ impl MassMatrix {
         match self {
             MassMatrix::Dense(d) => scatter(dofs, m, |i, j, v| d.add(i, j, v)),
             MassMatrix::Banded(b, sc) => sc.apply(e, b.storage_mut(), m),
-            MassMatrix::Block3(b, sc) => match sc.direct.get(e) {
-                Some(&Some(at)) => b.add_direct(at, m),
-                _ => sc.apply(e, b.storage_mut(), m),
-            },
-            MassMatrix::Block4(b, sc) => match sc.direct.get(e) {
-                Some(&Some(at)) => b.add_direct(at, m),
-                _ => sc.apply(e, b.storage_mut(), m),
-            },
+            MassMatrix::Block3(b, sc) => sc.apply(e, b.storage_mut(), m),
+            MassMatrix::Block4(b, sc) => sc.apply(e, b.storage_mut(), m),
+        }
+    }
+
+    /// Adds the global mass of element `e`, `Rᵀ·me·R` for its local mass
+    /// `me` and first-node angle (cos, sin) = (`c`, `s`) (see
+    /// [`crate::element::global_mass`]). Where the block storage can take the
+    /// element directly, only its three node-pair blocks are computed.
+    #[inline(always)]
+    pub fn add_element_rotated(
+        &mut self,
+        e: usize,
+        dofs: &[u32; 6],
+        me: &[[f64; 6]; 6],
+        c: f64,
+        s: f64,
+    ) {
+        use crate::element::{global_mass, rotated_block};
+        let direct = |sc: &ElementScatter| sc.direct.get(e).copied().flatten();
+        let blocks = || {
+            (
+                rotated_block(me, 0, 0, c, s),
+                rotated_block(me, 3, 3, c, s),
+                rotated_block(me, 3, 0, c, s),
+            )
+        };
+        match self {
+            MassMatrix::Block3(b, sc) if direct(sc).is_some() => {
+                let (ii, jj, ji) = blocks();
+                b.add_direct(direct(sc).unwrap_or_default(), &ii, &jj, &ji)
+            }
+            MassMatrix::Block4(b, sc) if direct(sc).is_some() => {
+                let (ii, jj, ji) = blocks();
+                b.add_direct(direct(sc).unwrap_or_default(), &ii, &jj, &ji)
+            }
+            _ => self.add_element(e, dofs, &global_mass(me, c, s)),
         }
     }
 
