@@ -541,7 +541,7 @@ fn ctrl_c_stops_cleanly_and_the_rest_resumes() {
     let d = tmpdir("sigint");
     let text = small_grid("")
         .replace("flush_rows = 2", "flush_rows = 1000")
-        .replace("end_time = 0.01", "end_time = 0.1")
+        .replace("end_time = 0.01", "end_time = 0.5")
         .replace(
             "values = [2, 4]",
             "values = [2, 3, 4, 5, 6, 7, 8, 9, 10, 11]",
@@ -549,7 +549,8 @@ fn ctrl_c_stops_cleanly_and_the_rest_resumes() {
     let g = write(&d, "g.toml", &text);
     let out = d.join("out");
     let mut child = spawn_child(&g, &out);
-    // let a few cases finish (nothing is flushed yet: flush_rows = 1000, 10 s)
+    // let a few cases finish (nothing is flushed yet: flush_rows = 1000, 10 s);
+    // the grid takes several seconds on 2 threads, so some are still to do
     std::thread::sleep(std::time::Duration::from_millis(2000));
     let status = std::process::Command::new("kill")
         .args(["-INT", &child.id().to_string()])
