@@ -208,10 +208,22 @@ impl<const B: usize> BlockTri<B> {
         jj: &[[f64; 3]; 3],
         ji: &[[f64; 3]; 3],
     ) {
-        let (k, si, sj) = (k as usize, si as usize, sj as usize);
+        let k = k as usize;
         let [di, _, dj, lj] = &mut self.a[2 * k..2 * k + 4] else {
             unreachable!("placement inside the storage")
         };
+        if B == 3 {
+            // a direct placement in a block of 3 starts at slot 0
+            for a in 0..3 {
+                for b in 0..3 {
+                    di[a][b] += ii[a][b];
+                    dj[a][b] += jj[a][b];
+                    lj[a][b] += ji[a][b];
+                }
+            }
+            return;
+        }
+        let (si, sj) = ((si as usize).min(B - 3), (sj as usize).min(B - 3));
         for a in 0..3 {
             for b in 0..3 {
                 di[si + a][si + b] += ii[a][b];
