@@ -58,3 +58,28 @@ fy = 1.0
 "#
     )
 }
+
+/// The peer comparison's model (`benches/peer.sh`): Example 1's cantilever
+/// without rigid zones, 4 elements, EA = 1.8e7 N, α = 0.1, β = 1.6e-4, a unit
+/// step force at the tip, RK4 at 2.5e-7 s for 200 000 steps (0.05 s), no
+/// output during the run.
+#[allow(dead_code)]
+pub fn peer_cantilever() -> String {
+    r#"
+[simulation]
+end_time = 0.05
+time_step = 2.5e-7
+[[link]]
+length = 0.8
+ea = 1.8e7
+ei = 13.5
+mass_per_length = 0.72
+alpha = 0.1
+beta = 1.6e-4
+elements = 4
+[[load]]
+link = 1
+fy = 1.0
+"#
+    .to_string()
+}

@@ -1,7 +1,11 @@
-//! Cost of one RK4 step (four mass assemblies + factorizations + force
-//! evaluations) against model size, dense vs banded mass solver.
+//! Cost of one RK4 step (four mass assemblies + factorizations + solves +
+//! force evaluations) against model size: one link of Example 1 with 2 to 64
+//! elements, and the three-link arm of Example 3, for each mass solver.
 //!
-//! Run: `cargo bench --bench step` (prints a table; no assertions).
+//! Run: `cargo bench --bench step` (prints a table; no assertions). Also
+//! `cargo bench --bench step -- --peer`: only Example 1's 4-element
+//! cantilever without rigid zones at the peer comparison's step (2.5e-7 s,
+//! 200 000 steps, no output), as `benches/peer.sh` uses it.
 
 #[path = "common.rs"]
 mod common;
@@ -9,37 +13,81 @@ mod common;
 use flexlink_solver::simulate::Run;
 use flexlink_solver::{Model, Scenario};
 
-fn main() {
-    println!(
-        "{:>8} {:>6} {:>4} {:>14} {:>14} {:>14} {:>12}",
-        "elements", "dof", "bw", "dense ns/step", "banded ns/step", "block ns/step", "block ns/dof"
-    );
-    for n in [2u32, 4, 8, 12, 16, 32, 64] {
-        let mut row = Vec::new();
-        let mut dof = 0;
-        let mut bw = 0;
-        for solver in ["dense", "banded", "block_tridiagonal"] {
-            let text = common::cantilever(n, solver);
-            let sc = Scenario::from_toml_str(&text, "bench").unwrap();
-            let model = Model::build(&sc, "bench").unwrap();
-            dof = model.n_red();
-            bw = model.reduction.bandwidth;
-            let mut run = Run::new(&model);
-            let (_, med) = common::time_ns(
-                || {
-                    let out = run.run_with(100, u64::MAX, |_, _| {});
-                    assert!(
-                        matches!(out, flexlink_solver::Outcome::Completed { .. }),
-                        "{out:?}"
-                    );
-                },
-                7,
-                60.0,
+/// Median ns per step of `model` with `solver`, over batches of `steps`.
+fn ns_per_step(text: &str, steps: u64) -> (f64, usize, usize) {
+    let sc = Scenario::from_toml_str(text, "bench").unwrap();
+    let model = Model::build(&sc, "bench").unwrap();
+    let mut run = Run::new(&model);
+    let (_, med) = common::time_ns(
+        || {
+            let out = run.run_with(steps, u64::MAX, |_, _| {});
+            assert!(
+                matches!(out, flexlink_solver::Outcome::Completed { .. }),
+                "{out:?}"
             );
-            row.push(med / 100.0);
+        },
+        7,
+        60.0,
+    );
+    (med / steps as f64, model.n_red(), model.reduction.bandwidth)
+}
+
+fn main() {
+    if std::env::args().any(|a| a == "--peer") {
+        let text = common::peer_cantilever();
+        let sc = Scenario::from_toml_str(&text, "peer").unwrap();
+        let model = Model::build(&sc, "peer").unwrap();
+        let mut times = Vec::new();
+        for _ in 0..3 {
+            let mut run = Run::new(&model);
+            let t = std::time::Instant::now();
+            let out = run.run_with(model.settings.n_steps, u64::MAX, |_, _| {});
+            let w = t.elapsed().as_secs_f64();
+            assert!(matches!(out, flexlink_solver::Outcome::Completed { .. }));
+            times.push(w);
+        }
+        times.sort_by(|a, b| a.total_cmp(b));
+        let per = times[1] / model.settings.n_steps as f64;
+        println!(
+            "flexlink elements=4 dof={} dt={} steps={} damped: median {:.3} us/step, {:.1} ns/(step*dof)",
+            model.n_red(),
+            model.settings.dt,
+            model.settings.n_steps,
+            per * 1e6,
+            per * 1e9 / model.n_red() as f64
+        );
+        return;
+    }
+    let solvers = ["dense", "banded", "block_tridiagonal"];
+    println!(
+        "{:>10} {:>5} {:>4} {:>14} {:>14} {:>14} {:>13}",
+        "model", "dof", "bw", "dense ns/step", "banded ns/step", "block ns/step", "block ns/dof"
+    );
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let ex3 = std::fs::read_to_string(root.join("sweeps/example3.toml")).unwrap();
+    let mut models: Vec<(String, Option<u32>)> = [2u32, 4, 8, 12, 16, 32, 64]
+        .iter()
+        .map(|&n| (format!("{n} el"), Some(n)))
+        .collect();
+    models.push(("Example 3".into(), None));
+    for (name, elements) in &models {
+        let mut row = Vec::new();
+        let (mut dof, mut bw) = (0, 0);
+        for solver in solvers {
+            let text = match elements {
+                Some(n) => common::cantilever(*n, solver),
+                None => ex3.replacen(
+                    "[simulation]",
+                    &format!("[simulation]\nmass_solver = \"{solver}\""),
+                    1,
+                ),
+            };
+            let (ns, d, b) = ns_per_step(&text, 100);
+            row.push(ns);
+            (dof, bw) = (d, b);
         }
         println!(
-            "{n:>8} {dof:>6} {bw:>4} {:>14.1} {:>14.1} {:>14.1} {:>12.2}",
+            "{name:>10} {dof:>5} {bw:>4} {:>14.1} {:>14.1} {:>14.1} {:>13.1}",
             row[0],
             row[1],
             row[2],

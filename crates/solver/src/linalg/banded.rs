@@ -122,6 +122,11 @@ impl BandLlt {
         }
     }
 
+    /// Copies `other`'s storage (same size).
+    pub fn copy_from(&mut self, other: &BandLlt) {
+        self.a.copy_from_slice(&other.a);
+    }
+
     /// Dense row-major copy of the (symmetric) stored matrix.
     pub fn to_dense(&self) -> Vec<f64> {
         let n = self.n;

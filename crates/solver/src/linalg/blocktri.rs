@@ -250,32 +250,41 @@ impl<const B: usize> BlockTri<B> {
     }
 
     /// Factors (the assembled matrix is kept).
+    ///
+    /// The inverse of each Schur complement is kept as its adjugate `A_k`
+    /// and the reciprocal `r_k` of its determinant (`S_k⁻¹ = r_k·A_k`), and
+    /// the next block uses `L·A_k` and `L·A_k·Lᵀ` before scaling them by
+    /// `r_k`: the division then runs beside those products instead of
+    /// before them, which shortens the serial chain from block to block.
     pub fn factor(&mut self) -> Result<(), SolverError> {
         let nb = self.nb;
         let (a, w, sinv) = (&self.a[..2 * nb], &mut self.w[..nb], &mut self.sinv[..nb]);
-        let mut prev = [[0.0; B]; B];
+        let (mut adj, mut r) = ([[0.0; B]; B], 0.0);
         for k in 0..nb {
             let mut s = a[2 * k];
             if k > 0 {
                 let l = &a[2 * k + 1];
-                let wk = mul(l, &prev);
+                let la = mul(l, &adj);
                 for i in 0..B {
                     for j in 0..=i {
                         let mut acc = 0.0;
                         for m in 0..B {
-                            acc += wk[i][m] * l[j][m];
+                            acc += la[i][m] * l[j][m];
                         }
-                        s[i][j] -= acc;
+                        s[i][j] -= acc * r;
                     }
                 }
-                w[k] = wk;
+                w[k] = la.map(|row| row.map(|v| v * r));
             }
-            if !inv_spd(&s, &mut prev) {
-                return Err(SolverError::MassNotPositiveDefinite {
-                    index: self.first[k],
-                });
+            match inv_spd(&s, &mut adj) {
+                Some(rk) => r = rk,
+                None => {
+                    return Err(SolverError::MassNotPositiveDefinite {
+                        index: self.first[k],
+                    })
+                }
             }
-            sinv[k] = prev;
+            sinv[k] = adj.map(|row| row.map(|v| v * r));
         }
         Ok(())
     }
@@ -322,21 +331,29 @@ impl<const B: usize> BlockTri<B> {
             zb[k] = cur;
             prev = cur;
         }
+        // x_k = S_k⁻¹·y_k − W_{k+1}ᵀ·x_{k+1} (W_{k+1}ᵀ = S_k⁻¹·L_{k+1}ᵀ): only
+        // the second product is on the serial chain
         let mut next = matvec(&sinv[nb - 1], &prev);
         zb[nb - 1] = next;
         for k in (0..nb - 1).rev() {
-            let l = &a[2 * (k + 1) + 1];
-            let mut t = zb[k];
+            let wn = &w[k + 1];
+            let mut t = matvec(&sinv[k], &zb[k]);
             for i in 0..B {
                 let mut acc = 0.0;
                 for m in 0..B {
-                    acc += l[m][i] * next[m];
+                    acc += wn[m][i] * next[m];
                 }
                 t[i] -= acc;
             }
-            next = matvec(&sinv[k], &t);
+            next = t;
             zb[k] = next;
         }
+        let _ = a;
+    }
+
+    /// Copies `other`'s assembled matrix (same layout).
+    pub fn copy_from(&mut self, other: &BlockTri<B>) {
+        self.a.copy_from_slice(&other.a);
     }
 
     /// Dense row-major copy of the stored (unfactored) matrix, without padding.
@@ -386,10 +403,12 @@ fn matvec<const B: usize>(a: &Blk<B>, x: &[f64; B]) -> [f64; B] {
     y
 }
 
-/// Inverse of a symmetric positive definite block from its lower triangle
-/// into `out`; false when a leading minor is not positive.
+/// Inverse of a symmetric positive definite block from its lower triangle,
+/// as `out · r` (returned `r`): for `B = 3` the adjugate and the reciprocal
+/// of the determinant, otherwise the inverse itself and 1; `None` when a
+/// leading minor is not positive.
 #[inline(always)]
-fn inv_spd<const B: usize>(s: &Blk<B>, out: &mut Blk<B>) -> bool {
+fn inv_spd<const B: usize>(s: &Blk<B>, out: &mut Blk<B>) -> Option<f64> {
     if B == 3 {
         let (s00, s10, s11, s20, s21, s22) = (s[0][0], s[1][0], s[1][1], s[2][0], s[2][1], s[2][2]);
         let c00 = s11 * s22 - s21 * s21;
@@ -400,20 +419,15 @@ fn inv_spd<const B: usize>(s: &Blk<B>, out: &mut Blk<B>) -> bool {
         let c22 = s00 * s11 - s10 * s10;
         let det = s00 * c00 + s10 * c10 + s20 * c20;
         if !(s00 > 0.0 && c22 > 0.0 && det > 0.0) {
-            return false;
+            return None;
         }
-        let r = 1.0 / det;
-        let v = [
-            [c00 * r, c10 * r, c20 * r],
-            [c10 * r, c11 * r, c21 * r],
-            [c20 * r, c21 * r, c22 * r],
-        ];
+        let v = [[c00, c10, c20], [c10, c11, c21], [c20, c21, c22]];
         for i in 0..3 {
             for j in 0..3 {
                 out[i][j] = v[i][j];
             }
         }
-        return true;
+        return Some(1.0 / det);
     }
     // General B: Cholesky s = L·Lᵀ, then s⁻¹ = L⁻ᵀ·L⁻¹.
     let mut l = [[0.0; B]; B];
@@ -425,7 +439,7 @@ fn inv_spd<const B: usize>(s: &Blk<B>, out: &mut Blk<B>) -> bool {
             }
             if i == j {
                 if !(acc > 0.0) {
-                    return false;
+                    return None;
                 }
                 l[i][i] = acc.sqrt();
             } else {
@@ -454,5 +468,5 @@ fn inv_spd<const B: usize>(s: &Blk<B>, out: &mut Blk<B>) -> bool {
             out[j][i] = acc;
         }
     }
-    true
+    Some(1.0)
 }

@@ -68,6 +68,11 @@ impl DenseLlt {
         llt::solve::solve_in_place(self.a.as_ref(), rhs, Par::Seq, stack);
     }
 
+    /// Copies `other`'s matrix (same size).
+    pub fn copy_from(&mut self, other: &DenseLlt) {
+        self.a.copy_from(&other.a);
+    }
+
     /// Dense row-major copy of the (symmetric) stored matrix.
     pub fn to_dense(&self) -> Vec<f64> {
         let n = self.a.nrows();

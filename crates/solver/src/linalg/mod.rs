@@ -195,6 +195,19 @@ impl MassMatrix {
         }
     }
 
+    /// Copies the stored matrix of `other` (same kind and size) into `self`,
+    /// without allocating: a matrix assembled once can be factored many times
+    /// (for benchmarks of the factorization alone).
+    pub fn copy_from(&mut self, other: &MassMatrix) {
+        match (self, other) {
+            (MassMatrix::Dense(a), MassMatrix::Dense(b)) => a.copy_from(b),
+            (MassMatrix::Banded(a, _), MassMatrix::Banded(b, _)) => a.copy_from(b),
+            (MassMatrix::Block3(a, _), MassMatrix::Block3(b, _)) => a.copy_from(b),
+            (MassMatrix::Block4(a, _), MassMatrix::Block4(b, _)) => a.copy_from(b),
+            _ => panic!("copy_from between different kinds of mass matrix"),
+        }
+    }
+
     /// The assembled (not yet factored) matrix as a dense row-major `n·n` array.
     pub fn to_dense(&self) -> Vec<f64> {
         match self {
