@@ -259,3 +259,35 @@ fn pinned_link_spinning_freely_keeps_its_rate() {
     assert!((tip - 2.0 * t).abs() < 1e-3 * 2.0 * t);
     assert!((x.hypot(y) - L).abs() < 1e-5 * L, "tip stays on its circle");
 }
+
+/// The angle functions evaluated from a nearby base agree with the library's
+/// to a few ulp over the whole near range, and fall back to the library
+/// (exactly, with a new base) beyond it.
+#[test]
+fn sin_cos_near_a_base_is_the_library_value_to_a_few_ulp() {
+    use flexlink_solver::dynamics::{sin_cos_near, NEAR_ANGLE};
+    let mut rng = crate::common::Rng::new(77);
+    let mut worst: f64 = 0.0;
+    for _ in 0..20000 {
+        let tb = rng.range(-20.0, 20.0);
+        let (sb, cb) = tb.sin_cos();
+        let mut base = (tb, cb, sb);
+        let d = rng.range(-NEAR_ANGLE, NEAR_ANGLE);
+        let th = tb + d;
+        let (c, s) = sin_cos_near(th, &mut base);
+        assert_eq!(base.0, tb, "near: the base is kept");
+        let (sl, cl) = th.sin_cos();
+        worst = worst.max((c - cl).abs()).max((s - sl).abs());
+    }
+    assert!(worst < 4.0 * f64::EPSILON, "worst difference {worst:e}");
+    // beyond the range: the library value, and a new base
+    let mut base = (0.0, 1.0, 0.0);
+    let th = 2.0 * NEAR_ANGLE;
+    let (c, s) = sin_cos_near(th, &mut base);
+    assert_eq!((s, c), th.sin_cos());
+    assert_eq!(base, (th, c, s));
+    // an unset base (NaN) always falls back
+    let mut base = (f64::NAN, 1.0, 0.0);
+    assert_eq!(sin_cos_near(0.3, &mut base), (0.3f64.cos(), 0.3f64.sin()));
+    eprintln!("sin_cos_near: worst difference from the library {worst:.2e}");
+}

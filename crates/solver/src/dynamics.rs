@@ -26,6 +26,9 @@ pub struct Workspace {
     pub xd: Vec<f64>,
     /// (cos θ, sin θ) of each node.
     pub cs: Vec<(f64, f64)>,
+    /// Per node, an angle `θ_b` and its (cos, sin) from the library
+    /// functions: nearby angles are evaluated from it (see [`sin_cos_near`]).
+    pub cs_base: Vec<(f64, f64, f64)>,
     /// Accelerations `g̈(t)` of the prescribed motions, full coordinates.
     pub gdd: Vec<f64>,
     /// Full accelerations `ẍ = T·q̈ + g̈` (filled only with prescribed motions).
@@ -58,6 +61,7 @@ impl Workspace {
                     (c, s)
                 })
                 .collect(),
+            cs_base: vec![(f64::NAN, 1.0, 0.0); model.mesh.nodes.len()],
             gdd: vec![0.0; nf],
             xdd: vec![0.0; nf],
             elem: if model.reduction.driven.is_empty() {
@@ -121,8 +125,35 @@ pub fn expand_state(model: &Model, ws: &mut Workspace, t: f64, q: &[f64], qd: &[
     }
     for &k in &red.varying_angles {
         let k = k as usize;
-        let (s, c) = ws.x[3 * k + 2].sin_cos();
-        ws.cs[k] = (c, s);
+        ws.cs[k] = sin_cos_near(ws.x[3 * k + 2], &mut ws.cs_base[k]);
+    }
+}
+
+/// Largest `|θ − θ_b|` (rad) that [`sin_cos_near`] evaluates from the base.
+pub const NEAR_ANGLE: f64 = 1e-3;
+
+/// (cos θ, sin θ), from the base `(θ_b, cos θ_b, sin θ_b)` when
+/// `δ = θ − θ_b` is within [`NEAR_ANGLE`]:
+/// `cos θ = cos θ_b·cos δ − sin θ_b·sin δ`, `sin θ = sin θ_b·cos δ + cos θ_b·sin δ`
+/// with `sin δ = δ − δ³/6 + δ⁵/120` and `cos δ = 1 − δ²/2 + δ⁴/24`, whose
+/// truncation errors (δ⁷/5040, δ⁶/720 < 2e-21) are far below rounding; the
+/// result is within a few ulp of the library's (tested). Otherwise the library
+/// `sin_cos` is called and `θ` becomes the base. During a run the angles of
+/// the four RK4 stages differ by `h·θ̇`, so the library is called only when an
+/// angle has moved by more than a milliradian.
+#[inline(always)]
+pub fn sin_cos_near(theta: f64, base: &mut (f64, f64, f64)) -> (f64, f64) {
+    let d = theta - base.0;
+    if d.abs() <= NEAR_ANGLE {
+        let d2 = d * d;
+        let sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0)));
+        let cd = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0));
+        let (cb, sb) = (base.1, base.2);
+        (cb * cd - sb * sd, sb * cd + cb * sd)
+    } else {
+        let (s, c) = theta.sin_cos();
+        *base = (theta, c, s);
+        (c, s)
     }
 }
 
