@@ -120,17 +120,26 @@ pub fn main_columns(plan: &Plan) -> Vec<Column> {
         return cols;
     }
     let mut resolved: Vec<(String, Kind)> = Vec::new();
-    let flat: Vec<Vec<(String, toml::Value)>> = plan.cases.iter().map(runner::flatten).collect();
-    for f in &flat {
-        for (n, _) in f {
-            if !resolved.iter().any(|(k, _)| k == n) && !cols.iter().any(|c| &c.name == n) {
-                let kind = runner::value_kind(
-                    flat.iter()
-                        .filter_map(|g| g.iter().find(|(k, _)| k == n).map(|p| &p.1)),
-                );
-                resolved.push((n.clone(), kind));
+    // the resolved scenarios' scalar leaves: names in first-seen order, each
+    // with the kind of all its values (one case at a time: nothing is kept)
+    let mut kinds: Vec<Vec<Kind>> = Vec::new();
+    for case in &plan.cases {
+        for (n, v) in runner::flatten(&plan.scenario(case)) {
+            if cols.iter().any(|c| c.name == n) {
+                continue;
+            }
+            let k = runner::value_kind(std::iter::once(&v));
+            match resolved.iter().position(|(r, _)| r == &n) {
+                Some(i) => kinds[i].push(k),
+                None => {
+                    resolved.push((n, k));
+                    kinds.push(vec![k]);
+                }
             }
         }
+    }
+    for ((_, kind), ks) in resolved.iter_mut().zip(&kinds) {
+        *kind = runner::combine_kinds(ks.iter().copied());
     }
     for (n, k) in resolved {
         cols.push(Column::new(
@@ -176,7 +185,7 @@ fn full_row(
     let flat = if plan.is_stability() {
         Vec::new()
     } else {
-        runner::flatten(case)
+        runner::flatten(&plan.scenario(case))
     };
     let lead = cols.len() - runner_column_names(plan).len();
     for c in &cols[2..lead] {
@@ -264,7 +273,7 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
     // the reference signal (recomputed in every shard: deterministic)
     let reference: Option<Reference> = match plan.reference {
         Some(r) if !plan.is_stability() && !todo.is_empty() => {
-            let (_, h) = flexlink_solver::simulate(&plan.cases[r].model);
+            let (_, h) = flexlink_solver::simulate(&plan.resolve(&plan.cases[r]).model);
             Reference::from_history(&h, &plan.compare)
         }
         _ => None,
@@ -364,6 +373,7 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
                     let case = todo[order[k].1];
                     {
                         let res = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                            let case = &plan.resolve(case);
                             if let Some(st) = &plan.grid.stability {
                                 let (r, s) = runner::run_stability(case, st);
                                 (r, Vec::new(), s)
@@ -442,14 +452,14 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
 
 /// Estimated cost of a case (RK4 steps × reduced DOF), for scheduling only.
 fn cost(plan: &Plan, case: &crate::grid::Case) -> f64 {
-    let m = &case.model;
-    let steps = if plan.is_stability() {
-        flexlink_solver::stability::predict(m)
-            .map(|p| case.scenario.simulation.end_time / p.dt)
-            .unwrap_or(0.0)
-    } else {
-        m.settings.n_steps as f64
-    };
+    if !plan.is_stability() {
+        return case.cost;
+    }
+    let r = plan.resolve(case);
+    let m = &r.model;
+    let steps = flexlink_solver::stability::predict(m)
+        .map(|p| r.scenario.simulation.end_time / p.dt)
+        .unwrap_or(0.0);
     steps * m.n_red() as f64
 }
 

@@ -3,7 +3,7 @@
 //! and the rows it produces. Each function depends only on its case, so
 //! results do not depend on the thread or shard that runs it.
 
-use crate::grid::{Case, Plan, StabilitySection};
+use crate::grid::{Plan, Resolved, StabilitySection};
 use crate::output::table::{Cell, Column, Kind};
 use crate::paper;
 use flexlink_solver::scenario::{Profile, Support};
@@ -174,11 +174,9 @@ pub fn history_columns(plan: &Plan) -> Vec<Column> {
         Column::new("case_id", Kind::Str, "", "case id"),
         Column::new("t", Kind::F64, "s", "time"),
     ];
-    for c in &plan.cases {
-        for s in flexlink_solver::observe::signals(&c.model) {
-            if !s.name.starts_with("node") && !cols.iter().any(|k| k.name == s.name) {
-                cols.push(Column::new(&s.name, Kind::F64, s.unit, "sampled signal"));
-            }
+    for (name, unit) in &plan.signals {
+        if !name.starts_with("node") && !cols.iter().any(|k| &k.name == name) {
+            cols.push(Column::new(name, Kind::F64, unit, "sampled signal"));
         }
     }
     cols
@@ -186,14 +184,19 @@ pub fn history_columns(plan: &Plan) -> Vec<Column> {
 
 /// Kind of a parameter column from its values across cases.
 pub fn value_kind<'a>(values: impl Iterator<Item = &'a Value>) -> Kind {
+    combine_kinds(values.map(|v| match v {
+        Value::Integer(_) => Kind::I64,
+        Value::Float(_) => Kind::F64,
+        Value::Boolean(_) => Kind::Bool,
+        _ => Kind::Str,
+    }))
+}
+
+/// The column kind that holds values of all these kinds (integers and
+/// floats together are floats; anything else mixed is text).
+pub fn combine_kinds(kinds: impl Iterator<Item = Kind>) -> Kind {
     let mut kind = None;
-    for v in values {
-        let k = match v {
-            Value::Integer(_) => Kind::I64,
-            Value::Float(_) => Kind::F64,
-            Value::Boolean(_) => Kind::Bool,
-            _ => Kind::Str,
-        };
+    for k in kinds {
         kind = Some(match (kind, k) {
             (None, k) => k,
             (Some(a), b) if a == b => a,
@@ -220,9 +223,9 @@ pub fn cell(kind: Kind, v: Option<&Value>) -> Cell {
 
 /// Scalar leaves of a resolved scenario as `(column name, value)`:
 /// `simulation_time_step`, `link1_ea`, `load1_profile_kind`, …
-pub fn flatten(case: &Case) -> Vec<(String, Value)> {
+pub fn flatten(scenario: &flexlink_solver::Scenario) -> Vec<(String, Value)> {
     let mut out = Vec::new();
-    if let Ok(v) = Value::try_from(&case.scenario) {
+    if let Ok(v) = Value::try_from(scenario) {
         walk(&v, "", &mut out);
     }
     out
@@ -283,7 +286,7 @@ fn static_tip(model: &Model) -> Option<f64> {
 /// Runs one case of a simulation grid: the metric cells (in
 /// [`metric_columns`] order) and the history rows if requested.
 pub fn run_case(
-    case: &Case,
+    case: &Resolved,
     compare: &str,
     reference: Option<&Reference>,
     keep_history: bool,
@@ -375,7 +378,7 @@ pub fn bounded(model: &Model, dt: f64) -> bool {
 }
 
 /// Searches one stability cell: cells in [`stability_columns`] order.
-pub fn run_stability(case: &Case, cfg: &StabilitySection) -> (Vec<Cell>, Status) {
+pub fn run_stability(case: &Resolved, cfg: &StabilitySection) -> (Vec<Cell>, Status) {
     let start = Instant::now();
     let m = &case.model;
     let link = &case.scenario.link[0];

@@ -145,6 +145,17 @@ pub struct Case {
     pub id: String,
     /// Grid parameter values of this case, in axis order.
     pub params: Vec<(String, Value)>,
+    /// Estimated cost (RK4 steps × reduced DOF), for scheduling.
+    pub cost: f64,
+}
+
+/// A case resolved to its scenario and model. Cases keep only their
+/// parameters (a few hundred bytes), so that a plan's memory stays small
+/// however many cases it holds; each worker resolves its case when it runs it.
+#[derive(Debug, Clone)]
+pub struct Resolved {
+    /// The case's id.
+    pub id: String,
     /// The resolved scenario.
     pub scenario: Scenario,
     /// The resolved scenario as TOML.
@@ -160,6 +171,10 @@ pub struct Plan {
     pub file: String,
     /// Grid file text.
     pub text: String,
+    /// The base scenario as a TOML tree.
+    base: Value,
+    /// The grid's overrides, applied to every case before its parameters.
+    overrides: Vec<(String, Value)>,
     /// The parsed file.
     pub grid: GridFile,
     /// Fingerprint of the grid: FNV-1a of its case ids and stability settings.
@@ -168,6 +183,8 @@ pub struct Plan {
     pub param_names: Vec<String>,
     /// All cases.
     pub cases: Vec<Case>,
+    /// Every output signal of the cases (name, unit), in first-seen order.
+    pub signals: Vec<(String, &'static str)>,
     /// Index of the reference case.
     pub reference: Option<usize>,
     /// Compared signal.
@@ -400,6 +417,10 @@ impl Plan {
 
         let mut cases = Vec::with_capacity(combos.len());
         let mut invalid = Vec::new();
+        let mut first_links = None;
+        let mut no_compare = None;
+        // union of the cases' output signals (name, unit), in first-seen order
+        let mut signals: Vec<(String, &'static str)> = Vec::new();
         for (index, assignment) in combos.into_iter().enumerate() {
             let mut tree = base.clone();
             let mut bad = None;
@@ -435,13 +456,25 @@ impl Plan {
                 Ok(model) => {
                     let scenario_text = toml::to_string(&sc).unwrap_or_default();
                     let id = fnv1a(scenario_text.as_bytes());
+                    first_links.get_or_insert(sc.link.len());
+                    for s in flexlink_solver::observe::signals(&model) {
+                        if !signals.iter().any(|(n, _)| n == &s.name) {
+                            signals.push((s.name.clone(), s.unit));
+                        }
+                    }
+                    if let Some(c) = &grid.grid.compare {
+                        if !flexlink_solver::observe::signals(&model)
+                            .iter()
+                            .any(|s| &s.name == c)
+                        {
+                            no_compare.get_or_insert(index);
+                        }
+                    }
                     cases.push(Case {
                         index,
                         id,
                         params: assignment,
-                        scenario: sc,
-                        scenario_text,
-                        model,
+                        cost: model.settings.n_steps as f64 * model.n_red() as f64,
                     });
                 }
             }
@@ -465,16 +498,16 @@ impl Plan {
         }
         let compare = match &grid.grid.compare {
             Some(c) => c.clone(),
-            None => format!("link{}_tip_deflection", base_sc_links(&cases[0])),
+            None => format!("link{}_tip_deflection", first_links.unwrap_or(1)),
         };
-        for c in &cases {
-            let sigs = flexlink_solver::observe::signals(&c.model);
-            if !sigs.iter().any(|s| s.name == compare) {
-                return Err(err(vec![format!(
-                    "grid.compare: case {} has no signal `{compare}`",
-                    c.index + 1
-                )]));
-            }
+        let no_compare = no_compare.or_else(|| {
+            (!signals.iter().any(|(n, _)| n == &compare)).then_some(cases[0].index)
+        });
+        if let Some(i) = no_compare {
+            return Err(err(vec![format!(
+                "grid.compare: case {} has no signal `{compare}`",
+                i + 1
+            )]));
         }
         let reference = match &grid.grid.reference {
             None => None,
@@ -523,6 +556,9 @@ impl Plan {
         Ok(Plan {
             file: file.to_string(),
             text: text.to_string(),
+            base,
+            overrides,
+            signals,
             grid,
             hash,
             param_names,
@@ -536,10 +572,32 @@ impl Plan {
     pub fn is_stability(&self) -> bool {
         self.grid.stability.is_some()
     }
-}
 
-fn base_sc_links(c: &Case) -> usize {
-    c.scenario.link.len()
+    /// The scenario of `case` (rebuilt from the base, the overrides and the
+    /// case's parameters, exactly as when the plan was validated).
+    pub fn scenario(&self, case: &Case) -> Scenario {
+        let mut tree = self.base.clone();
+        for (n, v) in self.overrides.iter().chain(case.params.iter()) {
+            // validated when the plan was made
+            let _ = params::apply(&mut tree, n, v);
+        }
+        tree.try_into()
+            .expect("a validated case resolves to its scenario again")
+    }
+
+    /// The scenario and model of `case`.
+    pub fn resolve(&self, case: &Case) -> Resolved {
+        let scenario = self.scenario(case);
+        let origin = format!("{} case {}", self.file, case.index + 1);
+        let model = Model::build(&scenario, &origin)
+            .expect("a validated case builds its model again");
+        Resolved {
+            id: case.id.clone(),
+            scenario_text: toml::to_string(&scenario).unwrap_or_default(),
+            scenario,
+            model,
+        }
+    }
 }
 
 fn first_line(s: &str) -> String {
