@@ -33,8 +33,20 @@ fn rate<const W: usize, const C: usize>() -> f64 {
 }
 
 fn main() {
-    println!("scalar, 1 chain:            {:6.2} GFLOP/s", rate::<1, 1>() / 1e9);
-    println!("scalar, 8 chains:           {:6.2} GFLOP/s", rate::<1, 8>() / 1e9);
-    println!("2 lanes (SSE2), 8 chains:   {:6.2} GFLOP/s", rate::<2, 8>() / 1e9);
-    println!("4 lanes, 8 chains:          {:6.2} GFLOP/s", rate::<4, 8>() / 1e9);
+    println!(
+        "scalar, 1 chain:            {:6.2} GFLOP/s",
+        rate::<1, 1>() / 1e9
+    );
+    println!(
+        "scalar, 8 chains:           {:6.2} GFLOP/s",
+        rate::<1, 8>() / 1e9
+    );
+    println!(
+        "2 lanes (SSE2), 8 chains:   {:6.2} GFLOP/s",
+        rate::<2, 8>() / 1e9
+    );
+    println!(
+        "4 lanes, 8 chains:          {:6.2} GFLOP/s",
+        rate::<4, 8>() / 1e9
+    );
 }

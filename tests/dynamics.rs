@@ -289,5 +289,21 @@ fn sin_cos_near_a_base_is_the_library_value_to_a_few_ulp() {
     // an unset base (NaN) always falls back
     let mut base = (f64::NAN, 1.0, 0.0);
     assert_eq!(sin_cos_near(0.3, &mut base), (0.3f64.cos(), 0.3f64.sin()));
+    // a non-finite angle gives NaN (no panic), and the next finite angle is
+    // evaluated correctly again
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let mut base = (0.3, 0.3f64.cos(), 0.3f64.sin());
+        let (c, s) = sin_cos_near(bad, &mut base);
+        assert!(c.is_nan() && s.is_nan(), "{bad}: ({c}, {s})");
+        let (c, s) = sin_cos_near(0.3005, &mut base);
+        assert!(
+            (c - 0.3005f64.cos()).abs() < 4.0 * f64::EPSILON,
+            "after {bad}"
+        );
+        assert!(
+            (s - 0.3005f64.sin()).abs() < 4.0 * f64::EPSILON,
+            "after {bad}"
+        );
+    }
     eprintln!("sin_cos_near: worst difference from the library {worst:.2e}");
 }

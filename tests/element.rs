@@ -432,7 +432,11 @@ fn fused_stage_kernel_equals_the_separate_kernels() {
     let mut rng = Rng::new(31);
     for k in 0..200 {
         let mut p = random_props(&mut rng);
-        p.alpha = if k % 2 == 0 { 0.0 } else { rng.range(0.01, 5.0) };
+        p.alpha = if k % 2 == 0 {
+            0.0
+        } else {
+            rng.range(0.01, 5.0)
+        };
         let me = local_mass(&p);
         let q = random_deformed(&mut rng, &p);
         let qd: [f64; 6] = std::array::from_fn(|_| rng.range(-2.0, 2.0));
@@ -451,9 +455,22 @@ fn fused_stage_kernel_equals_the_separate_kernels() {
         let pn = 0.5 * qd[2] * mass_derivative_form(&me, ci, si, &qd);
         let fscale = f.iter().fold(1.0f64, |a, v| a.max(v.abs()));
         for a in 0..6 {
-            assert!((got.force[a] - f[a]).abs() < 1e-12 * fscale, "force {a}: {} vs {}", got.force[a], f[a]);
+            assert!(
+                (got.force[a] - f[a]).abs() < 1e-12 * fscale,
+                "force {a}: {} vs {}",
+                got.force[a],
+                f[a]
+            );
         }
-        assert!((got.dissipated - pd).abs() < 1e-12 * pd.abs().max(1e-6), "{} vs {pd}", got.dissipated);
-        assert!((got.neglected - pn).abs() < 1e-12 * p.rho * p.leo * 16.0, "{} vs {pn}", got.neglected);
+        assert!(
+            (got.dissipated - pd).abs() < 1e-12 * pd.abs().max(1e-6),
+            "{} vs {pd}",
+            got.dissipated
+        );
+        assert!(
+            (got.neglected - pn).abs() < 1e-12 * p.rho * p.leo * 16.0,
+            "{} vs {pn}",
+            got.neglected
+        );
     }
 }

@@ -118,7 +118,10 @@ fn block_tridiagonal_solves_random_spd_block_systems() {
             m.solve_in_place(&mut x);
             for i in 0..n {
                 let r: f64 = (0..n).map(|j| s[i * n + j] * x[j]).sum::<f64>() - b[i];
-                assert!(r.abs() < 1e-14 * n as f64 * 10.0, "{kind:?} {sizes:?} residual {r}");
+                assert!(
+                    r.abs() < 1e-14 * n as f64 * 10.0,
+                    "{kind:?} {sizes:?} residual {r}"
+                );
             }
             sols.push(x);
         }
@@ -142,6 +145,44 @@ fn block_layout_merges_groups_spanning_more_than_two_blocks() {
     // without the element the three groups stay
     let lay = BlockLayout::from_groups(&groups, &[]);
     assert_eq!((lay.n_blocks, lay.max_block), (3, 3));
+}
+
+/// Blocks that are indefinite only in a leading 2×2 minor or only in the
+/// whole 3×3 (or 4×4) determinant are refused too, with blocks of 3 and 4.
+#[test]
+fn block_kernel_refuses_blocks_indefinite_in_any_minor() {
+    // [[1, 2], [2, 1]]: s00 > 0, the 2×2 minor −3 < 0
+    let minor2 = [[1.0, 0.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    // [[1, 0, 2], [0, 1, 0], [2, 0, 1]]: 2×2 minor 1 > 0, det −3 < 0
+    let det3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [2.0, 0.0, 1.0]];
+    for (name, lower) in [("2x2 minor", minor2), ("3x3 determinant", det3)] {
+        for sizes in [vec![3usize], vec![3, 3], vec![4, 3]] {
+            let n: usize = sizes.iter().sum();
+            let lay = layout(&sizes);
+            let mut m = MassMatrix::new(MassSolverKind::BlockTridiagonal, n, n - 1, &lay);
+            // a well-conditioned matrix, with the bad block in the last three coordinates
+            for i in 0..n - 3 {
+                m.add(i, i, 1.0);
+            }
+            for i in 0..3 {
+                for j in 0..=i {
+                    m.add(n - 3 + i, n - 3 + j, lower[i][j]);
+                }
+            }
+            assert!(m.factor().is_err(), "{name}, blocks {sizes:?}");
+            // and the dense factorization agrees that it is not positive definite
+            let mut d = MassMatrix::new(MassSolverKind::Dense, n, n - 1, &lay);
+            for i in 0..n - 3 {
+                d.add(i, i, 1.0);
+            }
+            for i in 0..3 {
+                for j in 0..=i {
+                    d.add(n - 3 + i, n - 3 + j, lower[i][j]);
+                }
+            }
+            assert!(d.factor().is_err(), "dense: {name}");
+        }
+    }
 }
 
 #[test]

@@ -43,6 +43,14 @@ fn topologies() -> Vec<(&'static str, String, usize)> {
             4,
         ),
         ("Example 3 (prescribed motions)", ex3, 3),
+        (
+            "prescribed motion at a flexible joint",
+            format!(
+                "{sim}[base]\nsupport = \"pinned\"\n{}{}{tip}\n[[joint]]\nbetween = [1, 2]\nkind = \"flexible\"\nradial_stiffness = 1e6\nradial_damping = 10.0\n[[actuator]]\njoint = 1\nkind = \"motion\"\nmotion = {{ kind = \"quintic\", angle = 0.5, rise_time = 0.001 }}\n[[actuator]]\njoint = 0\ntorque = 1.0\n",
+                link(3), link(3)
+            ),
+            5,
+        ),
     ]
 }
 
@@ -52,7 +60,10 @@ fn final_state(text: &str, choice: MassSolverChoice, steps: u64) -> (MassSolverK
     let m = Model::build(&sc, "test").unwrap();
     let mut run = Run::new(&m);
     let out = run.run_with(steps, u64::MAX, |_, _| {});
-    assert!(matches!(out, flexlink_solver::Outcome::Completed { .. }), "{out:?}");
+    assert!(
+        matches!(out, flexlink_solver::Outcome::Completed { .. }),
+        "{out:?}"
+    );
     let mut v = run.state.q.clone();
     v.extend(&run.state.qd);
     (m.settings.mass_solver, v)
@@ -64,7 +75,11 @@ fn every_mass_solver_gives_the_same_motion_on_every_topology() {
         let sc = Scenario::from_toml_str(&text, "test").unwrap();
         let m = Model::build(&sc, "test").unwrap();
         assert_eq!(m.reduction.blocks.max_block, block, "{name}: block size");
-        assert_eq!(m.settings.mass_solver, MassSolverKind::BlockTridiagonal, "{name}: auto");
+        assert_eq!(
+            m.settings.mass_solver,
+            MassSolverKind::BlockTridiagonal,
+            "{name}: auto"
+        );
         let (_, dense) = final_state(&text, MassSolverChoice::Dense, 3000);
         let scale = dense.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         for choice in [MassSolverChoice::Banded, MassSolverChoice::BlockTridiagonal] {
@@ -74,7 +89,10 @@ fn every_mass_solver_gives_the_same_motion_on_every_topology() {
                 .zip(&dense)
                 .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
             eprintln!("{name}: {kind:?} vs dense: {worst:.2e} (scale {scale:.2e})");
-            assert!(worst <= 1e-11 * scale, "{name}: {kind:?} differs by {worst:e}");
+            assert!(
+                worst <= 1e-11 * scale,
+                "{name}: {kind:?} differs by {worst:e}"
+            );
         }
     }
 }

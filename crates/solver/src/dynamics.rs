@@ -222,7 +222,8 @@ pub fn accelerations(
             ws.mass.add_element(e, dofs, &me);
             ws.elem[e].0 = me;
         } else {
-            ws.mass.add_element_rotated(e, dofs, &model.local_mass[e], c, s);
+            ws.mass
+                .add_element_rotated(e, dofs, &model.local_mass[e], c, s);
         }
     }
     let factored = ws.mass.factor();

@@ -12,7 +12,7 @@
 //! it is inverted explicitly (closed-form cofactors for `B = 3`: one division
 //! per block instead of three dependent ones, which shortens the serial chain
 //! of the factorization). Solve: `y_k = b_k − W_k·y_{k−1}` forward,
-//! `x_k = S_k⁻¹·(y_k − L_{k+1}ᵀ·x_{k+1})` backward. Cost O(n·B²), no
+//! `x_k = S_k⁻¹·y_k − W_{k+1}ᵀ·x_{k+1}` backward (`W_{k+1}ᵀ = S_k⁻¹·L_{k+1}ᵀ`). Cost O(n·B²), no
 //! allocation after construction. Positive definiteness is checked by the
 //! leading minors of each `S_k` (Sylvester).
 
@@ -36,7 +36,6 @@ impl BlockLayout {
     /// grouping `group_of` (non-decreasing; one group per node): groups are
     /// merged until every element spans at most two neighbouring blocks.
     pub fn from_groups(group_of: &[u32], element_dofs: &[[u32; 6]]) -> BlockLayout {
-        let n = group_of.len();
         let mut g: Vec<u32> = renumber(group_of);
         loop {
             let mut changed = false;
@@ -65,7 +64,6 @@ impl BlockLayout {
         for &v in &g {
             sizes[v as usize] += 1;
         }
-        let _ = n;
         BlockLayout {
             block_of: g,
             n_blocks,
@@ -133,8 +131,7 @@ impl<const B: usize> BlockTri<B> {
                 template[2 * k][s][s] = 1.0;
             }
         }
-        let identity = pos.iter().enumerate().all(|(r, &p)| p as usize == r)
-            && pos.len() == B * nb;
+        let identity = pos.iter().enumerate().all(|(r, &p)| p as usize == r) && pos.len() == B * nb;
         BlockTri {
             identity,
             nb,
@@ -185,7 +182,7 @@ impl<const B: usize> BlockTri<B> {
     /// in one block and node *j*'s three, in order, in the next, returns
     /// (block of *i*, first slot of *i*, first slot of *j*).
     pub fn direct_placement(&self, dofs: &[u32; 6]) -> Option<(u32, u8, u8)> {
-        if dofs.iter().any(|&r| r == u32::MAX) {
+        if dofs.contains(&u32::MAX) {
             return None;
         }
         let p: [usize; 6] = std::array::from_fn(|a| self.pos[dofs[a] as usize] as usize);
@@ -299,6 +296,8 @@ impl<const B: usize> BlockTri<B> {
             self.sweep(xb);
         } else {
             let z = &mut self.z;
+            // the padding stays zero (and recovers from a non-finite solve)
+            z.iter_mut().for_each(|v| *v = 0.0);
             for (r, &p) in self.pos.iter().enumerate() {
                 z[p as usize] = x[r];
             }
@@ -316,7 +315,7 @@ impl<const B: usize> BlockTri<B> {
     fn sweep(&self, zb: &mut [[f64; B]]) {
         let nb = self.nb;
         let zb = &mut zb[..nb];
-        let (a, w, sinv) = (&self.a[..2 * nb], &self.w[..nb], &self.sinv[..nb]);
+        let (w, sinv) = (&self.w[..nb], &self.sinv[..nb]);
         let mut prev = zb[0];
         for k in 1..nb {
             let wk = &w[k];
@@ -348,7 +347,6 @@ impl<const B: usize> BlockTri<B> {
             next = t;
             zb[k] = next;
         }
-        let _ = a;
     }
 
     /// Copies `other`'s assembled matrix (same layout).

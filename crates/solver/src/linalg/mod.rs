@@ -1,16 +1,17 @@
 //! Linear algebra for the reduced mass matrix `M_r = Tᵀ·M(q)·T`: assembly of
 //! element blocks into a storage of fixed sparsity, Cholesky factorization and
-//! solves. Two back ends share one interface:
+//! solves. Three back ends share one interface:
 //!
 //! * [`dense`]: faer's dense LLᵀ (`cholesky_in_place`, sequential), O(n³);
 //! * [`banded`]: a band Cholesky whose symbolic part — the half-bandwidth —
 //!   is found once from the mesh ([`crate::model::Reduction::bandwidth`]),
 //!   O(n·b²);
 //! * [`blocktri`]: block LDLᵀ on the node blocks of a chain (block
-//!   tridiagonal, blocks padded to 3 or 4), O(n·B²) with a short serial chain.
+//!   tridiagonal, blocks padded to 3, 4 or 6), O(n·B²) with a short serial
+//!   chain.
 //!
 //! [`MassSolverKind::resolve`] turns the scenario's choice into one (`auto` is the
-//! band kernel: see `benches/factor.rs` for the measurement behind the rule). Nothing here allocates after construction.
+//! block kernel: see `benches/factor.rs` for the measurement behind the rule). Nothing here allocates after construction.
 
 pub mod banded;
 pub mod blocktri;
@@ -36,15 +37,16 @@ pub enum MassSolverKind {
 impl MassSolverKind {
     /// Resolves the scenario's choice for a mesh with this block layout.
     /// `block_tridiagonal` (and `auto`) fall back to the band kernel when a
-    /// block has more than 4 coordinates (no topology of the scenario format
-    /// makes one: a link node has 3, a perfect joint 4).
+    /// block has more than 6 coordinates (no topology of the scenario format
+    /// makes one: a link node has 3, a perfect joint 4, a prescribed motion
+    /// at a flexible joint 5).
     pub fn resolve(choice: MassSolverChoice, layout: &BlockLayout) -> MassSolverKind {
-        let block_ok = layout.max_block <= 4;
+        let block_ok = layout.max_block <= 6;
         match choice {
             MassSolverChoice::Dense => MassSolverKind::Dense,
             MassSolverChoice::Banded => MassSolverKind::Banded,
             // Measured by benches/factor.rs and benches/step.rs (see
-            // README.md, "Performance"): the block kernel beats the band
+            // README.md, "Speed"): the block kernel beats the band
             // kernel, which beats faer's dense LLᵀ, at every size.
             MassSolverChoice::BlockTridiagonal | MassSolverChoice::Auto if block_ok => {
                 MassSolverKind::BlockTridiagonal
@@ -66,6 +68,8 @@ pub enum MassMatrix {
     Block3(blocktri::BlockTri<3>, ElementScatter),
     /// Block-tridiagonal storage with blocks of 4.
     Block4(blocktri::BlockTri<4>, ElementScatter),
+    /// Block-tridiagonal storage with blocks of 6 (blocks of 5 or 6).
+    Block6(blocktri::BlockTri<6>, ElementScatter),
 }
 
 impl MassMatrix {
@@ -98,11 +102,17 @@ impl MassMatrix {
                 sc.direct = element_dofs.iter().map(|d| b.direct_placement(d)).collect();
                 MassMatrix::Block3(b, sc)
             }
-            MassSolverKind::BlockTridiagonal => {
+            MassSolverKind::BlockTridiagonal if layout.max_block <= 4 => {
                 let b = blocktri::BlockTri::<4>::new(layout);
                 let mut sc = ElementScatter::build(element_dofs, |i, j| b.offsets(i, j));
                 sc.direct = element_dofs.iter().map(|d| b.direct_placement(d)).collect();
                 MassMatrix::Block4(b, sc)
+            }
+            MassSolverKind::BlockTridiagonal => {
+                let b = blocktri::BlockTri::<6>::new(layout);
+                let mut sc = ElementScatter::build(element_dofs, |i, j| b.offsets(i, j));
+                sc.direct = element_dofs.iter().map(|d| b.direct_placement(d)).collect();
+                MassMatrix::Block6(b, sc)
             }
         }
     }
@@ -114,6 +124,7 @@ impl MassMatrix {
             MassMatrix::Banded(m, _) => m.clear(),
             MassMatrix::Block3(m, _) => m.clear(),
             MassMatrix::Block4(m, _) => m.clear(),
+            MassMatrix::Block6(m, _) => m.clear(),
         }
     }
 
@@ -127,6 +138,7 @@ impl MassMatrix {
             MassMatrix::Banded(b, sc) => sc.apply(e, b.storage_mut(), m),
             MassMatrix::Block3(b, sc) => sc.apply(e, b.storage_mut(), m),
             MassMatrix::Block4(b, sc) => sc.apply(e, b.storage_mut(), m),
+            MassMatrix::Block6(b, sc) => sc.apply(e, b.storage_mut(), m),
         }
     }
 
@@ -161,6 +173,10 @@ impl MassMatrix {
                 let (ii, jj, ji) = blocks();
                 b.add_direct(direct(sc).unwrap_or_default(), &ii, &jj, &ji)
             }
+            MassMatrix::Block6(b, sc) if direct(sc).is_some() => {
+                let (ii, jj, ji) = blocks();
+                b.add_direct(direct(sc).unwrap_or_default(), &ii, &jj, &ji)
+            }
             _ => self.add_element(e, dofs, &global_mass(me, c, s)),
         }
     }
@@ -172,6 +188,7 @@ impl MassMatrix {
             MassMatrix::Banded(b, _) => b.add(i, j, v),
             MassMatrix::Block3(b, _) => b.add(i, j, v),
             MassMatrix::Block4(b, _) => b.add(i, j, v),
+            MassMatrix::Block6(b, _) => b.add(i, j, v),
         }
     }
 
@@ -182,6 +199,7 @@ impl MassMatrix {
             MassMatrix::Banded(b, _) => b.factor(),
             MassMatrix::Block3(b, _) => b.factor(),
             MassMatrix::Block4(b, _) => b.factor(),
+            MassMatrix::Block6(b, _) => b.factor(),
         }
     }
 
@@ -192,6 +210,7 @@ impl MassMatrix {
             MassMatrix::Banded(b, _) => b.solve_in_place(rhs),
             MassMatrix::Block3(b, _) => b.solve_in_place(rhs),
             MassMatrix::Block4(b, _) => b.solve_in_place(rhs),
+            MassMatrix::Block6(b, _) => b.solve_in_place(rhs),
         }
     }
 
@@ -204,6 +223,7 @@ impl MassMatrix {
             (MassMatrix::Banded(a, _), MassMatrix::Banded(b, _)) => a.copy_from(b),
             (MassMatrix::Block3(a, _), MassMatrix::Block3(b, _)) => a.copy_from(b),
             (MassMatrix::Block4(a, _), MassMatrix::Block4(b, _)) => a.copy_from(b),
+            (MassMatrix::Block6(a, _), MassMatrix::Block6(b, _)) => a.copy_from(b),
             _ => panic!("copy_from between different kinds of mass matrix"),
         }
     }
@@ -215,6 +235,7 @@ impl MassMatrix {
             MassMatrix::Banded(b, _) => b.to_dense(),
             MassMatrix::Block3(b, _) => b.to_dense(),
             MassMatrix::Block4(b, _) => b.to_dense(),
+            MassMatrix::Block6(b, _) => b.to_dense(),
         }
     }
 }

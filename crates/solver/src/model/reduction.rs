@@ -122,7 +122,9 @@ impl Reduction {
             .map(|(d, &r)| (d as u32, r))
             .collect();
         let varying_angles = (0..mesh.nodes.len())
-            .filter(|&k| full_to_red[3 * k + 2] != FIXED || driven.iter().any(|&(d, _)| d == 3 * k + 2))
+            .filter(|&k| {
+                full_to_red[3 * k + 2] != FIXED || driven.iter().any(|&(d, _)| d == 3 * k + 2)
+            })
             .map(|k| k as u32)
             .collect();
         Reduction {

@@ -500,9 +500,8 @@ impl Plan {
             Some(c) => c.clone(),
             None => format!("link{}_tip_deflection", first_links.unwrap_or(1)),
         };
-        let no_compare = no_compare.or_else(|| {
-            (!signals.iter().any(|(n, _)| n == &compare)).then_some(cases[0].index)
-        });
+        let no_compare = no_compare
+            .or_else(|| (!signals.iter().any(|(n, _)| n == &compare)).then_some(cases[0].index));
         if let Some(i) = no_compare {
             return Err(err(vec![format!(
                 "grid.compare: case {} has no signal `{compare}`",
@@ -589,8 +588,8 @@ impl Plan {
     pub fn resolve(&self, case: &Case) -> Resolved {
         let scenario = self.scenario(case);
         let origin = format!("{} case {}", self.file, case.index + 1);
-        let model = Model::build(&scenario, &origin)
-            .expect("a validated case builds its model again");
+        let model =
+            Model::build(&scenario, &origin).expect("a validated case builds its model again");
         Resolved {
             id: case.id.clone(),
             scenario_text: toml::to_string(&scenario).unwrap_or_default(),
