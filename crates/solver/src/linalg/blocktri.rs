@@ -271,7 +271,7 @@ impl<const B: usize> BlockTri<B> {
                         s[i][j] -= acc * r;
                     }
                 }
-                w[k] = la.map(|row| row.map(|v| v * r));
+                scale_into(&la, r, &mut w[k]);
             }
             match inv_spd(&s, &mut adj) {
                 Some(rk) => r = rk,
@@ -281,7 +281,7 @@ impl<const B: usize> BlockTri<B> {
                     })
                 }
             }
-            sinv[k] = adj.map(|row| row.map(|v| v * r));
+            scale_into(&adj, r, &mut sinv[k]);
         }
         Ok(())
     }
@@ -370,6 +370,16 @@ impl<const B: usize> BlockTri<B> {
             }
         }
         d
+    }
+}
+
+/// `out = a·r`.
+#[inline(always)]
+fn scale_into<const B: usize>(a: &Blk<B>, r: f64, out: &mut Blk<B>) {
+    for i in 0..B {
+        for j in 0..B {
+            out[i][j] = a[i][j] * r;
+        }
     }
 }
 
