@@ -474,3 +474,51 @@ fn fused_stage_kernel_equals_the_separate_kernels() {
         );
     }
 }
+
+/// The two-lane force kernel is bit-identical to the scalar one, lane by
+/// lane, for random elements, states and velocities (and an odd last element
+/// paired with itself).
+#[test]
+fn two_lane_kernel_is_bit_identical_to_the_scalar_kernel() {
+    use flexlink_solver::lanes::{pair_terms, ElementPair, F2};
+    let mut rng = Rng::new(41);
+    for n in [1usize, 2, 3, 5] {
+        let props: Vec<ElementProps> = (0..n)
+            .map(|k| {
+                let mut p = random_props(&mut rng);
+                p.alpha = if k % 2 == 0 { 0.0 } else { rng.range(0.01, 5.0) };
+                p
+            })
+            .collect();
+        let masses: Vec<[[f64; 6]; 6]> = props.iter().map(local_mass).collect();
+        let elements: Vec<(usize, usize, ElementProps)> =
+            (0..n).map(|k| (2 * k, 2 * k + 1, props[k])).collect();
+        let pairs = ElementPair::build(&elements, &masses);
+        assert_eq!(pairs.len(), n.div_ceil(2));
+        let qs: Vec<[f64; 6]> = props.iter().map(|p| random_deformed(&mut rng, p)).collect();
+        let qds: Vec<[f64; 6]> = (0..n)
+            .map(|_| std::array::from_fn(|_| rng.range(-2.0, 2.0)))
+            .collect();
+        for pair in &pairs {
+            let e = pair.element.map(|e| e as usize);
+            let q: [F2; 6] = std::array::from_fn(|a| F2([qs[e[0]][a], qs[e[1]][a]]));
+            let qd: [F2; 6] = std::array::from_fn(|a| F2([qds[e[0]][a], qds[e[1]][a]]));
+            let sc = |a: usize| {
+                let v = e.map(|k| qs[k][a].sin_cos());
+                (F2([v[0].1, v[1].1]), F2([v[0].0, v[1].0]))
+            };
+            let got = pair_terms(pair, &q, &qd, sc(2), sc(5));
+            for l in 0..pair.count {
+                let k = e[l];
+                let (si, ci) = qs[k][2].sin_cos();
+                let (sj, cj) = qs[k][5].sin_cos();
+                let want = stage_terms(&props[k], &masses[k], &qs[k], &qds[k], (ci, si), (cj, sj));
+                for a in 0..6 {
+                    assert_eq!(got.force[a].0[l].to_bits(), want.force[a].to_bits(), "force {a}");
+                }
+                assert_eq!(got.dissipated.0[l].to_bits(), want.dissipated.to_bits());
+                assert_eq!(got.neglected.0[l].to_bits(), want.neglected.to_bits());
+            }
+        }
+    }
+}

@@ -10,8 +10,9 @@
 //! integrated beside the state to close the energy balance. All buffers live in a [`Workspace`]
 //! owned by the run; nothing allocates here.
 
-use crate::element::{global_mass, kinematics_sc, stage_terms, StageTerms};
+use crate::element::{global_mass, kinematics_sc};
 use crate::error::SolverError;
+use crate::lanes::{pair_terms, F2};
 use crate::linalg::MassMatrix;
 use crate::model::{Model, FIXED};
 
@@ -168,23 +169,6 @@ fn fill_gdd(model: &Model, ws: &mut Workspace, t: f64) {
     }
 }
 
-/// Element `e`'s force on its six local DOFs — elastic, β- and α-damping —
-/// and its powers (dissipated, neglected inertia).
-#[inline(always)]
-fn element_terms(model: &Model, ws: &Workspace, e: usize) -> StageTerms {
-    let el = &model.mesh.elements[e];
-    let qe = element_coords(el.node_i, el.node_j, &ws.x);
-    let qde = element_coords(el.node_i, el.node_j, &ws.xd);
-    stage_terms(
-        &el.props,
-        &model.local_mass[e],
-        &qe,
-        &qde,
-        ws.cs[el.node_i],
-        ws.cs[el.node_j],
-    )
-}
-
 /// Reduced accelerations `q̈` at time `t`; returns the powers.
 ///
 /// With prescribed motions `x = T·q + g(t)`, eq. (1) reduces to
@@ -227,38 +211,52 @@ pub fn accelerations(
         }
     }
     let factored = ws.mass.factor();
-    // Tᵀ·F
+    // Tᵀ·F, two elements at a time (crate::lanes)
     qdd.iter_mut().for_each(|v| *v = 0.0);
     let mut dissipated = 0.0;
     let mut neglected_inertia = 0.0;
-    for (e, (el, dofs)) in model
-        .mesh
-        .elements
-        .iter()
-        .zip(&model.reduction.element_dofs)
-        .enumerate()
-    {
-        let StageTerms {
-            force: mut fe,
-            dissipated: pd,
-            neglected: pn,
-        } = element_terms(model, ws, e);
-        dissipated += pd;
-        neglected_inertia += pn;
-        if driven {
-            ws.elem[e].1 = fe;
-            let me = &ws.elem[e].0;
-            let ge = element_coords(el.node_i, el.node_j, &ws.gdd);
-            if ge.iter().any(|&v| v != 0.0) {
-                for a in 0..6 {
-                    fe[a] -= (0..6).map(|b| me[a][b] * ge[b]).sum::<f64>();
+    for pair in &model.pairs {
+        let (ni, nj) = (&pair.node_i, &pair.node_j);
+        let lanes = |x: &[f64], n: &[u32; 2], a: usize| F2(n.map(|k| x[3 * k as usize + a]));
+        let coords = |x: &[f64]| {
+            [
+                lanes(x, ni, 0),
+                lanes(x, ni, 1),
+                lanes(x, ni, 2),
+                lanes(x, nj, 0),
+                lanes(x, nj, 1),
+                lanes(x, nj, 2),
+            ]
+        };
+        let cs = |n: &[u32; 2]| {
+            (
+                F2(n.map(|k| ws.cs[k as usize].0)),
+                F2(n.map(|k| ws.cs[k as usize].1)),
+            )
+        };
+        let terms = pair_terms(pair, &coords(&ws.x), &coords(&ws.xd), cs(ni), cs(nj));
+        for l in 0..pair.count {
+            let e = pair.element[l] as usize;
+            let dofs = &model.reduction.element_dofs[e];
+            let mut fe: [f64; 6] = std::array::from_fn(|a| terms.force[a].0[l]);
+            dissipated += terms.dissipated.0[l];
+            neglected_inertia += terms.neglected.0[l];
+            if driven {
+                let el = &model.mesh.elements[e];
+                ws.elem[e].1 = fe;
+                let me = &ws.elem[e].0;
+                let ge = element_coords(el.node_i, el.node_j, &ws.gdd);
+                if ge.iter().any(|&v| v != 0.0) {
+                    for a in 0..6 {
+                        fe[a] -= (0..6).map(|b| me[a][b] * ge[b]).sum::<f64>();
+                    }
                 }
             }
-        }
-        for a in 0..6 {
-            let r = dofs[a];
-            if r != FIXED {
-                qdd[r as usize] += fe[a];
+            for a in 0..6 {
+                let r = dofs[a];
+                if r != FIXED {
+                    qdd[r as usize] += fe[a];
+                }
             }
         }
     }

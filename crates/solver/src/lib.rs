@@ -37,6 +37,7 @@ pub mod dynamics;
 pub mod element;
 pub mod error;
 pub mod integrator;
+pub mod lanes;
 pub mod linalg;
 pub mod model;
 pub mod observe;

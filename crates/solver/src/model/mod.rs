@@ -156,6 +156,8 @@ pub struct Model {
     pub settings: RunSettings,
     /// Element mass matrices in element axes (eq. 3), one per element.
     pub local_mass: Vec<[[f64; 6]; 6]>,
+    /// The elements in pairs for the two-lane force kernel.
+    pub pairs: Vec<crate::lanes::ElementPair>,
     /// Every joint between consecutive links (k = 1.. in chain order).
     pub joints: Vec<JointNodes>,
     /// The flexible joints.
@@ -196,11 +198,19 @@ impl Model {
         let si = s.sample_interval.unwrap_or(s.end_time / 500.0);
         let sample_every = ((si / dt).round() as u64).max(1);
         let mass_solver = MassSolverKind::resolve(s.mass_solver, &reduction.blocks);
-        let local_mass = mesh
+        let local_mass: Vec<[[f64; 6]; 6]> = mesh
             .elements
             .iter()
             .map(|e| crate::element::local_mass(&e.props))
             .collect();
+        let pairs = crate::lanes::ElementPair::build(
+            &mesh
+                .elements
+                .iter()
+                .map(|e| (e.node_i, e.node_j, e.props))
+                .collect::<Vec<_>>(),
+            &local_mass,
+        );
         let joints: Vec<JointNodes> = (0..mesh.links.len().saturating_sub(1))
             .map(|k| JointNodes {
                 node_a: mesh.links[k].last,
@@ -272,6 +282,7 @@ impl Model {
                 mass_solver,
             },
             local_mass,
+            pairs,
             joints,
             flexible_joints,
             actuators,
