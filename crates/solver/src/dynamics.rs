@@ -107,9 +107,10 @@ pub fn element_coords(node_i: usize, node_j: usize, x: &[f64]) -> [f64; 6] {
 #[inline]
 pub fn expand_state(model: &Model, ws: &mut Workspace, t: f64, q: &[f64], qd: &[f64]) {
     let red = &model.reduction;
-    for &(d, r) in &red.free_pairs {
-        ws.x[d as usize] = q[r as usize];
-        ws.xd[d as usize] = qd[r as usize];
+    for &(d, r, n) in &red.free_runs {
+        let (d, r, n) = (d as usize, r as usize, n as usize);
+        ws.x[d..d + n].copy_from_slice(&q[r..r + n]);
+        ws.xd[d..d + n].copy_from_slice(&qd[r..r + n]);
     }
     for &(d, i) in &red.driven {
         if let Some(m) = &model.actuators[i].motion {

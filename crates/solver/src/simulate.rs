@@ -115,14 +115,28 @@ impl<'m> Run<'m> {
     /// Checks the current state; `Some(reason)` when it has blown up.
     fn blown_up(&self) -> Option<String> {
         let s = &self.state;
-        if s.q.iter().chain(&s.qd).any(|v| !v.is_finite()) {
+        // one pass: the largest translational displacement, and a sum that
+        // is not finite exactly when some coordinate or velocity is not
+        // (barring overflow of finite values near 1e308, a blow-up anyway)
+        let bound = self.model.settings.blowup_bound;
+        let mut sum = 0.0;
+        let mut worst: f64 = 0.0;
+        for (((&q, &v), &r), &tr) in s
+            .q
+            .iter()
+            .zip(&s.qd)
+            .zip(&self.reference)
+            .zip(&self.translational)
+        {
+            sum += q + v;
+            let d = if tr { (q - r).abs() } else { 0.0 };
+            worst = worst.max(d);
+        }
+        if !sum.is_finite() {
             return Some("non-finite state (NaN or infinity)".to_string());
         }
-        let bound = self.model.settings.blowup_bound;
-        for ((&q, &r), &tr) in s.q.iter().zip(&self.reference).zip(&self.translational) {
-            if tr && (q - r).abs() > bound {
-                return Some(format!("nodal displacement exceeds the bound of {bound} m"));
-            }
+        if worst > bound {
+            return Some(format!("nodal displacement exceeds the bound of {bound} m"));
         }
         None
     }

@@ -36,6 +36,9 @@ pub struct Reduction {
     /// (full DOF, reduced coordinate) of every full DOF that is not fixed,
     /// in full order: the non-zero entries of `T`.
     pub free_pairs: Vec<(u32, u32)>,
+    /// `free_pairs` as runs (first full DOF, first reduced coordinate,
+    /// length) where both indices advance together: `x[d..d+n] = q[r..r+n]`.
+    pub free_runs: Vec<(u32, u32, u32)>,
     /// Nodes whose angle changes during a run (free or driven θ); the others
     /// keep their reference angle, whose sine and cosine are computed once.
     pub varying_angles: Vec<u32>,
@@ -115,7 +118,7 @@ impl Reduction {
         }
         let node_of: Vec<u32> = red_to_full.iter().map(|&d| (d / 3) as u32).collect();
         let blocks = BlockLayout::from_groups(&node_of, &element_dofs);
-        let free_pairs = full_to_red
+        let free_pairs: Vec<(u32, u32)> = full_to_red
             .iter()
             .enumerate()
             .filter(|(_, &r)| r != FIXED)
@@ -127,7 +130,15 @@ impl Reduction {
             })
             .map(|k| k as u32)
             .collect();
+        let mut free_runs: Vec<(u32, u32, u32)> = Vec::new();
+        for &(d, r) in &free_pairs {
+            match free_runs.last_mut() {
+                Some((d0, r0, n)) if *d0 + *n == d && *r0 + *n == r => *n += 1,
+                _ => free_runs.push((d, r, 1)),
+            }
+        }
         Reduction {
+            free_runs,
             free_pairs,
             varying_angles,
             blocks,
