@@ -15,9 +15,10 @@
 //!    [`model::load`] (nodal loads);
 //! 3. [`element`] — element kernels: consistent mass (eqs. 2–4), deformation
 //!    (eq. 6), elastic forces as the exact gradient of the strain energy
-//!    (eqs. 7–9 corrected), Rayleigh damping (eqs. 10–14);
-//! 4. [`linalg`] — reduced mass matrix storage and Cholesky (faer dense or
-//!    banded);
+//!    (eqs. 7–9 corrected), Rayleigh damping (eqs. 10–14); [`lanes`] runs
+//!    the force kernel two elements at a time;
+//! 4. [`linalg`] — reduced mass matrix storage and factorizations (faer
+//!    dense LLᵀ, band Cholesky, block-tridiagonal LDLᵀ);
 //! 5. [`dynamics`] — the right-hand side `M_r(q)·q̈ = F_r` (eq. 1);
 //! 6. [`integrator`] — fixed-step RK4;
 //! 7. [`simulate`] and [`observe`] — the run loop, blow-up detection, the
