@@ -172,20 +172,24 @@ fn runner_column_names(plan: &Plan) -> Vec<String> {
 
 /// The full row of a case: id, index, parameters, resolved fields (null where
 /// this case lacks one), then the runner's cells.
+///
+/// `scenario` is the case's resolved scenario when the caller has it (the
+/// worker that ran the case), so that it is not resolved again.
 fn full_row(
     plan: &Plan,
     cols: &[Column],
     case: &crate::grid::Case,
+    scenario: Option<&flexlink_solver::Scenario>,
     metrics: Vec<Cell>,
 ) -> Vec<Cell> {
     let mut row = vec![
         Cell::Str(Some(case.id.clone())),
         Cell::I64(Some(case.index as i64)),
     ];
-    let flat = if plan.is_stability() {
-        Vec::new()
-    } else {
-        runner::flatten(&plan.scenario(case))
+    let flat = match (plan.is_stability(), scenario) {
+        (true, _) => Vec::new(),
+        (false, Some(sc)) => runner::flatten(sc),
+        (false, None) => runner::flatten(&plan.scenario(case)),
     };
     let lead = cols.len() - runner_column_names(plan).len();
     for c in &cols[2..lead] {
@@ -341,12 +345,15 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
         .num_threads(threads)
         .build()
         .map_err(|e| SweepError::Usage(format!("cannot start {threads} threads: {e}")))?;
+    // a worker sends the case's whole row (built beside the run, off the
+    // writing thread), its history rows and its status
     let (tx, rx) = mpsc::channel::<(usize, Vec<Cell>, Vec<Vec<Cell>>, Status)>();
     let flush_rows = plan.grid.grid.flush_rows;
     let result: Result<usize, SweepError> = std::thread::scope(|s| {
         let todo = &todo;
         let reference = reference.as_ref();
         let hist_cols = &hist_cols;
+        let cols = &cols;
         s.spawn(move || {
             // Longest cases first, each worker taking the next one: the wall
             // time is then close to max(longest case, total / threads).
@@ -373,19 +380,22 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
                     let case = todo[order[k].1];
                     {
                         let res = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                            let case = &plan.resolve(case);
-                            if let Some(st) = &plan.grid.stability {
-                                let (r, s) = runner::run_stability(case, st);
+                            let resolved = &plan.resolve(case);
+                            let (metrics, hist, status) = if let Some(st) = &plan.grid.stability
+                            {
+                                let (r, s) = runner::run_stability(resolved, st);
                                 (r, Vec::new(), s)
                             } else {
                                 runner::run_case(
-                                    case,
+                                    resolved,
                                     &plan.compare,
                                     reference,
                                     keep_hist,
                                     hist_cols,
                                 )
-                            }
+                            };
+                            let row = full_row(plan, cols, case, Some(&resolved.scenario), metrics);
+                            (row, hist, status)
                         }));
                         let (metrics, hist, status) = match res {
                             Ok(v) => v,
@@ -395,7 +405,8 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
                                     .cloned()
                                     .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
                                     .unwrap_or_else(|| "panic".into());
-                                (failed_cells(plan, &msg), Vec::new(), Status::Failed)
+                                let row = full_row(plan, cols, case, None, failed_cells(plan, &msg));
+                                (row, Vec::new(), Status::Failed)
                             }
                         };
                         let _ = tx.send((case.index, metrics, hist, status));
@@ -411,9 +422,8 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
                 Err(mpsc::RecvTimeoutError::Timeout) => None,
                 Err(mpsc::RecvTimeoutError::Disconnected) => break,
             };
-            if let Some((index, metrics, hist, status)) = msg {
+            if let Some((index, row, hist, status)) = msg {
                 received += 1;
-                let row = full_row(plan, &cols, &plan.cases[index], metrics);
                 debug_assert_eq!(row.len(), cols.len());
                 rows.push(row);
                 if !hist_done.contains(&plan.cases[index].id) {
