@@ -486,7 +486,11 @@ fn two_lane_kernel_is_bit_identical_to_the_scalar_kernel() {
         let props: Vec<ElementProps> = (0..n)
             .map(|k| {
                 let mut p = random_props(&mut rng);
-                p.alpha = if k % 2 == 0 { 0.0 } else { rng.range(0.01, 5.0) };
+                p.alpha = if k % 2 == 0 {
+                    0.0
+                } else {
+                    rng.range(0.01, 5.0)
+                };
                 p
             })
             .collect();
@@ -514,7 +518,11 @@ fn two_lane_kernel_is_bit_identical_to_the_scalar_kernel() {
                 let (sj, cj) = qs[k][5].sin_cos();
                 let want = stage_terms(&props[k], &masses[k], &qs[k], &qds[k], (ci, si), (cj, sj));
                 for a in 0..6 {
-                    assert_eq!(got.force[a].0[l].to_bits(), want.force[a].to_bits(), "force {a}");
+                    assert_eq!(
+                        got.force[a].0[l].to_bits(),
+                        want.force[a].to_bits(),
+                        "force {a}"
+                    );
                 }
                 assert_eq!(got.dissipated.0[l].to_bits(), want.dissipated.to_bits());
                 assert_eq!(got.neglected.0[l].to_bits(), want.neglected.to_bits());

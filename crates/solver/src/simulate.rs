@@ -121,12 +121,11 @@ impl<'m> Run<'m> {
         let bound = self.model.settings.blowup_bound;
         let mut sum = 0.0;
         let mut worst: f64 = 0.0;
-        for (((&q, &v), &r), &tr) in s
-            .q
-            .iter()
-            .zip(&s.qd)
-            .zip(&self.reference)
-            .zip(&self.translational)
+        for (((&q, &v), &r), &tr) in
+            s.q.iter()
+                .zip(&s.qd)
+                .zip(&self.reference)
+                .zip(&self.translational)
         {
             sum += q + v;
             let d = if tr { (q - r).abs() } else { 0.0 };

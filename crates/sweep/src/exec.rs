@@ -381,8 +381,7 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
                     {
                         let res = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
                             let resolved = &plan.resolve(case);
-                            let (metrics, hist, status) = if let Some(st) = &plan.grid.stability
-                            {
+                            let (metrics, hist, status) = if let Some(st) = &plan.grid.stability {
                                 let (r, s) = runner::run_stability(resolved, st);
                                 (r, Vec::new(), s)
                             } else {
@@ -405,7 +404,8 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
                                     .cloned()
                                     .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
                                     .unwrap_or_else(|| "panic".into());
-                                let row = full_row(plan, cols, case, None, failed_cells(plan, &msg));
+                                let row =
+                                    full_row(plan, cols, case, None, failed_cells(plan, &msg));
                                 (row, Vec::new(), Status::Failed)
                             }
                         };
