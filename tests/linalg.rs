@@ -14,6 +14,41 @@ fn layout(sizes: &[usize]) -> BlockLayout {
     BlockLayout::from_groups(&groups, &[])
 }
 
+/// Stores the non-zeros of the dense row-major SPD matrix `s` in a `kind`
+/// matrix (checking the storage reads back), factors, solves `s·x = b` and
+/// checks the residual against `tol·10·n`; returns `x`.
+fn solve_checked(
+    kind: MassSolverKind,
+    bw: usize,
+    lay: &BlockLayout,
+    s: &[f64],
+    b: &[f64],
+    tol: f64,
+    what: &str,
+) -> Vec<f64> {
+    let n = b.len();
+    let mut m = MassMatrix::new(kind, n, bw, lay);
+    for i in 0..n {
+        for j in 0..=i {
+            if s[i * n + j] != 0.0 {
+                m.add(i, j, s[i * n + j]);
+            }
+        }
+    }
+    assert_eq!(m.to_dense(), s, "{kind:?} storage, {what}");
+    m.factor().unwrap();
+    let mut x = b.to_vec();
+    m.solve_in_place(&mut x);
+    for i in 0..n {
+        let r: f64 = (0..n).map(|j| s[i * n + j] * x[j]).sum::<f64>() - b[i];
+        assert!(
+            r.abs() < tol * n as f64 * 10.0,
+            "{kind:?} {what} residual {r}"
+        );
+    }
+    x
+}
+
 #[test]
 fn banded_and_dense_solve_random_spd_band_systems() {
     let mut rng = Rng::new(11);
@@ -44,29 +79,10 @@ fn banded_and_dense_solve_random_spd_band_systems() {
             s[i * n + i] += 2.0 * (bw as f64 + 1.0);
         }
         let b: Vec<f64> = (0..n).map(|_| rng.range(-1.0, 1.0)).collect();
-        let mut sols = Vec::new();
-        for kind in [MassSolverKind::Dense, MassSolverKind::Banded] {
-            let mut m = MassMatrix::new(kind, n, bw, &layout(&[n]));
-            for i in 0..n {
-                for j in 0..=i {
-                    if i - j <= bw {
-                        m.add(i, j, s[i * n + j]);
-                    }
-                }
-            }
-            assert_eq!(m.to_dense(), s, "{kind:?} storage");
-            m.factor().unwrap();
-            let mut x = b.clone();
-            m.solve_in_place(&mut x);
-            for i in 0..n {
-                let r: f64 = (0..n).map(|j| s[i * n + j] * x[j]).sum::<f64>() - b[i];
-                assert!(
-                    r.abs() < 1e-13 * n as f64 * 10.0,
-                    "{kind:?} n={n} residual {r}"
-                );
-            }
-            sols.push(x);
-        }
+        let sols: Vec<Vec<f64>> = [MassSolverKind::Dense, MassSolverKind::Banded]
+            .into_iter()
+            .map(|kind| solve_checked(kind, bw, &layout(&[n]), &s, &b, 1e-13, &format!("n={n}")))
+            .collect();
         for (x, y) in sols[0].iter().zip(&sols[1]) {
             assert!((x - y).abs() < 1e-12);
         }
@@ -102,29 +118,10 @@ fn block_tridiagonal_solves_random_spd_block_systems() {
             s[i * n + i] = 4.0 * 4.0 + rng.range(0.0, 1.0);
         }
         let b: Vec<f64> = (0..n).map(|_| rng.range(-1.0, 1.0)).collect();
-        let mut sols = Vec::new();
-        for kind in [MassSolverKind::Dense, MassSolverKind::BlockTridiagonal] {
-            let mut m = MassMatrix::new(kind, n, n - 1, &lay);
-            for i in 0..n {
-                for j in 0..=i {
-                    if s[i * n + j] != 0.0 {
-                        m.add(i, j, s[i * n + j]);
-                    }
-                }
-            }
-            assert_eq!(m.to_dense(), s, "{kind:?} storage, blocks {sizes:?}");
-            m.factor().unwrap();
-            let mut x = b.clone();
-            m.solve_in_place(&mut x);
-            for i in 0..n {
-                let r: f64 = (0..n).map(|j| s[i * n + j] * x[j]).sum::<f64>() - b[i];
-                assert!(
-                    r.abs() < 1e-14 * n as f64 * 10.0,
-                    "{kind:?} {sizes:?} residual {r}"
-                );
-            }
-            sols.push(x);
-        }
+        let sols: Vec<Vec<f64>> = [MassSolverKind::Dense, MassSolverKind::BlockTridiagonal]
+            .into_iter()
+            .map(|kind| solve_checked(kind, n - 1, &lay, &s, &b, 1e-14, &format!("{sizes:?}")))
+            .collect();
         for (x, y) in sols[0].iter().zip(&sols[1]) {
             assert!((x - y).abs() < 1e-13, "{sizes:?}: {x} vs {y}");
         }

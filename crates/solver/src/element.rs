@@ -56,6 +56,8 @@
 //! rotated by the first node's angle, `m = Rᵀ·m_e·R` (the paper's approximation:
 //! velocity-dependent inertia terms are neglected).
 
+use crate::lanes::Lane;
+
 /// Constant properties of one element. Units: m, N, N·m², kg/m, 1/s, s.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ElementProps {
@@ -392,19 +394,101 @@ pub fn mass_derivative_form(me: &[[f64; 6]; 6], c: f64, s: f64, qd: &[f64; 6]) -
     e
 }
 
-/// The forces and powers one RK4 stage needs from one element, computed
-/// together in the element axes of node *i* (the frame in which eq. 3's mass
-/// is sparse). The mass itself is [`global_mass`].
+/// The forces and powers one RK4 stage needs from one element (or, with
+/// `T` = [`crate::lanes::F2`], from two), computed together in the element
+/// axes of node *i* (the frame in which eq. 3's mass is sparse). The mass
+/// itself is [`global_mass`].
 #[derive(Clone, Copy, Debug)]
-pub struct StageTerms {
+pub struct StageTerms<T = f64> {
     /// Force on the six local DOFs: elastic and β-damping `−Jᵀ·K·(d + β·ḋ)`
     /// plus α-damping `−α·m·ẋ` (N, N, N·m).
-    pub force: [f64; 6],
+    pub force: [T; 6],
     /// Dissipated power `β·ḋᵀ·K·ḋ + α·ẋᵀ·m·ẋ` (W).
-    pub dissipated: f64,
+    pub dissipated: T,
     /// Power of the neglected velocity-dependent inertia
     /// `½·θ̇_i·ẋᵀ·(∂m/∂θ_i)·ẋ` (W), as [`mass_derivative_form`].
-    pub neglected: f64,
+    pub neglected: T,
+}
+
+/// The entries `(row, column)` of eq. (3)'s local mass that
+/// [`stage_kernel`] reads, in the order of [`KernelConsts::me`].
+pub const KERNEL_MASS_ENTRIES: [(usize, usize); 20] = [
+    (0, 0),
+    (0, 3),
+    (1, 1),
+    (1, 2),
+    (1, 4),
+    (1, 5),
+    (2, 1),
+    (2, 2),
+    (2, 4),
+    (2, 5),
+    (3, 0),
+    (3, 3),
+    (4, 1),
+    (4, 2),
+    (4, 4),
+    (4, 5),
+    (5, 1),
+    (5, 2),
+    (5, 4),
+    (5, 5),
+];
+
+/// What [`stage_kernel`] reads of an element: its constants and the local
+/// mass entries [`KERNEL_MASS_ENTRIES`], as `f64` for one element or
+/// [`crate::lanes::F2`] for two.
+#[derive(Clone, Copy, Debug)]
+pub struct KernelConsts<T> {
+    /// `L_eo` (m).
+    pub leo: T,
+    /// `L_rr` (m).
+    pub lrr: T,
+    /// `K_a` (N/m).
+    pub ka: T,
+    /// `K_b1` (N/m).
+    pub kb1: T,
+    /// `K_b2` (N).
+    pub kb2: T,
+    /// `K_b3` (N·m).
+    pub kb3: T,
+    /// α (1/s).
+    pub alpha: T,
+    /// β (s).
+    pub beta: T,
+    /// Local mass entries (kg, kg·m, kg·m²).
+    pub me: [T; 20],
+}
+
+impl KernelConsts<f64> {
+    /// The constants of one element with local mass `me`.
+    #[inline(always)]
+    pub fn of(p: &ElementProps, me: &[[f64; 6]; 6]) -> KernelConsts<f64> {
+        KernelConsts {
+            leo: p.leo,
+            lrr: p.lrr,
+            ka: p.ka,
+            kb1: p.kb1,
+            kb2: p.kb2,
+            kb3: p.kb3,
+            alpha: p.alpha,
+            beta: p.beta,
+            me: KERNEL_MASS_ENTRIES.map(|(a, b)| me[a][b]),
+        }
+    }
+}
+
+/// The fused stage kernel of one element: [`stage_kernel`] for `f64`.
+#[inline(always)]
+pub fn stage_terms(
+    p: &ElementProps,
+    me: &[[f64; 6]; 6],
+    q: &[f64; 6],
+    qd: &[f64; 6],
+    csi: (f64, f64),
+    csj: (f64, f64),
+) -> StageTerms {
+    stage_kernel(&KernelConsts::of(p, me), q, qd, csi, csj)
 }
 
 /// The fused stage kernel: [`kinematics_sc`],
@@ -415,15 +499,20 @@ pub struct StageTerms {
 /// `ḋ = (u_j − u_i + …)` of eq. (11) and, since `∂R/∂θ·ẋ = (u_v, −u_u, 0)` per
 /// node, `ẋᵀ·(∂m/∂θ_i)·ẋ = 2·Σ_nodes (u_v·w_u − u_u·w_v)`. Checked against the
 /// separate kernels in `tests/element.rs`.
+///
+/// Generic over the number type: `f64` for one element, or
+/// [`crate::lanes::F2`] for two at once with the very same operations in
+/// each lane (so the two give bit-identical results).
 #[inline(always)]
-pub fn stage_terms(
-    p: &ElementProps,
-    me: &[[f64; 6]; 6],
-    q: &[f64; 6],
-    qd: &[f64; 6],
-    (ci, si): (f64, f64),
-    (cj, sj): (f64, f64),
-) -> StageTerms {
+pub fn stage_kernel<T: Lane>(
+    k: &KernelConsts<T>,
+    q: &[T; 6],
+    qd: &[T; 6],
+    (ci, si): (T, T),
+    (cj, sj): (T, T),
+) -> StageTerms<T> {
+    let [m00, m03, m11, m12, m14, m15, m21, m22, m24, m25, m30, m33, m41, m42, m44, m45, m51, m52, m54, m55] =
+        k.me;
     // velocities in the element axes of node i
     let u = [
         ci * qd[0] + si * qd[1],
@@ -435,37 +524,45 @@ pub fn stage_terms(
     ];
     // w = [m]_e·u with eq. (3)'s sparsity (no u–v, u–θ coupling)
     let w = [
-        me[0][0] * u[0] + me[0][3] * u[3],
-        me[1][1] * u[1] + me[1][2] * u[2] + me[1][4] * u[4] + me[1][5] * u[5],
-        me[2][1] * u[1] + me[2][2] * u[2] + me[2][4] * u[4] + me[2][5] * u[5],
-        me[3][0] * u[0] + me[3][3] * u[3],
-        me[4][1] * u[1] + me[4][2] * u[2] + me[4][4] * u[4] + me[4][5] * u[5],
-        me[5][1] * u[1] + me[5][2] * u[2] + me[5][4] * u[4] + me[5][5] * u[5],
+        m00 * u[0] + m03 * u[3],
+        m11 * u[1] + m12 * u[2] + m14 * u[4] + m15 * u[5],
+        m21 * u[1] + m22 * u[2] + m24 * u[4] + m25 * u[5],
+        m30 * u[0] + m33 * u[3],
+        m41 * u[1] + m42 * u[2] + m44 * u[4] + m45 * u[5],
+        m51 * u[1] + m52 * u[2] + m54 * u[4] + m55 * u[5],
     ];
     let uw = u[0] * w[0] + u[1] * w[1] + u[2] * w[2] + u[3] * w[3] + u[4] * w[4] + u[5] * w[5];
-    let form = 2.0 * ((u[1] * w[0] - u[0] * w[1]) + (u[4] * w[3] - u[3] * w[4]));
+    let form = T::splat(2.0) * ((u[1] * w[0] - u[0] * w[1]) + (u[4] * w[3] - u[3] * w[4]));
     // eq. (6)
-    let wx = q[3] - q[0] - p.lrr * cj;
-    let wy = q[4] - q[1] - p.lrr * sj;
+    let wx = q[3] - q[0] - k.lrr * cj;
+    let wy = q[4] - q[1] - k.lrr * sj;
     let wu = ci * wx + si * wy;
     let wv = -si * wx + ci * wy;
-    let d = [wu + p.lrr - p.leo, wv, q[5] - q[2]];
+    let d = [wu + k.lrr - k.leo, wv, q[5] - q[2]];
     let cphi = ci * cj + si * sj;
     let sphi = ci * sj - si * cj;
     // eq. (11): ḋ = J·ẋ
     let dd = [
-        (u[3] - u[0]) + wv * u[2] + p.lrr * sphi * u[5],
-        (u[4] - u[1]) - wu * u[2] - p.lrr * cphi * u[5],
+        (u[3] - u[0]) + wv * u[2] + k.lrr * sphi * u[5],
+        (u[4] - u[1]) - wu * u[2] - k.lrr * cphi * u[5],
         u[5] - u[2],
     ];
-    let ge = p.local_forces(&d);
-    let gd = p.local_forces(&dd);
+    // g = K·d, as ElementProps::local_forces
+    let lf = |d: &[T; 3]| {
+        [
+            k.ka * d[0],
+            k.kb1 * d[1] - k.kb2 * d[2],
+            -k.kb2 * d[1] + k.kb3 * d[2],
+        ]
+    };
+    let ge = lf(&d);
+    let gd = lf(&dd);
     let g = [
-        ge[0] + p.beta * gd[0],
-        ge[1] + p.beta * gd[1],
-        ge[2] + p.beta * gd[2],
+        ge[0] + k.beta * gd[0],
+        ge[1] + k.beta * gd[1],
+        ge[2] + k.beta * gd[2],
     ];
-    let a = p.alpha;
+    let a = k.alpha;
     // forces in the element axes on the translations, then rotated back
     let (fi0, fi1) = (g[0] - a * w[0], g[1] - a * w[1]);
     let (fj0, fj1) = (-g[0] - a * w[3], -g[1] - a * w[4]);
@@ -475,12 +572,12 @@ pub fn stage_terms(
         -wv * g[0] + wu * g[1] + g[2] - a * w[2],
         ci * fj0 - si * fj1,
         si * fj0 + ci * fj1,
-        -p.lrr * (sphi * g[0] - cphi * g[1]) - g[2] - a * w[5],
+        -k.lrr * (sphi * g[0] - cphi * g[1]) - g[2] - a * w[5],
     ];
-    let pbeta = p.beta * (dd[0] * gd[0] + dd[1] * gd[1] + dd[2] * gd[2]);
+    let pbeta = k.beta * (dd[0] * gd[0] + dd[1] * gd[1] + dd[2] * gd[2]);
     StageTerms {
         force,
         dissipated: pbeta + a * uw,
-        neglected: 0.5 * u[2] * form,
+        neglected: T::splat(0.5) * u[2] * form,
     }
 }
