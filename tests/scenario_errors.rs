@@ -433,3 +433,12 @@ fn actuators_that_cannot_act_are_refused() {
         &["actuator[1].joint", "clamped base cannot be actuated"],
     );
 }
+
+#[test]
+fn unknown_mass_solver() {
+    refused(
+        "mass_solver",
+        &replace("[simulation]", "[simulation]\nmass_solver = \"cholesky\""),
+        &["mass_solver", "cholesky", "block_tridiagonal"],
+    );
+}
