@@ -283,8 +283,8 @@ fn motion_reactions(model: &Model, ws: &mut Workspace, t: f64, qdd: &[f64]) -> f
     for &(d, _) in &model.reduction.driven {
         ws.xdd[d] += ws.gdd[d];
     }
-    let mut power = 0.0;
-    for &(d, i) in &model.reduction.driven {
+    let driven = &model.reduction.driven;
+    for &(d, i) in driven {
         let node = d / 3;
         let mut r = 0.0;
         for (e, el) in model.mesh.elements.iter().enumerate() {
@@ -299,17 +299,24 @@ fn motion_reactions(model: &Model, ws: &mut Workspace, t: f64, qdd: &[f64]) -> f
             let ae = element_coords(el.node_i, el.node_j, &ws.xdd);
             r += (0..6).map(|b| me[a][b] * ae[b]).sum::<f64>() - fe[a];
         }
-        external_forces(model, &ws.x, &ws.xd, t, |dd, v| {
-            if dd == d {
-                r -= v;
-            }
-        });
         ws.motion_tau[i] = r;
+    }
+    // minus the loads, joint and actuator forces at the rotors (one pass)
+    let tau = &mut ws.motion_tau;
+    external_forces(model, &ws.x, &ws.xd, t, |dd, v| {
+        for &(d, i) in driven {
+            if dd == d {
+                tau[i] -= v;
+            }
+        }
+    });
+    let mut power = 0.0;
+    for &(_, i) in driven {
         let dphi = model.actuators[i]
             .motion
             .as_ref()
             .map_or(0.0, |m| m.eval(t).1);
-        power += r * dphi;
+        power += tau[i] * dphi;
     }
     power
 }
