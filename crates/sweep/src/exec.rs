@@ -121,25 +121,18 @@ pub fn main_columns(plan: &Plan) -> Vec<Column> {
     }
     let mut resolved: Vec<(String, Kind)> = Vec::new();
     // the resolved scenarios' scalar leaves: names in first-seen order, each
-    // with the kind of all its values (one case at a time: nothing is kept)
-    let mut kinds: Vec<Vec<Kind>> = Vec::new();
+    // with the kind that holds all its values (one case at a time)
     for case in &plan.cases {
         for (n, v) in runner::flatten(&plan.scenario(case)) {
             if cols.iter().any(|c| c.name == n) {
                 continue;
             }
             let k = runner::value_kind(std::iter::once(&v));
-            match resolved.iter().position(|(r, _)| r == &n) {
-                Some(i) => kinds[i].push(k),
-                None => {
-                    resolved.push((n, k));
-                    kinds.push(vec![k]);
-                }
+            match resolved.iter_mut().find(|(r, _)| r == &n) {
+                Some((_, kind)) => *kind = runner::combine_kinds([*kind, k].into_iter()),
+                None => resolved.push((n, k)),
             }
         }
-    }
-    for ((_, kind), ks) in resolved.iter_mut().zip(&kinds) {
-        *kind = runner::combine_kinds(ks.iter().copied());
     }
     for (n, k) in resolved {
         cols.push(Column::new(
