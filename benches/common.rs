@@ -1,4 +1,6 @@
-//! Shared timing helper for the benches: batches of calls, median of batches.
+//! Shared helpers of the benches: timing (batches of calls, median of
+//! batches) and the cantilever scenarios. Each bench uses a part of them.
+#![allow(dead_code)]
 
 use std::time::Instant;
 
@@ -32,54 +34,60 @@ pub fn time_ns(mut f: impl FnMut(), batches: usize, target_ms: f64) -> (f64, f64
     (per[0], per[per.len() / 2])
 }
 
-/// Table I cantilever (EA = 1.8e7 N, step 1e-10 s: stable at every size) with `n` elements and 6.25 % rigid zones (40 % of an
-/// element when the element is shorter than that).
-pub fn cantilever(n: u32, solver: &str) -> String {
-    let rigid = (0.05f64).min(0.4 * 0.8 / n as f64);
+/// Table I's cantilever (L = 0.8 m, EA = 1.8e7 N, EI = 13.5 N·m², 0.72 kg/m,
+/// α = 0.1, β = 1.6e-4, a unit tip force) with `n` elements and rigid zones
+/// `rigid` (m) at both ends, run for `end` s at step `dt`; `extra` lines go
+/// into `[simulation]`. `prefix` is prepended to the table names
+/// (`"scenario."` for the base scenario of a grid file).
+pub fn cantilever_scenario(
+    n: u32,
+    rigid: f64,
+    end: f64,
+    dt: f64,
+    extra: &str,
+    prefix: &str,
+) -> String {
     format!(
         r#"
-[simulation]
-end_time = 1.0
-time_step = 1e-10
-mass_solver = "{solver}"
-[[link]]
+[{prefix}simulation]
+end_time = {end:e}
+time_step = {dt:e}
+{extra}
+[[{prefix}link]]
 length = 0.8
 ea = 1.8e7
 ei = 13.5
 mass_per_length = 0.72
 alpha = 0.1
 beta = 1.6e-4
-rigid_left = {rigid}
-rigid_right = {rigid}
+rigid_left = {rigid:e}
+rigid_right = {rigid:e}
 elements = {n}
-[[load]]
+[[{prefix}load]]
 link = 1
 fy = 1.0
 "#
     )
 }
 
+/// The cantilever with `n` elements and 6.25 % rigid zones (40 % of an
+/// element when the element is shorter than that), step 1e-10 s (stable at
+/// every size), mass solver `solver`.
+pub fn cantilever(n: u32, solver: &str) -> String {
+    let rigid = (0.05f64).min(0.4 * 0.8 / n as f64);
+    cantilever_scenario(
+        n,
+        rigid,
+        1.0,
+        1e-10,
+        &format!("mass_solver = \"{solver}\""),
+        "",
+    )
+}
+
 /// The peer comparison's model (`benches/peer.sh`): Example 1's cantilever
-/// without rigid zones, 4 elements, EA = 1.8e7 N, α = 0.1, β = 1.6e-4, a unit
-/// step force at the tip, RK4 at 2.5e-7 s for 200 000 steps (0.05 s), no
-/// output during the run.
-#[allow(dead_code)]
+/// without rigid zones, 4 elements, a unit step force at the tip, RK4 at
+/// 2.5e-7 s for 200 000 steps (0.05 s), no output during the run.
 pub fn peer_cantilever() -> String {
-    r#"
-[simulation]
-end_time = 0.05
-time_step = 2.5e-7
-[[link]]
-length = 0.8
-ea = 1.8e7
-ei = 13.5
-mass_per_length = 0.72
-alpha = 0.1
-beta = 1.6e-4
-elements = 4
-[[load]]
-link = 1
-fy = 1.0
-"#
-    .to_string()
+    cantilever_scenario(4, 0.0, 0.05, 2.5e-7, "", "")
 }

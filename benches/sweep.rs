@@ -6,6 +6,9 @@
 //! `cargo bench --bench sweep -- --quick` (its 4- and 6-element columns) or
 //! `cargo bench --bench sweep -- --many` (only the many short cases).
 
+#[path = "common.rs"]
+mod common;
+
 use flexlink_sweep::exec::{run_grid, RunOptions, Shard};
 use flexlink_sweep::grid::Plan;
 use std::path::Path;
@@ -51,31 +54,21 @@ fn main() {
     }
 
     // many short cases: 300 cantilevers of 2000 steps each
-    let many = r#"
+    let many = format!(
+        r#"
 [grid]
 name = "many"
-[scenario.simulation]
-end_time = 2e-3
-time_step = 1e-6
-[[scenario.link]]
-length = 0.8
-ea = 1.8e7
-ei = 13.5
-mass_per_length = 0.72
-alpha = 0.1
-beta = 1.6e-4
-elements = 4
-[[scenario.load]]
-link = 1
-fy = 1.0
+{}
 [[axis]]
 parameter = "rigid_ratio"
 values = [0.0, 0.005, 0.01, 0.015, 0.02, 0.025, 0.03, 0.035, 0.04, 0.045]
 [[axis]]
 parameter = "load1.fy"
 values = [0.05, 0.15, 0.25, 0.35, 0.45, 0.55, 0.65, 0.75, 0.85, 0.95, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.7, 1.8, 1.9, 2.0]
-"#;
-    let plan = Plan::from_str(many, "many.toml", Path::new(".")).unwrap();
+"#,
+        common::cantilever_scenario(4, 0.0, 2e-3, 1e-6, "", "scenario.")
+    );
+    let plan = Plan::from_str(&many, "many.toml", Path::new(".")).unwrap();
     // alternate 1 and 2 threads (the machine's speed drifts), medians of 7
     let (mut w1, mut w2) = (Vec::new(), Vec::new());
     for _ in 0..7 {

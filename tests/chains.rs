@@ -14,6 +14,11 @@ fn link(length: f64, ea: f64, ei: f64, alpha: f64, beta: f64, rigid: f64, elemen
     )
 }
 
+/// A motion actuator at joint `j` rising by `angle` (rad) in `rise` (s).
+fn motion_actuator(j: u32, kind: &str, angle: f64, rise: f64) -> String {
+    format!("[[actuator]]\njoint = {j}\nkind = \"motion\"\nmotion = {{ kind = \"{kind}\", angle = {angle:e}, rise_time = {rise:e} }}\n")
+}
+
 /// Eq. (15), J·θ̈ = T(t) − α·J·θ̇, for a piecewise-constant torque, in closed
 /// form: on each piece with `a = T/J`, ω(τ) = ω₀e^{−ατ} + (a/α)(1 − e^{−ατ}),
 /// θ(τ) = θ₀ + (a/α)τ + (ω₀ − a/α)(1 − e^{−ατ})/α.
@@ -213,9 +218,7 @@ fn prescribed_joint_angles_are_exact_and_stiff_links_need_the_rigid_torques() {
     // by the rise's jerk, which falls as the links stiffen: measured 5.6 % of
     // the peak torque with EI = 1.35e4 N·m², 0.72 % with 1.35e6.
     let (a0, a1, rise) = (0.6, -0.4, 0.4);
-    let act = |j: u32, a: f64| {
-        format!("[[actuator]]\njoint = {j}\nkind = \"motion\"\nmotion = {{ kind = \"quintic\", angle = {a:e}, rise_time = {rise:e} }}\n")
-    };
+    let act = |j: u32, a: f64| motion_actuator(j, "quintic", a, rise);
     let text = format!(
         "[simulation]\nend_time = 0.45\ntime_step = 3e-7\nsample_interval = 0.01\n[base]\nsupport = \"pinned\"\n{}{}{}{}",
         link(0.5, 1.8e9, 1.35e6, 0.0, 0.0, 0.03, 3),
@@ -352,9 +355,7 @@ fn a_pd_servo_at_the_hub_settles_on_its_reference() {
 fn the_energy_balance_closes_with_prescribed_motions() {
     // two flexible links (Table I stiffness), base and joint rising by
     // parabolic blends: the motions' work τ·φ̇ enters external_work
-    let act = |j: u32, a: f64| {
-        format!("[[actuator]]\njoint = {j}\nkind = \"motion\"\nmotion = {{ kind = \"parabolic\", angle = {a:e}, rise_time = 0.3 }}\n")
-    };
+    let act = |j: u32, a: f64| motion_actuator(j, "parabolic", a, 0.3);
     let text = format!(
         "[simulation]\nend_time = 0.5\ntime_step = 1e-6\nsample_interval = 0.005\n[base]\nsupport = \"pinned\"\n{}{}{}{}",
         link(0.4, 1.8e7, 13.5, 0.0, 0.0, 0.025, 3),

@@ -93,6 +93,26 @@ fn read_rows(dir: &Path) -> Vec<BTreeMap<String, String>> {
     rows
 }
 
+/// `sweep run G --out OUT --resume -q`, which must succeed.
+fn resume(grid: &Path, out: &Path) {
+    sweep(&[
+        "run",
+        grid.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--resume",
+        "-q",
+    ])
+    .unwrap();
+}
+
+/// The case ids of `rows`, sorted (duplicates kept).
+fn sorted_ids(rows: &[BTreeMap<String, String>]) -> Vec<String> {
+    let mut ids: Vec<String> = rows.iter().map(|r| r["case_id"].clone()).collect();
+    ids.sort();
+    ids
+}
+
 fn batch_rows(b: &RecordBatch) -> Vec<BTreeMap<String, String>> {
     let schema = b.schema();
     (0..b.num_rows())
@@ -322,18 +342,9 @@ fn killed_run_resumes_with_every_case_exactly_once() {
         (3..30).contains(&before),
         "killed mid-run: {before} rows written"
     );
-    sweep(&[
-        "run",
-        g.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--resume",
-        "-q",
-    ])
-    .unwrap();
+    resume(&g, &out);
     let rows = read_rows(&out);
-    let mut ids: Vec<String> = rows.iter().map(|r| r["case_id"].clone()).collect();
-    ids.sort();
+    let mut ids = sorted_ids(&rows);
     let n = ids.len();
     ids.dedup();
     assert_eq!((n, ids.len()), (30, 30), "every case exactly once");
@@ -349,15 +360,7 @@ fn killed_run_resumes_with_every_case_exactly_once() {
     starts.dedup();
     assert_eq!(starts.len(), 30);
     // a second resume does nothing
-    sweep(&[
-        "run",
-        g.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--resume",
-        "-q",
-    ])
-    .unwrap();
+    resume(&g, &out);
     assert_eq!(read_rows(&out).len(), 30);
     std::fs::remove_dir_all(&d).unwrap();
 }
@@ -574,23 +577,11 @@ fn ctrl_c_stops_cleanly_and_the_rest_resumes() {
         (1..30).contains(&first),
         "finished cases were flushed on Ctrl-C: {first}"
     );
-    sweep(&[
-        "run",
-        g.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--resume",
-        "-q",
-    ])
-    .unwrap();
-    let mut ids: Vec<String> = read_rows(&out)
-        .iter()
-        .map(|r| r["case_id"].clone())
-        .collect();
-    ids.sort();
+    resume(&g, &out);
+    let mut ids = sorted_ids(&read_rows(&out));
+    assert_eq!(ids.len(), 30, "no case twice");
     ids.dedup();
-    assert_eq!(ids.len(), 30);
-    assert_eq!(read_rows(&out).len(), 30);
+    assert_eq!(ids.len(), 30, "every case");
     std::fs::remove_dir_all(&d).unwrap();
 }
 

@@ -156,28 +156,21 @@ fn block_kernel_refuses_blocks_indefinite_in_any_minor() {
         for sizes in [vec![3usize], vec![3, 3], vec![4, 3]] {
             let n: usize = sizes.iter().sum();
             let lay = layout(&sizes);
-            let mut m = MassMatrix::new(MassSolverKind::BlockTridiagonal, n, n - 1, &lay);
-            // a well-conditioned matrix, with the bad block in the last three coordinates
-            for i in 0..n - 3 {
-                m.add(i, i, 1.0);
-            }
-            for i in 0..3 {
-                for j in 0..=i {
-                    m.add(n - 3 + i, n - 3 + j, lower[i][j]);
+            // the block kernel refuses it, and faer's dense factorization
+            // agrees that it is not positive definite
+            for kind in [MassSolverKind::BlockTridiagonal, MassSolverKind::Dense] {
+                let mut m = MassMatrix::new(kind, n, n - 1, &lay);
+                // a well-conditioned matrix, with the bad block in the last three coordinates
+                for i in 0..n - 3 {
+                    m.add(i, i, 1.0);
                 }
-            }
-            assert!(m.factor().is_err(), "{name}, blocks {sizes:?}");
-            // and the dense factorization agrees that it is not positive definite
-            let mut d = MassMatrix::new(MassSolverKind::Dense, n, n - 1, &lay);
-            for i in 0..n - 3 {
-                d.add(i, i, 1.0);
-            }
-            for i in 0..3 {
-                for j in 0..=i {
-                    d.add(n - 3 + i, n - 3 + j, lower[i][j]);
+                for i in 0..3 {
+                    for j in 0..=i {
+                        m.add(n - 3 + i, n - 3 + j, lower[i][j]);
+                    }
                 }
+                assert!(m.factor().is_err(), "{kind:?}: {name}, blocks {sizes:?}");
             }
-            assert!(d.factor().is_err(), "dense: {name}");
         }
     }
 }

@@ -37,3 +37,38 @@ fn temp_path(path: &Path) -> PathBuf {
         .unwrap_or_default();
     path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
 }
+
+/// Writes one Arrow record batch to the Parquet file `path` atomically
+/// (Snappy, row groups of at most `row_group_rows` rows, key-value
+/// `metadata`): the one Parquet writer of the history and table outputs.
+pub fn write_batch(
+    path: &Path,
+    batch: &arrow_array::RecordBatch,
+    metadata: &[(String, String)],
+    row_group_rows: usize,
+) -> Result<(), crate::error::SweepError> {
+    use parquet::file::properties::WriterProperties;
+    let err = |m: String| crate::error::SweepError::Write {
+        path: path.display().to_string(),
+        message: m,
+    };
+    let kv = metadata
+        .iter()
+        .map(|(k, v)| parquet::file::metadata::KeyValue::new(k.clone(), v.clone()))
+        .collect();
+    let props = WriterProperties::builder()
+        .set_compression(parquet::basic::Compression::SNAPPY)
+        .set_max_row_group_row_count(Some(row_group_rows))
+        .set_key_value_metadata(Some(kv))
+        .build();
+    write_atomically(
+        path,
+        |e| err(e.to_string()),
+        |file| {
+            let mut w = parquet::arrow::ArrowWriter::try_new(file, batch.schema(), Some(props))
+                .map_err(|e| err(e.to_string()))?;
+            w.write(batch).map_err(|e| err(e.to_string()))?;
+            w.into_inner().map_err(|e| err(e.to_string()))
+        },
+    )
+}

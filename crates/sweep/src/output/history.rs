@@ -12,16 +12,12 @@
 //! 3339), `flexlink.outcome` (`completed` or `unstable at t = … s: …`),
 //! `flexlink.steps`, `flexlink.time_step` (s).
 
-use super::atomic::write_atomically;
+use super::atomic::write_batch;
 use crate::error::SweepError;
 use arrow_array::{ArrayRef, Float64Array, RecordBatch};
 use arrow_schema::{DataType, Field, Schema};
 use flexlink_solver::observe::Signal;
 use flexlink_solver::History;
-use parquet::arrow::ArrowWriter;
-use parquet::basic::Compression;
-use parquet::file::metadata::KeyValue;
-use parquet::file::properties::WriterProperties;
 use std::collections::HashMap;
 use std::path::Path;
 use std::sync::Arc;
@@ -59,26 +55,7 @@ pub fn write_history(
             .map(|c| Arc::new(Float64Array::from(c.clone())) as ArrayRef),
     );
     let batch = RecordBatch::try_new(schema.clone(), cols).map_err(|e| err(&e))?;
-    let kv = metadata
-        .iter()
-        .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
-        .collect();
-    let props = WriterProperties::builder()
-        .set_compression(Compression::SNAPPY)
-        .set_max_row_group_row_count(Some(ROW_GROUP_ROWS))
-        .set_key_value_metadata(Some(kv))
-        .build();
-    write_atomically(
-        path,
-        |e| err(&e),
-        |file| {
-            let mut w =
-                ArrowWriter::try_new(file, schema.clone(), Some(props)).map_err(|e| err(&e))?;
-            w.write(&batch).map_err(|e| err(&e))?;
-            w.into_inner().map_err(|e| err(&e))
-        },
-    )
-    .map_err(|e: SweepError| e)
+    write_batch(path, &batch, metadata, ROW_GROUP_ROWS)
 }
 
 impl From<std::io::Error> for SweepError {

@@ -4,16 +4,12 @@
 //! [`read_done_ids`] reads back the case ids of the parts in a folder, for
 //! `--resume`.
 
-use super::atomic::write_atomically;
+use super::atomic::write_batch;
 use crate::error::SweepError;
 use arrow_array::builder::{BooleanBuilder, Float64Builder, Int64Builder, StringBuilder};
 use arrow_array::{Array, ArrayRef, RecordBatch, StringArray};
 use arrow_schema::{DataType, Field, Schema};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-use parquet::arrow::ArrowWriter;
-use parquet::basic::Compression;
-use parquet::file::metadata::KeyValue;
-use parquet::file::properties::WriterProperties;
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -156,25 +152,7 @@ pub fn write_part(
     let schema = Arc::new(schema(columns));
     let batch = RecordBatch::try_new(schema.clone(), arrays(columns, rows).map_err(err)?)
         .map_err(|e| err(e.to_string()))?;
-    let kv = metadata
-        .iter()
-        .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
-        .collect();
-    let props = WriterProperties::builder()
-        .set_compression(Compression::SNAPPY)
-        .set_max_row_group_row_count(Some(65_536))
-        .set_key_value_metadata(Some(kv))
-        .build();
-    write_atomically(
-        path,
-        |e| err(e.to_string()),
-        |file| {
-            let mut w = ArrowWriter::try_new(file, schema.clone(), Some(props))
-                .map_err(|e| err(e.to_string()))?;
-            w.write(&batch).map_err(|e| err(e.to_string()))?;
-            w.into_inner().map_err(|e| err(e.to_string()))
-        },
-    )
+    write_batch(path, &batch, metadata, super::history::ROW_GROUP_ROWS)
 }
 
 /// The `*.parquet` files (not hidden) directly in `dir`, sorted.
