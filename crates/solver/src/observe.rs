@@ -6,9 +6,10 @@
 //! `link{k}_tip_y` (m), `link{k}_tip_theta` (rad) and `link{k}_tip_deflection`
 //! (m): the signed transverse distance of the link's last node from the line
 //! through its first node along that node's orientation,
-//! `−sin θ_f·(x_t − x_f) + cos θ_f·(y_t − y_f)`. Per joint k (between links
-//! k and k + 1): `joint{k}_angle` (rad), θ of link k + 1's first node minus θ
-//! of link k's last node. Per actuator n (file order): `actuator{n}_torque`
+//! `−sin θ_f·(x_t − x_f) + cos θ_f·(y_t − y_f)`. `joint0_angle` (rad): θ of
+//! link 1's first node minus the base angle (the hub angle of Example 2). Per
+//! joint k (between links k and k + 1): `joint{k}_angle` (rad), θ of link
+//! k + 1's first node minus θ of link k's last node. Per actuator n (file order): `actuator{n}_torque`
 //! (N·m; for a motion actuator, the recovered torque the motion takes). When
 //! the base and every joint follow prescribed motions: the equivalent
 //! rigid-link manipulator's end effector `rigid_ee_x`, `rigid_ee_y` (m),
@@ -52,7 +53,7 @@ pub fn signals(model: &Model) -> Vec<Signal> {
         v.push(s(format!("link{k}_tip_theta"), "rad"));
         v.push(s(format!("link{k}_tip_deflection"), "m"));
     }
-    for k in 1..=model.joints.len() {
+    for k in 0..=model.joints.len() {
         v.push(s(format!("joint{k}_angle"), "rad"));
     }
     for k in 1..=model.actuators.len() {
@@ -124,6 +125,9 @@ pub fn sample(model: &Model, ws: &mut Workspace, s: &State, out: &mut Vec<f64>) 
         let t = 3 * ln.last;
         out.extend_from_slice(&ws.x[t..t + 3]);
         out.push(tip_deflection(model, k, &ws.x));
+    }
+    if let Some(first) = model.mesh.links.first() {
+        out.push(ws.x[3 * first.first + 2] - model.scenario.base.angle);
     }
     for j in &model.joints {
         out.push(ws.x[3 * j.node_b + 2] - ws.x[3 * j.node_a + 2]);

@@ -50,6 +50,12 @@ pub struct Scenario {
     /// Optional free-text title.
     #[serde(default)]
     pub title: Option<String>,
+    /// Which model of the rigid zones: `"proposed"` (the paper's partly
+    /// rigid elements, the default) or `"conventional"` (only the flexible
+    /// parts meshed, rigid bodies at the end nodes, joints as constraint
+    /// equations; see [`crate::model::conventional`]).
+    #[serde(default, skip_serializing_if = "Formulation::is_proposed")]
+    pub formulation: Formulation,
     /// Run settings.
     pub simulation: Simulation,
     /// Base support of the first link.
@@ -261,6 +267,27 @@ impl Motion {
                 (value[k - 1] + slope * (t - ts[k - 1]), slope, 0.0)
             }
         }
+    }
+}
+
+/// How the rigid zones at the link ends are modelled (paper section 3).
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum Formulation {
+    /// The whole link is meshed; the end elements are partly rigid (section 2).
+    #[default]
+    Proposed,
+    /// Only the flexible part is meshed; each rigid zone is a rigid body on
+    /// its end node and joints are nonlinear constraints (eq. 16), solved as
+    /// an index-1 DAE (Fig. 5b).
+    Conventional,
+}
+
+impl Formulation {
+    /// Whether this is the default (omitted when a scenario is written out,
+    /// so that proposed scenarios keep their ids).
+    pub fn is_proposed(&self) -> bool {
+        *self == Formulation::Proposed
     }
 }
 
@@ -725,6 +752,14 @@ impl Scenario {
                     f("elements"),
                     &format!("must be at most {MAX_ELEMENTS_PER_LINK}"),
                 );
+            } else if self.formulation == Formulation::Conventional {
+                // only the flexible part is meshed
+                if l.length > 0.0 && !(l.length - l.rigid_left - l.rigid_right > 1e-9 * l.length) {
+                    rule(
+                        f("rigid_right"),
+                        "rigid zones must leave a flexible part (rigid_left + rigid_right < length)",
+                    );
+                }
             } else if l.length > 0.0 && l.rigid_left >= 0.0 && l.rigid_right >= 0.0 {
                 let le = l.length / l.elements as f64;
                 let (first, last) = if l.elements == 1 {

@@ -10,6 +10,7 @@
 //! | `ea`, `ei`, `mass_per_length`, `alpha`, `beta`, `length`, `rigid_left`, `rigid_right`, `elements` | that field on every link |
 //! | `time_step`, `end_time`, `sample_interval`, `blowup_factor`, `mass_solver` | `simulation.<name>` |
 //! | `support` | `base.support` |
+//! | `formulation` | the scenario's `formulation` (`"proposed"` or `"conventional"`) |
 //! | `section.field` | a field of a section (`simulation.time_step`, `base.x`, `initial.angular_velocity`) |
 //! | `link.field` | that field on every link |
 //! | `linkK.field`, `loadK.field[.sub]`, `jointK.field`, `actuatorK.field[.sub]` | the K-th (from 1) `[[link]]`, `[[load]]`, `[[joint]]` or `[[actuator]]`, e.g. `load1.fy`, `load1.profile.t0`, `actuator1.torque`, `actuator2.motion.rise_time`, `joint1.radial_stiffness` |
@@ -69,6 +70,7 @@ pub fn apply(sc: &mut Value, name: &str, value: &Value) -> Result<(), ParamError
         }
         "elements_per_link" => set_all_links(sc, "elements", value),
         "support" => set_path(sc, &["base", "support"], value),
+        "formulation" => set_path(sc, &["formulation"], value),
         n if LINK_FIELDS.contains(&n) => set_all_links(sc, n, value),
         n if SIMULATION_FIELDS.contains(&n) => set_path(sc, &["simulation", n], value),
         _ => {
