@@ -41,6 +41,7 @@ fn link_frame_loads_follow_the_node() {
         frame: Frame::Link,
         amplitude: [0.0, 2.0, 0.5],
         profile: Profile::Constant,
+        arm: 0.0,
     };
     let th = std::f64::consts::FRAC_PI_2;
     let f = ld.force(0.0, th);
@@ -52,4 +53,17 @@ fn link_frame_loads_follow_the_node() {
     }
     .force(0.0, th);
     assert_eq!(g, [0.0, 2.0, 0.5]);
+    // at a rigid tip 0.1 m along the node (conventional formulation) the
+    // force also turns the node: the moment of r × F, r = 0.1·(cos θ, sin θ)
+    let th = 0.3f64;
+    let tipped = NodalLoad {
+        frame: Frame::Global,
+        amplitude: [3.0, 2.0, 0.5],
+        arm: 0.1,
+        ..ld.clone()
+    }
+    .force(0.0, th);
+    let want = 0.5 + 0.1 * th.cos() * 2.0 - 0.1 * th.sin() * 3.0;
+    assert_eq!(&tipped[..2], &[3.0, 2.0]);
+    assert!((tipped[2] - want).abs() < 1e-15, "{} vs {want}", tipped[2]);
 }

@@ -442,3 +442,27 @@ fn unknown_mass_solver() {
         &["mass_solver", "cholesky", "block_tridiagonal"],
     );
 }
+
+#[test]
+fn unknown_formulation() {
+    refused(
+        "formulation",
+        &format!("formulation = \"lumped\"\n{}", valid()),
+        &["formulation", "lumped", "proposed", "conventional"],
+    );
+}
+
+#[test]
+fn conventional_rigid_zones_must_leave_a_flexible_part() {
+    // 0.4 + 0.4 m of rigid zones on a 0.8 m link (the proposed formulation
+    // refuses it already per element; the conventional one per link)
+    let text = format!(
+        "formulation = \"conventional\"\n{}",
+        cantilever_toml(0.4, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 1e-3)
+    );
+    refused(
+        "conventional-rigid",
+        &text,
+        &["link[1].rigid_right", "rigid_left + rigid_right < length"],
+    );
+}

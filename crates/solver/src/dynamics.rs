@@ -39,6 +39,8 @@ pub struct Workspace {
     /// Torque of each actuator at the last evaluation: the constraint reaction
     /// for motion actuators (N·m), NaN for the others.
     pub motion_tau: Vec<f64>,
+    /// The conventional formulation's constraint solve (empty otherwise).
+    pub dae: crate::dae::DaeWork,
 }
 
 impl Workspace {
@@ -71,6 +73,7 @@ impl Workspace {
                 vec![([[0.0; 6]; 6], [0.0; 6]); model.mesh.elements.len()]
             },
             motion_tau: vec![f64::NAN; model.actuators.len()],
+            dae: crate::dae::DaeWork::new(model),
         }
     }
 }
@@ -211,6 +214,9 @@ pub fn accelerations(
                 .add_element_rotated(e, dofs, &model.local_mass[e], c, s);
         }
     }
+    if !model.conventional.bodies.is_empty() {
+        add_body_masses(model, ws);
+    }
     let factored = ws.mass.factor();
     // Tᵀ·F, two elements at a time (crate::lanes)
     qdd.iter_mut().for_each(|v| *v = 0.0);
@@ -262,8 +268,14 @@ pub fn accelerations(
         }
     }
     let (mut pe, pd) = external_forces(model, &ws.x, &ws.xd, t, |d, v| add_full(model, qdd, d, v));
+    if !model.conventional.bodies.is_empty() {
+        dissipated += body_forces(model, ws, true, |d, v| add_full(model, qdd, d, v));
+    }
     factored?;
     ws.mass.solve_in_place(qdd);
+    if model.constrained() {
+        crate::dae::constrain_accelerations(model, ws, qdd)?;
+    }
     if driven {
         pe += motion_reactions(model, ws, t, qdd);
     }
@@ -298,6 +310,22 @@ fn motion_reactions(model: &Model, ws: &mut Workspace, t: f64, qdd: &[f64]) -> f
             let (me, fe) = &ws.elem[e];
             let ae = element_coords(el.node_i, el.node_j, &ws.xdd);
             r += (0..6).map(|b| me[a][b] * ae[b]).sum::<f64>() - fe[a];
+        }
+        // conventional: the rigid zone on the rotor, and the joint's
+        // constraint force −Φ_xᵀ·λ
+        for body in model.conventional.bodies.iter().filter(|b| b.node == node) {
+            let (c, s) = ws.cs[node];
+            let mb = body.mass_matrix(c, s);
+            let k = d % 3;
+            let (xd, xdd) = (&ws.xd[3 * node..3 * node + 3], &ws.xdd[3 * node..3 * node + 3]);
+            let fc = body.centripetal(c, s, xd[2]);
+            for b in 0..3 {
+                r += mb[k][b] * (xdd[b] + body.alpha * xd[b]);
+            }
+            r -= fc[k];
+        }
+        if model.constrained() {
+            r += crate::dae::constraint_force_at(model, ws, d);
         }
         ws.motion_tau[i] = r;
     }
@@ -357,9 +385,18 @@ pub fn energies(model: &Model, ws: &mut Workspace, t: f64, q: &[f64], qd: &[f64]
         let kin = kinematics_sc(&el.props, &qe, ci, si, cj, sj);
         u += crate::element::strain_energy(&el.props, &kin.d);
     }
+    for body in &model.conventional.bodies {
+        let (c, s) = ws.cs[body.node];
+        let mb = body.mass_matrix(c, s);
+        let v = &ws.xd[3 * body.node..3 * body.node + 3];
+        for a in 0..3 {
+            for b in 0..3 {
+                ke += 0.5 * v[a] * mb[a][b] * v[b];
+            }
+        }
+    }
     for fj in &model.flexible_joints {
-        let (a, b) = (3 * fj.node_a, 3 * fj.node_b);
-        let (dx, dy) = (ws.x[b] - ws.x[a], ws.x[b + 1] - ws.x[a + 1]);
+        let ((dx, dy), _) = joint_gap(fj, &ws.x, &ws.xd);
         u += 0.5 * fj.stiffness * (dx * dx + dy * dy);
     }
     (ke, u)
@@ -436,13 +473,96 @@ pub fn joint_forces(model: &Model, x: &[f64], xd: &[f64], mut add: impl FnMut(us
     let mut dissipated = 0.0;
     for fj in &model.flexible_joints {
         let (a, b) = (3 * fj.node_a, 3 * fj.node_b);
-        for c in 0..2 {
-            let dr = x[b + c] - x[a + c];
-            let dv = xd[b + c] - xd[a + c];
-            let force = -fj.stiffness * dr - fj.damping * dv;
-            add(b + c, force);
-            add(a + c, -force);
-            dissipated += fj.damping * dv * dv;
+        if fj.arm_a == 0.0 && fj.arm_b == 0.0 {
+            for c in 0..2 {
+                let dr = x[b + c] - x[a + c];
+                let dv = xd[b + c] - xd[a + c];
+                let force = -fj.stiffness * dr - fj.damping * dv;
+                add(b + c, force);
+                add(a + c, -force);
+                dissipated += fj.damping * dv * dv;
+            }
+            continue;
+        }
+        // conventional: between the rigid zones' ends, carried to the nodes
+        // as a force plus the moment `arm·e(θ) × F`
+        let ((dx, dy), (dvx, dvy)) = joint_gap(fj, x, xd);
+        let fx = -fj.stiffness * dx - fj.damping * dvx;
+        let fy = -fj.stiffness * dy - fj.damping * dvy;
+        let (sa, ca) = x[a + 2].sin_cos();
+        let (sb, cb) = x[b + 2].sin_cos();
+        add(b, fx);
+        add(b + 1, fy);
+        add(b + 2, fj.arm_b * (cb * fy - sb * fx));
+        add(a, -fx);
+        add(a + 1, -fy);
+        add(a + 2, -fj.arm_a * (ca * fy - sa * fx));
+        dissipated += fj.damping * (dvx * dvx + dvy * dvy);
+    }
+    dissipated
+}
+
+/// Gap `p_b − p_a` (m) between a flexible joint's two points and its rate
+/// (m/s), `p = r + arm·e(θ)`.
+#[inline]
+pub fn joint_gap(fj: &crate::model::FlexibleJoint, x: &[f64], xd: &[f64]) -> ((f64, f64), (f64, f64)) {
+    let point = |n: usize, arm: f64| {
+        let (s, c) = x[3 * n + 2].sin_cos();
+        let w = xd[3 * n + 2];
+        (
+            (x[3 * n] + arm * c, x[3 * n + 1] + arm * s),
+            (xd[3 * n] - arm * w * s, xd[3 * n + 1] + arm * w * c),
+        )
+    };
+    let ((ax, ay), (avx, avy)) = point(fj.node_a, fj.arm_a);
+    let ((bx, by), (bvx, bvy)) = point(fj.node_b, fj.arm_b);
+    ((bx - ax, by - ay), (bvx - avx, bvy - avy))
+}
+
+/// Adds the rigid bodies' mass matrices (conventional formulation) to the
+/// reduced mass matrix, at the node angles in `ws.cs`.
+fn add_body_masses(model: &Model, ws: &mut Workspace) {
+    let red = &model.reduction.full_to_red;
+    for body in &model.conventional.bodies {
+        let (c, s) = ws.cs[body.node];
+        let mb = body.mass_matrix(c, s);
+        for a in 0..3 {
+            let ra = red[3 * body.node + a];
+            if ra == FIXED {
+                continue;
+            }
+            for b in 0..=a {
+                let rb = red[3 * body.node + b];
+                if rb != FIXED {
+                    ws.mass.add(ra.max(rb) as usize, ra.min(rb) as usize, mb[a][b]);
+                }
+            }
+        }
+    }
+}
+
+/// The rigid bodies' forces on their nodes (conventional formulation):
+/// the centripetal inertia force, mass-proportional damping `−α·m_b·ẋ`
+/// and, with prescribed motions and `with_gdd`, `−m_b·g̈`; handed to
+/// `add(full DOF, force)`. Returns the damping power `α·ẋᵀ·m_b·ẋ` (W).
+fn body_forces(model: &Model, ws: &Workspace, with_gdd: bool, mut add: impl FnMut(usize, f64)) -> f64 {
+    let mut dissipated = 0.0;
+    for body in &model.conventional.bodies {
+        let n = body.node;
+        let (c, s) = ws.cs[n];
+        let mb = body.mass_matrix(c, s);
+        let v = &ws.xd[3 * n..3 * n + 3];
+        let g = &ws.gdd[3 * n..3 * n + 3];
+        let fc = body.centripetal(c, s, v[2]);
+        for a in 0..3 {
+            let mv: f64 = (0..3).map(|b| mb[a][b] * v[b]).sum();
+            let mg: f64 = if with_gdd {
+                (0..3).map(|b| mb[a][b] * g[b]).sum()
+            } else {
+                0.0
+            };
+            dissipated += body.alpha * v[a] * mv;
+            add(3 * n + a, fc[a] - body.alpha * mv - mg);
         }
     }
     dissipated

@@ -34,6 +34,7 @@
 
 #![warn(missing_docs)]
 
+pub mod dae;
 pub mod dynamics;
 pub mod element;
 pub mod error;

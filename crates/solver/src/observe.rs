@@ -23,7 +23,11 @@
 //! holds to integration accuracy (`external_work` counts loads and every
 //! actuator, prescribed motions included: `τ·φ̇` with the recovered `τ`). The last term is the work of the
 //! velocity-dependent inertia that the paper's mass matrix neglects
-//! (`∫½·ẋᵀ·Ṁ·ẋ dt`); it measures the approximation.
+//! (`∫½·ẋᵀ·Ṁ·ẋ dt`); it measures the approximation. In the conventional
+//! formulation the tips are the far ends of the rigid zones (beyond the end
+//! nodes) and the history ends with `constraint_violation` (m): the largest
+//! `|Φ|` of the joint constraints that a step produced, before its
+//! projection, since the previous sample ([`crate::dae`]).
 
 use crate::dynamics::{energies, Workspace};
 use crate::integrator::State;
@@ -79,6 +83,9 @@ pub fn signals(model: &Model) -> Vec<Signal> {
     ] {
         v.push(s(e.to_string(), "J"));
     }
+    if model.constrained() {
+        v.push(s("constraint_violation".into(), "m"));
+    }
     v
 }
 
@@ -107,12 +114,16 @@ pub fn rigid_end_effector(model: &Model, t: f64) -> (f64, f64, f64) {
     (x, y, th)
 }
 
-/// Transverse deflection of link `k` (0-based) in full coordinates `x`.
+/// Transverse deflection of link `k` (0-based) in full coordinates `x`: of
+/// its tip point from the line through its root point along its first
+/// node's orientation (the end nodes in the proposed formulation, the ends
+/// of the rigid zones in the conventional one).
 pub fn tip_deflection(model: &Model, k: usize, x: &[f64]) -> f64 {
-    let ln = model.mesh.links[k];
-    let (f, t) = (3 * ln.first, 3 * ln.last);
+    let f = 3 * model.link_ends[k].first;
+    let (rx, ry) = model.link_root(k, x);
+    let (tx, ty) = model.link_tip(k, x);
     let (s, c) = x[f + 2].sin_cos();
-    -s * (x[t] - x[f]) + c * (x[t + 1] - x[f + 1])
+    -s * (tx - rx) + c * (ty - ry)
 }
 
 /// Appends the values of [`signals`] for state `s` to `out`.
@@ -122,8 +133,8 @@ pub fn sample(model: &Model, ws: &mut Workspace, s: &State, out: &mut Vec<f64>) 
     let (ke, u) = energies(model, ws, s.t, &s.q, &s.qd);
     out.extend_from_slice(&ws.x);
     for (k, ln) in model.mesh.links.iter().enumerate() {
-        let t = 3 * ln.last;
-        out.extend_from_slice(&ws.x[t..t + 3]);
+        let (tx, ty) = model.link_tip(k, &ws.x);
+        out.extend_from_slice(&[tx, ty, ws.x[3 * ln.last + 2]]);
         out.push(tip_deflection(model, k, &ws.x));
     }
     if let Some(first) = model.mesh.links.first() {
@@ -141,8 +152,8 @@ pub fn sample(model: &Model, ws: &mut Workspace, s: &State, out: &mut Vec<f64>) 
     }
     if model.fully_driven() {
         let (x, y, th) = rigid_end_effector(model, s.t);
-        let tip = 3 * model.mesh.links.last().map_or(0, |l| l.last);
-        out.extend_from_slice(&[x, y, th, (ws.x[tip] - x).hypot(ws.x[tip + 1] - y)]);
+        let (tx, ty) = model.link_tip(model.link_ends.len() - 1, &ws.x);
+        out.extend_from_slice(&[x, y, th, (tx - x).hypot(ty - y)]);
     }
     if let Some(re) = &model.rigid_equivalent {
         let b = &model.scenario.base;
@@ -156,4 +167,8 @@ pub fn sample(model: &Model, ws: &mut Workspace, s: &State, out: &mut Vec<f64>) 
         s.dissipated,
         s.neglected_inertia_work,
     ]);
+    if model.constrained() {
+        out.push(ws.dae.max_violation);
+        ws.dae.max_violation = 0.0;
+    }
 }

@@ -2,6 +2,9 @@
 //! with fixed-step RK4, samples the observables, watches for blow-up and
 //! returns an [`Outcome`] with the sampled [`History`].
 //!
+//! In the conventional formulation each step is followed by the projection
+//! onto the constraints ([`crate::dae::project`]).
+//!
 //! A run is *unstable* at the first step whose state holds a NaN or infinity,
 //! whose reduced mass matrix cannot be factored, or where a nodal translation
 //! component leaves the blow-up bound around its reference value; it is then
@@ -159,6 +162,17 @@ impl<'m> Run<'m> {
                 };
             }
             self.state.t = (k + 1) as f64 * dt;
+            if self.model.constrained() {
+                let s = &mut self.state;
+                if let Err(e) = crate::dae::project(self.model, &mut self.ws, s.t, &mut s.q, &mut s.qd)
+                {
+                    return Outcome::Unstable {
+                        t: s.t,
+                        steps: k + 1,
+                        reason: e.to_string(),
+                    };
+                }
+            }
             if let Some(reason) = self.blown_up() {
                 return Outcome::Unstable {
                     t: self.state.t,

@@ -38,18 +38,30 @@ pub fn tangent_stiffness_matrix(model: &Model, q: &[f64]) -> Mat<f64> {
         scatter_mat(&mut k, dofs, &kt);
     }
     for fj in &model.flexible_joints {
-        for c in 0..2 {
-            let (a, b) = (3 * fj.node_a + c, 3 * fj.node_b + c);
-            let ra = model.reduction.full_to_red[a];
-            let rb = model.reduction.full_to_red[b];
-            for (ri, si) in [(ra, 1.0), (rb, -1.0)] {
-                for (rj, sj) in [(ra, 1.0), (rb, -1.0)] {
-                    if ri != FIXED && rj != FIXED {
-                        k[(ri as usize, rj as usize)] += fj.stiffness * si * sj;
-                    }
-                }
+        // U = ½·k·|Δp|², Δp = p_b − p_a, p = r + arm·e(θ): the Hessian
+        // k·JᵀJ + k·Δp·∂²Δp on [x_a, y_a, θ_a, x_b, y_b, θ_b]
+        let (ta, tb) = (x[3 * fj.node_a + 2], x[3 * fj.node_b + 2]);
+        let (sa, ca) = ta.sin_cos();
+        let (sb, cb) = tb.sin_cos();
+        let jac: [[f64; 6]; 2] = [
+            [-1.0, 0.0, fj.arm_a * sa, 1.0, 0.0, -fj.arm_b * sb],
+            [0.0, -1.0, -fj.arm_a * ca, 0.0, 1.0, fj.arm_b * cb],
+        ];
+        let zero = vec![0.0; x.len()];
+        let ((dx, dy), _) = crate::dynamics::joint_gap(fj, &x, &zero);
+        let mut h = [[0.0; 6]; 6];
+        for i in 0..6 {
+            for j in 0..6 {
+                h[i][j] = fj.stiffness * (jac[0][i] * jac[0][j] + jac[1][i] * jac[1][j]);
             }
         }
+        h[2][2] += fj.stiffness * fj.arm_a * (dx * ca + dy * sa);
+        h[5][5] -= fj.stiffness * fj.arm_b * (dx * cb + dy * sb);
+        let dofs: [u32; 6] = std::array::from_fn(|i| {
+            let node = if i < 3 { fj.node_a } else { fj.node_b };
+            model.reduction.full_to_red[3 * node + i % 3]
+        });
+        scatter_mat(&mut k, &dofs, &h);
     }
     k
 }
@@ -69,6 +81,21 @@ pub fn mass_matrix(model: &Model, q: &[f64]) -> Mat<f64> {
     {
         let th = x[3 * el.node_i + 2];
         scatter_mat(&mut m, dofs, &global_mass(ml, th.cos(), th.sin()));
+    }
+    for body in &model.conventional.bodies {
+        let th = x[3 * body.node + 2];
+        let mb = body.mass_matrix(th.cos(), th.sin());
+        for a in 0..3 {
+            for b in 0..3 {
+                let (ra, rb) = (
+                    model.reduction.full_to_red[3 * body.node + a],
+                    model.reduction.full_to_red[3 * body.node + b],
+                );
+                if ra != FIXED && rb != FIXED {
+                    m[(ra as usize, rb as usize)] += mb[a][b];
+                }
+            }
+        }
     }
     m
 }
@@ -193,6 +220,13 @@ pub const LOAD_STEPS: usize = 4;
 /// Natural angular frequencies (rad/s, ascending) of the undamped system
 /// linearized at reduced coordinates `q`: `K·φ = ω²·M·φ`.
 pub fn natural_frequencies(model: &Model, q: &[f64]) -> Result<Vec<f64>, SolverError> {
+    if model.constrained() {
+        return Err(SolverError::Numerical(
+            "natural frequencies need every constraint eliminated; the conventional \
+             formulation keeps its joints and pinned base as equations"
+                .into(),
+        ));
+    }
     let k = tangent_stiffness_matrix(model, q);
     let m = mass_matrix(model, q);
     let llt = m

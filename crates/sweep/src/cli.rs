@@ -5,6 +5,9 @@
 //! * `sweep check SCENARIO.toml` — validates a scenario without running it.
 //! * `sweep run GRID.toml [--out DIR] [--threads N] [--shard i/n] [--resume]`
 //!   — runs a grid in parallel into Parquet parts (see [`crate::exec`]).
+//! * `sweep plot FIGURE INPUT... [--out DIR]` — draws one of the paper's
+//!   figures from results folders or history files as `DIR/FIGURE.png` and
+//!   `.svg` (default `results/figures`; see [`crate::plot`]).
 //!
 //! Exit codes: 0 completed; 1 an output could not be written; 2 the input was
 //! refused (nothing is computed or written); 3 the run blew up (the history up
@@ -71,6 +74,18 @@ pub enum Command {
         #[arg(long, short)]
         quiet: bool,
     },
+    /// Draw one of the paper's figures (PNG and SVG) from Parquet results.
+    Plot {
+        /// Figure: fig7, fig8, fig9, fig10, fig11, fig14, fig15, fig16,
+        /// fig17, ex3-ee, ex3-frames or table3.
+        figure: String,
+        /// Grid results folders and/or history files of `sweep simulate`.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// Output folder; default results/figures.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 /// Runs a parsed command line; returns the process exit code.
@@ -111,6 +126,19 @@ pub fn run(cli: Cli) -> Result<i32, SweepError> {
             resume,
             quiet,
         } => run_cmd(&grid, out, threads, &shard, resume, quiet),
+        Command::Plot {
+            figure,
+            inputs,
+            out,
+        } => {
+            let out = out.unwrap_or_else(|| PathBuf::from("results").join("figures"));
+            let report = crate::plot::plot(&figure, &inputs, &out)?;
+            print!("{}", report.text);
+            for f in &report.files {
+                eprintln!("{figure} -> {}", f.display());
+            }
+            Ok(0)
+        }
     }
 }
 

@@ -27,6 +27,9 @@ pub enum SweepError {
     /// Bad command-line use.
     #[error("{0}")]
     Usage(String),
+    /// A figure could not be made (`sweep plot`).
+    #[error(transparent)]
+    Plot(#[from] crate::plot::PlotError),
     /// Writing an output file failed.
     #[error("{path}: cannot write output: {message}")]
     Write {
@@ -46,6 +49,7 @@ impl SweepError {
             | SweepError::Usage(_)
             | SweepError::Resume { .. } => 2,
             SweepError::Write { .. } => 1,
+            SweepError::Plot(e) => e.exit_code(),
         }
     }
 }

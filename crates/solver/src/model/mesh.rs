@@ -4,11 +4,14 @@
 //! Each link of length `L_bm` is cut into `n` elements of equal length
 //! `L_eo = L_bm / n`. The link's first element carries the left rigid zone
 //! (`L_rie = L_rl`), its last element the right one (`L_rre = L_rr`), the others
-//! none; a one-element link carries both. Nodes are numbered from 0 along the
+//! none; a one-element link carries both. In the conventional formulation
+//! (see [`super::conventional`]) only the flexible part `L_bm − L_rl − L_rr`
+//! is cut into `n` elements without rigid zones, its first node `L_rl` from
+//! the link's start. Nodes are numbered from 0 along the
 //! chain; node `k` has full DOFs `3k` (x, m), `3k+1` (y, m), `3k+2` (θ, rad).
 
 use crate::element::ElementProps;
-use crate::scenario::Scenario;
+use crate::scenario::{Formulation, Scenario};
 
 /// A node in its reference (undeformed) configuration.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -65,12 +68,19 @@ impl Mesh {
         let mut links = Vec::new();
         let (c, s) = (sc.base.angle.cos(), sc.base.angle.sin());
         let mut start = 0.0;
+        let conventional = sc.formulation == Formulation::Conventional;
         for (k, l) in sc.link.iter().enumerate() {
             let n = l.elements as usize;
-            let leo = l.length / n as f64;
+            // conventional: only the flexible part, from L_rl to L − L_rr
+            let (offset, meshed) = if conventional {
+                (l.rigid_left, l.length - l.rigid_left - l.rigid_right)
+            } else {
+                (0.0, l.length)
+            };
+            let leo = meshed / n as f64;
             let first = nodes.len();
             for e in 0..=n {
-                let r = start + leo * e as f64;
+                let r = start + offset + leo * e as f64;
                 nodes.push(Node {
                     x: sc.base.x + r * c,
                     y: sc.base.y + r * s,
@@ -79,8 +89,8 @@ impl Mesh {
                 });
             }
             for e in 0..n {
-                let lri = if e == 0 { l.rigid_left } else { 0.0 };
-                let lrr = if e == n - 1 { l.rigid_right } else { 0.0 };
+                let lri = if e == 0 && !conventional { l.rigid_left } else { 0.0 };
+                let lrr = if e == n - 1 && !conventional { l.rigid_right } else { 0.0 };
                 elements.push(Element {
                     node_i: first + e,
                     node_j: first + e + 1,

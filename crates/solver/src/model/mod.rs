@@ -2,13 +2,15 @@
 //! system — mesh, reduced coordinates, loads and run settings — shared by every
 //! run (and thread) that simulates it.
 
+pub mod conventional;
 pub mod load;
 pub mod mesh;
 pub mod reduction;
 
 use crate::error::ScenarioError;
 use crate::linalg::MassSolverKind;
-use crate::scenario::{LoadPoint, NamedPoint, Scenario};
+use crate::scenario::{Formulation, LoadPoint, NamedPoint, Scenario};
+pub use conventional::{Anchor, Conventional, LinkEnds, PointConstraint, RigidBody};
 pub use load::NodalLoad;
 pub use mesh::{Element, LinkNodes, Mesh, Node};
 pub use reduction::{Reduction, FIXED};
@@ -27,14 +29,19 @@ impl Model {
     }
 }
 
-/// A flexible revolute joint: radial spring and damper between two nodes
-/// that coincide at rest (Fig. 3b).
+/// A flexible revolute joint: radial spring and damper between two points
+/// that coincide at rest (Fig. 3b): the two nodes in the proposed
+/// formulation, the ends of the rigid zones in the conventional one.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FlexibleJoint {
     /// Last node of the inboard link.
     pub node_a: usize,
     /// First node of the outboard link.
     pub node_b: usize,
+    /// Signed arm from `node_a` to its point, along its orientation (m).
+    pub arm_a: f64,
+    /// Signed arm from `node_b` to its point (m).
+    pub arm_b: f64,
     /// Radial stiffness (N/m).
     pub stiffness: f64,
     /// Radial damping (N·s/m).
@@ -166,6 +173,13 @@ pub struct Model {
     pub actuators: Vec<JointActuator>,
     /// Eq. (15)'s rigid system, integrated beside a single pinned link.
     pub rigid_equivalent: Option<RigidEquivalent>,
+    /// Proposed or conventional.
+    pub formulation: Formulation,
+    /// Each link's end nodes and the arms to its end points.
+    pub link_ends: Vec<LinkEnds>,
+    /// Rigid bodies and constraints of the conventional formulation (empty
+    /// in the proposed one).
+    pub conventional: Conventional,
 }
 
 impl Model {
@@ -174,21 +188,34 @@ impl Model {
         sc.validate(origin)?;
         let mesh = Mesh::build(sc);
         let reduction = Reduction::build(sc, &mesh);
+        let conv = sc.formulation == Formulation::Conventional;
+        let link_ends: Vec<LinkEnds> = mesh
+            .links
+            .iter()
+            .zip(&sc.link)
+            .map(|(ln, l)| LinkEnds {
+                first: ln.first,
+                root_arm: if conv { -l.rigid_left } else { 0.0 },
+                last: ln.last,
+                tip_arm: if conv { l.rigid_right } else { 0.0 },
+            })
+            .collect();
         let loads = sc
             .load
             .iter()
             .map(|l| {
-                let ln = mesh.links[l.link as usize - 1];
-                let node = match l.at {
-                    LoadPoint::Named(NamedPoint::Tip) => ln.last,
-                    LoadPoint::Named(NamedPoint::First) => ln.first,
-                    LoadPoint::Node(k) => ln.first + k as usize,
+                let le = link_ends[l.link as usize - 1];
+                let (node, arm) = match l.at {
+                    LoadPoint::Named(NamedPoint::Tip) => (le.last, le.tip_arm),
+                    LoadPoint::Named(NamedPoint::First) => (le.first, le.root_arm),
+                    LoadPoint::Node(k) => (le.first + k as usize, 0.0),
                 };
                 NodalLoad {
                     node,
                     frame: l.frame,
                     amplitude: [l.fx, l.fy, l.moment],
                     profile: l.profile.clone(),
+                    arm,
                 }
             })
             .collect();
@@ -226,6 +253,8 @@ impl Model {
                 FlexibleJoint {
                     node_a: joints[k].node_a,
                     node_b: joints[k].node_b,
+                    arm_a: link_ends[k].tip_arm,
+                    arm_b: link_ends[k + 1].root_arm,
                     stiffness: j.radial_stiffness,
                     damping: j.radial_damping,
                 }
@@ -269,7 +298,15 @@ impl Model {
                 actuator: sc.actuator.iter().position(|a| a.joint == 0),
             }
         });
+        let conventional = if conv {
+            Conventional::build(sc, &mesh, &link_ends)
+        } else {
+            Conventional::default()
+        };
         Ok(Model {
+            formulation: sc.formulation,
+            link_ends,
+            conventional,
             scenario: sc.clone(),
             mesh,
             reduction,
@@ -288,6 +325,29 @@ impl Model {
             actuators,
             rigid_equivalent,
         })
+    }
+
+    /// Whether the motion is constrained by equations that are kept (the
+    /// conventional formulation's joints and pinned base).
+    pub fn constrained(&self) -> bool {
+        !self.conventional.constraints.is_empty()
+    }
+
+    /// Root point `(x, y)` of link `k` (0-based) in full coordinates: its
+    /// first node, or in the conventional formulation the far end of its
+    /// left rigid zone.
+    pub fn link_root(&self, k: usize, x: &[f64]) -> (f64, f64) {
+        let e = &self.link_ends[k];
+        let (s, c) = x[3 * e.first + 2].sin_cos();
+        (x[3 * e.first] + e.root_arm * c, x[3 * e.first + 1] + e.root_arm * s)
+    }
+
+    /// Tip point `(x, y)` of link `k`: its last node, or in the conventional
+    /// formulation the far end of its right rigid zone.
+    pub fn link_tip(&self, k: usize, x: &[f64]) -> (f64, f64) {
+        let e = &self.link_ends[k];
+        let (s, c) = x[3 * e.last + 2].sin_cos();
+        (x[3 * e.last] + e.tip_arm * c, x[3 * e.last + 1] + e.tip_arm * s)
     }
 
     /// Number of reduced coordinates.

@@ -11,7 +11,7 @@
 
 use super::mesh::Mesh;
 use crate::linalg::BlockLayout;
-use crate::scenario::{Scenario, Support};
+use crate::scenario::{Formulation, Scenario, Support};
 
 /// Marker for a full DOF that is fixed.
 pub const FIXED: u32 = u32::MAX;
@@ -52,18 +52,26 @@ impl Reduction {
     pub fn build(sc: &Scenario, mesh: &Mesh) -> Reduction {
         let n_full = mesh.n_full();
         let reference = mesh.reference();
+        // The conventional formulation keeps the pinned base and the perfect
+        // joints as nonlinear constraints (see super::conventional); a clamp
+        // fixes the first node in both.
+        let conventional = sc.formulation == Formulation::Conventional;
         let mut fixed = vec![false; n_full];
-        fixed[0] = true;
-        fixed[1] = true;
+        if !conventional || sc.base.support == Support::Clamped {
+            fixed[0] = true;
+            fixed[1] = true;
+        }
         if sc.base.support == Support::Clamped {
             fixed[2] = true;
         }
         // Perfect joints (eq. 17): the first node of link k + 1 shares x and y
         // with the last node of link k, which comes earlier in the chain.
         let mut same_as: Vec<Option<usize>> = vec![None; n_full];
-        for (a, b) in perfect_joints(sc, mesh) {
-            same_as[3 * b] = Some(3 * a);
-            same_as[3 * b + 1] = Some(3 * a + 1);
+        if !conventional {
+            for (a, b) in perfect_joints(sc, mesh) {
+                same_as[3 * b] = Some(3 * a);
+                same_as[3 * b + 1] = Some(3 * a + 1);
+            }
         }
         // Prescribed motion: the rotor's θ is the stator's θ plus φ(t) (at the
         // base: the fixed base angle plus φ(t)), eliminated like a joint.
@@ -174,14 +182,8 @@ impl Reduction {
 /// Node pairs `(last node of link k, first node of link k + 1)` joined by a
 /// perfect joint: every consecutive pair when the scenario lists no joints.
 pub fn perfect_joints(sc: &Scenario, mesh: &Mesh) -> Vec<(usize, usize)> {
-    let pair = |k: usize| (mesh.links[k].last, mesh.links[k + 1].first);
-    if sc.joint.is_empty() {
-        (0..mesh.links.len().saturating_sub(1)).map(pair).collect()
-    } else {
-        sc.joint
-            .iter()
-            .filter(|j| j.kind == crate::scenario::JointKind::Perfect)
-            .map(|j| pair(j.between[0] as usize - 1))
-            .collect()
-    }
+    super::conventional::perfect_joint_links(sc, mesh)
+        .into_iter()
+        .map(|k| (mesh.links[k].last, mesh.links[k + 1].first))
+        .collect()
 }
