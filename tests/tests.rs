@@ -11,6 +11,7 @@ mod element;
 mod grid;
 mod linalg;
 mod loads;
+mod plot;
 mod scenario_errors;
 mod solvers;
 mod stability;
