@@ -102,6 +102,8 @@ pub enum Legend {
     LowerRight,
     /// Upper left.
     UpperLeft,
+    /// Lower left.
+    LowerLeft,
 }
 
 /// One comparison row: a line of the figure and its size against the
@@ -1109,6 +1111,7 @@ fn table3(inputs: &Inputs) -> Result<Figure, PlotError> {
     let mut p = time_panel(None, "largest stable RK4 step (s)", lines);
     p.x_label = "Lr/Lbm (%)".into();
     p.log_y = true;
+    p.legend = Legend::LowerLeft;
     Ok(figure(
         name,
         "Table III — largest stable RK4 step vs rigid part length (● verified, ○ predicted, × paper)".into(),

@@ -163,7 +163,15 @@ fn tick(v: f64, scale: f64) -> String {
 
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<(), String> {
     let pts = || p.lines.iter().flat_map(|l| l.points.iter());
-    let (mut x0, mut x1) = range(pts().map(|q| q.0), if p.equal_axes { 0.05 } else { 0.0 });
+    // markers at the ends of the x range would be cut in half: pad then
+    let markers = p
+        .lines
+        .iter()
+        .any(|l| matches!(l.style, Style::Markers(_) | Style::OpenMarkers(_)));
+    let (mut x0, mut x1) = range(
+        pts().map(|q| q.0),
+        if p.equal_axes || markers { 0.04 } else { 0.0 },
+    );
     let mut b = ChartBuilder::on(area);
     b.margin(MARGIN)
         .x_label_area_size(X_LABEL_AREA)
@@ -174,7 +182,17 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
     if p.log_y {
         let (lo, hi) = range(pts().map(|q| q.1).filter(|y| *y > 0.0), 0.0);
-        let (lo, hi) = if lo > 0.0 { (lo / 1.5, hi * 1.5) } else { (1e-9, 1.0) };
+        // room above the data for the legend
+        // whole decades (plotters labels the decades it holds), with room
+        // above the data for the legend
+        let (lo, hi) = if lo > 0.0 {
+            (
+                10f64.powf((lo / 1.2).log10().floor()),
+                10f64.powf((hi * 2.0).log10().ceil()),
+            )
+        } else {
+            (1e-9, 1.0)
+        };
         let mut chart = b.build_cartesian_2d(x0..x1, (lo..hi).log_scale()).map_err(e)?;
         series(&mut chart, p)
     } else {
@@ -214,13 +232,24 @@ where
         if p.log_y { 0.0 } else { yr.start.abs().max(yr.end.abs()) },
     );
     let fx = move |v: &f64| tick(*v, xs);
-    let fy = move |v: &f64| tick(*v, ys);
+    let log = p.log_y;
+    let fy = move |v: &f64| {
+        // on a log axis only 1, 2 and 5 of each decade are labelled
+        if log && *v > 0.0 {
+            let m = *v / 10f64.powf(v.log10().floor());
+            if ![1.0, 2.0, 5.0].iter().any(|k| (m - k).abs() < 1e-6) {
+                return String::new();
+            }
+        }
+        tick(*v, ys)
+    };
     chart
         .configure_mesh()
         .x_desc(p.x_label.as_str())
         .y_desc(p.y_label.as_str())
         .x_label_formatter(&fx)
         .y_label_formatter(&fy)
+        .y_labels(if p.log_y { 20 } else { 10 })
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 16))
         .light_line_style(RGBColor(246, 246, 246))
@@ -305,6 +334,7 @@ where
                 Legend::UpperRight => SeriesLabelPosition::UpperRight,
                 Legend::LowerRight => SeriesLabelPosition::LowerRight,
                 Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
+                Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
             })
             .background_style(WHITE.mix(0.85))
             .border_style(RGBColor(160, 160, 160))
