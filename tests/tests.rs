@@ -5,6 +5,7 @@ mod architecture;
 mod chains;
 mod cli;
 mod common;
+mod continuum;
 mod conventional;
 mod dynamics;
 mod element;
