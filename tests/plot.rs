@@ -83,7 +83,14 @@ values = [2, 4]
 fn run_grid(dir: &Path, text: &str) -> PathBuf {
     let g = write(dir, "g.toml", text);
     let out = dir.join("out");
-    let code = sweep(&["run", g.to_str().unwrap(), "--out", out.to_str().unwrap(), "-q"]).unwrap();
+    let code = sweep(&[
+        "run",
+        g.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ])
+    .unwrap();
     assert_eq!(code, 0);
     out
 }
@@ -92,7 +99,14 @@ fn run_grid(dir: &Path, text: &str) -> PathBuf {
 fn simulate(dir: &Path, name: &str, text: &str) -> PathBuf {
     let s = write(dir, &format!("{name}.toml"), text);
     let out = dir.join(format!("{name}.parquet"));
-    let code = sweep(&["simulate", s.to_str().unwrap(), "--out", out.to_str().unwrap(), "-q"]).unwrap();
+    let code = sweep(&[
+        "simulate",
+        s.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ])
+    .unwrap();
     assert_eq!(code, 0);
     out
 }
@@ -114,8 +128,14 @@ fn case_id(dir: &Path, formulation: &str, ratio: f64, elements: i64) -> String {
     for b in batches(&parts) {
         let ids = b.column_by_name("case_id").unwrap().as_string::<i32>();
         let f = b.column_by_name("formulation").unwrap().as_string::<i32>();
-        let r = b.column_by_name("rigid_ratio").unwrap().as_primitive::<Float64Type>();
-        let e = b.column_by_name("elements_per_link").unwrap().as_primitive::<Int64Type>();
+        let r = b
+            .column_by_name("rigid_ratio")
+            .unwrap()
+            .as_primitive::<Float64Type>();
+        let e = b
+            .column_by_name("elements_per_link")
+            .unwrap()
+            .as_primitive::<Int64Type>();
         for i in 0..b.num_rows() {
             if f.value(i) == formulation && r.value(i) == ratio && e.value(i) == elements {
                 return ids.value(i).to_string();
@@ -132,7 +152,10 @@ fn history(dir: &Path, id: &str, signal: &str) -> (Vec<f64>, Vec<f64>) {
     for b in batches(&parts) {
         let ids = b.column_by_name("case_id").unwrap().as_string::<i32>();
         let t = b.column_by_name("t").unwrap().as_primitive::<Float64Type>();
-        let s = b.column_by_name(signal).unwrap().as_primitive::<Float64Type>();
+        let s = b
+            .column_by_name(signal)
+            .unwrap()
+            .as_primitive::<Float64Type>();
         for i in 0..b.num_rows() {
             if ids.value(i) == id {
                 rows.push((t.value(i), s.value(i)));
@@ -150,7 +173,11 @@ fn check_files(r: &Report, out: &Path, figure: &str) -> String {
     assert_eq!(r.files, vec![png.clone(), svg.clone()]);
     let bytes = std::fs::read(&png).unwrap();
     assert!(bytes.len() > 1000, "{figure}.png has {} bytes", bytes.len());
-    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{figure}.png is not a PNG");
+    assert_eq!(
+        &bytes[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "{figure}.png is not a PNG"
+    );
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.contains("<svg"), "{figure}.svg is not an SVG");
     // no temporary files left behind
@@ -191,18 +218,36 @@ fn comparison_figures_from_a_grid_print_the_numbers_of_the_histories() {
     let r = plot("fig10", std::slice::from_ref(&res), &figs).unwrap();
     let svg = check_files(&r, &figs, "fig10");
     assert!(svg.contains("Fig. 10"), "title");
-    assert!(svg.contains("Lr/Lbm = 0 %") && svg.contains("Lr/Lbm = 6.25 %"), "legend");
+    assert!(
+        svg.contains("Lr/Lbm = 0 %") && svg.contains("Lr/Lbm = 6.25 %"),
+        "legend"
+    );
     assert!(svg.contains("t (s)") && svg.contains("(mm)"), "axis labels");
     assert_eq!(r.stats.len(), 2);
     for (ratio, label) in [(0.0, "Lr/Lbm = 0 %"), (0.0625, "Lr/Lbm = 6.25 %")] {
-        let (tp, p) = history(&res, &case_id(&res, "proposed", ratio, 4), "link1_tip_deflection");
-        let (tc, c) = history(&res, &case_id(&res, "conventional", ratio, 4), "link1_tip_deflection");
+        let (tp, p) = history(
+            &res,
+            &case_id(&res, "proposed", ratio, 4),
+            "link1_tip_deflection",
+        );
+        let (tc, c) = history(
+            &res,
+            &case_id(&res, "conventional", ratio, 4),
+            "link1_tip_deflection",
+        );
         assert_eq!(tp, tc, "twins share their sample times");
         assert!(tp.len() > 50);
-        let md = p.iter().zip(&c).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())) * 1e3;
+        let md = p
+            .iter()
+            .zip(&c)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+            * 1e3;
         let mc = c.iter().fold(0.0f64, |m, b| m.max(b.abs())) * 1e3;
         let (pd, pc, pp) = printed(&r.text, label);
-        eprintln!("fig10 {label}: max |p − c| = {md:e} mm of {mc:e} mm ({:.4} %)", 100.0 * md / mc);
+        eprintln!(
+            "fig10 {label}: max |p − c| = {md:e} mm of {mc:e} mm ({:.4} %)",
+            100.0 * md / mc
+        );
         close(pd, md, "max |proposed − conventional|");
         close(pc, mc, "max |conventional|");
         assert!((pp - 100.0 * md / mc).abs() < 1e-4, "percent {pp}");
@@ -210,12 +255,31 @@ fn comparison_figures_from_a_grid_print_the_numbers_of_the_histories() {
     // fig11: at 6.25 %, per element count, legend with Lr/Leo
     let r = plot("fig11", std::slice::from_ref(&res), &figs).unwrap();
     let svg = check_files(&r, &figs, "fig11");
-    assert!(svg.contains("Lr/Leo = 12.5 %") && svg.contains("Lr/Leo = 25 %"), "fig11 legend");
-    let (tp, p) = history(&res, &case_id(&res, "proposed", 0.0625, 2), "link1_tip_deflection");
-    let (_, c) = history(&res, &case_id(&res, "conventional", 0.0625, 2), "link1_tip_deflection");
+    assert!(
+        svg.contains("Lr/Leo = 12.5 %") && svg.contains("Lr/Leo = 25 %"),
+        "fig11 legend"
+    );
+    let (tp, p) = history(
+        &res,
+        &case_id(&res, "proposed", 0.0625, 2),
+        "link1_tip_deflection",
+    );
+    let (_, c) = history(
+        &res,
+        &case_id(&res, "conventional", 0.0625, 2),
+        "link1_tip_deflection",
+    );
     assert!(!tp.is_empty());
-    let md = p.iter().zip(&c).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())) * 1e3;
-    close(printed(&r.text, "Lr/Leo = 12.5 % (2 elements)").0, md, "fig11 2 elements");
+    let md = p
+        .iter()
+        .zip(&c)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+        * 1e3;
+    close(
+        printed(&r.text, "Lr/Leo = 12.5 % (2 elements)").0,
+        md,
+        "fig11 2 elements",
+    );
     // the others draw without error, with their legends
     for (fig, needle) in [
         ("fig7", "Lr/Lbm = 6.25 %"),
@@ -225,21 +289,40 @@ fn comparison_figures_from_a_grid_print_the_numbers_of_the_histories() {
         ("fig16", "conventional"),
         ("fig17", "Lr/Lbm = 6.25 %"),
     ] {
-        let r = plot(fig, std::slice::from_ref(&res), &figs)
-            .unwrap_or_else(|e| panic!("{fig}: {e}"));
+        let r =
+            plot(fig, std::slice::from_ref(&res), &figs).unwrap_or_else(|e| panic!("{fig}: {e}"));
         let svg = check_files(&r, &figs, fig);
         assert!(svg.contains(needle), "{fig}: no {needle:?}");
     }
     // fig8 pairs the two element counts present (2 and 4) of the conventional cases
     let r = plot("fig8", std::slice::from_ref(&res), &figs).unwrap();
-    let (t4, c4) = history(&res, &case_id(&res, "conventional", 0.0625, 4), "link1_tip_deflection");
-    let (t2, c2) = history(&res, &case_id(&res, "conventional", 0.0625, 2), "link1_tip_deflection");
+    let (t4, c4) = history(
+        &res,
+        &case_id(&res, "conventional", 0.0625, 4),
+        "link1_tip_deflection",
+    );
+    let (t2, c2) = history(
+        &res,
+        &case_id(&res, "conventional", 0.0625, 2),
+        "link1_tip_deflection",
+    );
     assert_eq!(t4, t2);
-    let md = c4.iter().zip(&c2).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())) * 1e3;
+    let md = c4
+        .iter()
+        .zip(&c2)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+        * 1e3;
     close(printed(&r.text, "Lr/Lbm = 6.25 %").0, md, "fig8");
     // through the command line: exit 0, default names
     assert_eq!(
-        sweep(&["plot", "fig10", res.to_str().unwrap(), "--out", figs.to_str().unwrap()]).unwrap(),
+        sweep(&[
+            "plot",
+            "fig10",
+            res.to_str().unwrap(),
+            "--out",
+            figs.to_str().unwrap()
+        ])
+        .unwrap(),
         0
     );
     std::fs::remove_dir_all(&d).unwrap();
@@ -325,12 +408,20 @@ fn example3_path_and_frames_from_history_files() {
     let figs = d.join("figs");
     let r = plot("ex3-ee", &[p.clone(), c], &figs).unwrap();
     let svg = check_files(&r, &figs, "ex3-ee");
-    for needle in ["proposed", "conventional", "rigid-link manipulator", "end-effector deviation (m)"] {
+    for needle in [
+        "proposed",
+        "conventional",
+        "rigid-link manipulator",
+        "end-effector deviation (m)",
+    ] {
         assert!(svg.contains(needle), "ex3-ee: no {needle:?}");
     }
     let r = plot("ex3-frames", std::slice::from_ref(&p), &figs).unwrap();
     let svg = check_files(&r, &figs, "ex3-frames");
-    assert!(svg.contains("t = 0 s") && svg.contains("t = 0.02 s"), "frame times");
+    assert!(
+        svg.contains("t = 0 s") && svg.contains("t = 0.02 s"),
+        "frame times"
+    );
     std::fs::remove_dir_all(&d).unwrap();
 }
 
@@ -369,19 +460,35 @@ fn bad_inputs_are_refused_with_what_is_missing() {
     let figs = d.join("figs");
     let figs = figs.to_str().unwrap();
     // unknown figure: the known ones listed
-    refused(&["fig99", d.to_str().unwrap(), "--out", figs], 2, &["fig99", "fig10", "ex3-frames", "table3"]);
+    refused(
+        &["fig99", d.to_str().unwrap(), "--out", figs],
+        2,
+        &["fig99", "fig10", "ex3-frames", "table3"],
+    );
     // missing input
     let nowhere = d.join("nowhere");
-    refused(&["fig7", nowhere.to_str().unwrap(), "--out", figs], 2, &["nowhere", "no such file"]);
+    refused(
+        &["fig7", nowhere.to_str().unwrap(), "--out", figs],
+        2,
+        &["nowhere", "no such file"],
+    );
     // a folder without a cases table
     let empty = d.join("empty");
     std::fs::create_dir_all(&empty).unwrap();
-    refused(&["fig7", empty.to_str().unwrap(), "--out", figs], 2, &["empty", "no cases table"]);
+    refused(
+        &["fig7", empty.to_str().unwrap(), "--out", figs],
+        2,
+        &["empty", "no cases table"],
+    );
     // a grid run without histories
     let g1 = d.join("nohist");
     std::fs::create_dir_all(&g1).unwrap();
     let res = run_grid(&g1, &grid(FORMULATIONS, false));
-    refused(&["fig10", res.to_str().unwrap(), "--out", figs], 2, &["_histories", "histories = true"]);
+    refused(
+        &["fig10", res.to_str().unwrap(), "--out", figs],
+        2,
+        &["_histories", "histories = true"],
+    );
     // only proposed cases: no twins
     let g2 = d.join("prop");
     std::fs::create_dir_all(&g2).unwrap();
@@ -389,24 +496,60 @@ fn bad_inputs_are_refused_with_what_is_missing() {
     refused(
         &["fig10", res.to_str().unwrap(), "--out", figs],
         2,
-        &["fig10 needs conventional and proposed cases with the same parameters", "found only proposed"],
+        &[
+            "fig10 needs conventional and proposed cases with the same parameters",
+            "found only proposed",
+        ],
     );
-    refused(&["fig7", res.to_str().unwrap(), "--out", figs], 2, &["fig7 needs conventional cases", "only proposed"]);
+    refused(
+        &["fig7", res.to_str().unwrap(), "--out", figs],
+        2,
+        &["fig7 needs conventional cases", "only proposed"],
+    );
     // grid histories have no node columns
-    refused(&["ex3-frames", res.to_str().unwrap(), "--out", figs], 2, &["ex3-frames", "node columns"]);
+    refused(
+        &["ex3-frames", res.to_str().unwrap(), "--out", figs],
+        2,
+        &["ex3-frames", "node columns"],
+    );
     // a column the figure needs: a clamped cantilever has no rigid system
-    let cant = simulate(&d, "cantilever", &crate::common::cantilever_toml(0.05, 2, 1.8e7, 0.1, 1.6e-4, 1e-6, 1e-3));
-    refused(&["fig14", cant.to_str().unwrap(), "--out", figs], 2, &["rigid_hub_theta", "cantilever.parquet"]);
+    let cant = simulate(
+        &d,
+        "cantilever",
+        &crate::common::cantilever_toml(0.05, 2, 1.8e7, 0.1, 1.6e-4, 1e-6, 1e-3),
+    );
+    refused(
+        &["fig14", cant.to_str().unwrap(), "--out", figs],
+        2,
+        &["rigid_hub_theta", "cantilever.parquet"],
+    );
     // table3 without a stability folder
-    refused(&["table3", res.to_str().unwrap(), "--out", figs], 2, &["table3 needs a stability results folder"]);
+    refused(
+        &["table3", res.to_str().unwrap(), "--out", figs],
+        2,
+        &["table3 needs a stability results folder"],
+    );
     // a part file instead of its folder
     let part = flexlink_sweep::output::table::part_files(&res).unwrap()[0].clone();
-    refused(&["fig9", part.to_str().unwrap(), "--out", figs], 2, &["pass its folder"]);
+    refused(
+        &["fig9", part.to_str().unwrap(), "--out", figs],
+        2,
+        &["pass its folder"],
+    );
     // nothing was written by any of these
     assert!(!Path::new(figs).exists());
     // an output folder that cannot be created: exit 1, nothing left
     let blocker = write(&d, "blocker", "a file");
     let bad_out = blocker.join("figs");
-    refused(&["fig9", res.to_str().unwrap(), "--out", bad_out.to_str().unwrap()], 1, &["blocker", "cannot write"]);
+    refused(
+        &[
+            "fig9",
+            res.to_str().unwrap(),
+            "--out",
+            bad_out.to_str().unwrap(),
+        ],
+        1,
+        &["blocker", "cannot write"],
+    );
     std::fs::remove_dir_all(&d).unwrap();
 }

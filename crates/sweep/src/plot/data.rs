@@ -446,10 +446,13 @@ fn read_folder(dir: &Path, histories: bool, out: &mut Inputs) -> Result<(), Plot
         .collect();
     let mut runs = Vec::with_capacity(table.rows);
     for (i, id) in ids.iter().enumerate() {
-        let case_id = id.text().map(str::to_string).ok_or_else(|| PlotError::Unreadable {
-            path: dir.display().to_string(),
-            message: format!("row {i} has no case_id"),
-        })?;
+        let case_id = id
+            .text()
+            .map(str::to_string)
+            .ok_or_else(|| PlotError::Unreadable {
+                path: dir.display().to_string(),
+                message: format!("row {i} has no case_id"),
+            })?;
         let pick = |cols: &[&String]| -> BTreeMap<String, Val> {
             cols.iter()
                 .map(|c| ((*c).clone(), table.columns[*c][i].clone()))
@@ -503,10 +506,7 @@ fn read_folder(dir: &Path, histories: bool, out: &mut Inputs) -> Result<(), Plot
 
 /// Long-form histories (`case_id`, `t`, signals) grouped by case, sorted by
 /// time.
-fn long_histories(
-    hdir: &Path,
-    parts: &[PathBuf],
-) -> Result<BTreeMap<String, History>, PlotError> {
+fn long_histories(hdir: &Path, parts: &[PathBuf]) -> Result<BTreeMap<String, History>, PlotError> {
     let t = read_table(hdir, parts)?;
     let ids = t.column("case_id", "plot")?;
     let times = t.column("t", "plot")?;

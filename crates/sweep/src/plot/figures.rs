@@ -243,7 +243,11 @@ fn is_rigid(k: &str) -> bool {
 
 /// Legend labels: `base(run)`, and where two runs share one, the parameters
 /// that tell them apart (except those `explained` covers).
-fn labels(runs: &[&Run], base: &dyn Fn(&Run) -> String, explained: &dyn Fn(&str) -> bool) -> Vec<String> {
+fn labels(
+    runs: &[&Run],
+    base: &dyn Fn(&Run) -> String,
+    explained: &dyn Fn(&str) -> bool,
+) -> Vec<String> {
     let bases: Vec<String> = runs.iter().map(|r| base(r)).collect();
     bases
         .iter()
@@ -365,8 +369,14 @@ fn rigid_ratio(figure: &str, r: &Run) -> Result<f64, PlotError> {
 /// Sorts runs by rigid ratio (then elements).
 fn sort_by_ratio(runs: &mut [&Run]) {
     runs.sort_by(|a, b| {
-        let ka = (a.rigid_ratio().unwrap_or(f64::NAN), a.elements().unwrap_or(0));
-        let kb = (b.rigid_ratio().unwrap_or(f64::NAN), b.elements().unwrap_or(0));
+        let ka = (
+            a.rigid_ratio().unwrap_or(f64::NAN),
+            a.elements().unwrap_or(0),
+        );
+        let kb = (
+            b.rigid_ratio().unwrap_or(f64::NAN),
+            b.elements().unwrap_or(0),
+        );
         ka.0.total_cmp(&kb.0).then(ka.1.cmp(&kb.1))
     });
 }
@@ -378,9 +388,15 @@ fn twins<'a>(figure: &str, runs: &'a [Run]) -> Result<Vec<(&'a Run, &'a Run)>, P
     let mut pairs = Vec::new();
     for p in &prop {
         let mut found: Vec<&Run> = Vec::new();
-        for skip in [&is_formulation as &dyn Fn(&str) -> bool, &|k: &str| is_formulation(k) || is_step(k)] {
+        for skip in [&is_formulation as &dyn Fn(&str) -> bool, &|k: &str| {
+            is_formulation(k) || is_step(k)
+        }] {
             let key = p.key(skip);
-            found = conv.iter().copied().filter(|c| c.key(skip) == key).collect();
+            found = conv
+                .iter()
+                .copied()
+                .filter(|c| c.key(skip) == key)
+                .collect();
             if !found.is_empty() {
                 break;
             }
@@ -478,10 +494,19 @@ fn figure(name: &str, title: String, panels: Vec<Panel>) -> Figure {
 }
 
 /// One line per run of `signal` (times `scale`), labelled by rigid ratio.
-fn ratio_lines(figure: &str, runs: &[&Run], signal: &str, scale: f64) -> Result<Vec<Line>, PlotError> {
+fn ratio_lines(
+    figure: &str,
+    runs: &[&Run],
+    signal: &str,
+    scale: f64,
+) -> Result<Vec<Line>, PlotError> {
     let labels = labels(
         runs,
-        &|r| r.rigid_ratio().map(ratio_label).unwrap_or_else(|| r.source.short()),
+        &|r| {
+            r.rigid_ratio()
+                .map(ratio_label)
+                .unwrap_or_else(|| r.source.short())
+        },
         &|k| is_rigid(k) || is_elements(k) || is_formulation(k),
     );
     let mut lines = Vec::new();
@@ -499,7 +524,12 @@ fn ratio_lines(figure: &str, runs: &[&Run], signal: &str, scale: f64) -> Result<
 }
 
 /// Response of one formulation at 4 elements, per rigid ratio (Figs. 7, 9).
-fn response(name: &str, inputs: &Inputs, formulation: &str, fig_no: u32) -> Result<Figure, PlotError> {
+fn response(
+    name: &str,
+    inputs: &Inputs,
+    formulation: &str,
+    fig_no: u32,
+) -> Result<Figure, PlotError> {
     let runs = need_formulation(name, &inputs.runs, formulation)?;
     let (n, mut runs) = pick_elements(name, runs, 4)?;
     sort_by_ratio(&mut runs);
@@ -547,11 +577,11 @@ fn diff_lines(
     Ok((lines, stats))
 }
 
+/// (proposed, conventional) or (finer, coarser) pairs of runs.
+type Pairs<'a> = Vec<(&'a Run, &'a Run)>;
+
 /// Twins at 4 elements, sorted by rigid ratio.
-fn twins_at_4<'a>(
-    name: &str,
-    inputs: &'a Inputs,
-) -> Result<(Option<i64>, Vec<(&'a Run, &'a Run)>), PlotError> {
+fn twins_at_4<'a>(name: &str, inputs: &'a Inputs) -> Result<(Option<i64>, Pairs<'a>), PlotError> {
     let pairs = twins(name, &inputs.runs)?;
     let props: Vec<&Run> = pairs.iter().map(|p| p.0).collect();
     let (n, mut keep) = pick_elements(name, props, 4)?;
@@ -582,8 +612,15 @@ fn prop_minus_conv(name: &str, inputs: &Inputs, title: &str) -> Result<Figure, P
     let (lines, stats) = diff_lines(name, &pairs, &labels, TIP, MM, "mm")?;
     let mut f = figure(
         name,
-        format!("{title} — proposed − conventional, tip deflection, {}", elements_text(n)),
-        vec![time_panel(None, "Δ tip deflection, proposed − conventional (mm)", lines)],
+        format!(
+            "{title} — proposed − conventional, tip deflection, {}",
+            elements_text(n)
+        ),
+        vec![time_panel(
+            None,
+            "Δ tip deflection, proposed − conventional (mm)",
+            lines,
+        )],
     );
     f.stats_what = "proposed − conventional".into();
     f.stats_reference = "conventional".into();
@@ -609,7 +646,11 @@ fn fig8(inputs: &Inputs) -> Result<Figure, PlotError> {
         });
     };
     let skip = |k: &str| is_formulation(k) || is_elements(k) || is_step(k);
-    let mut fine: Vec<&Run> = conv.iter().copied().filter(|r| r.elements() == Some(hi)).collect();
+    let mut fine: Vec<&Run> = conv
+        .iter()
+        .copied()
+        .filter(|r| r.elements() == Some(hi))
+        .collect();
     sort_by_ratio(&mut fine);
     let mut pairs = Vec::new();
     for f in fine {
@@ -641,7 +682,9 @@ fn fig8(inputs: &Inputs) -> Result<Figure, PlotError> {
             ),
         });
     }
-    let labels = pair_labels(&pairs, &|r| r.rigid_ratio().map(ratio_label).unwrap_or_default());
+    let labels = pair_labels(&pairs, &|r| {
+        r.rigid_ratio().map(ratio_label).unwrap_or_default()
+    });
     let (lines, stats) = diff_lines(name, &pairs, &labels, TIP, MM, "mm")?;
     let mut f = figure(
         name,
@@ -667,7 +710,10 @@ fn fig11(inputs: &Inputs) -> Result<Figure, PlotError> {
     }
     let mut at: Vec<(&Run, &Run)> = pairs
         .into_iter()
-        .filter(|(p, _)| p.rigid_ratio().is_some_and(|r| (r - largest).abs() <= 1e-12 * largest.abs().max(1.0)))
+        .filter(|(p, _)| {
+            p.rigid_ratio()
+                .is_some_and(|r| (r - largest).abs() <= 1e-12 * largest.abs().max(1.0))
+        })
         .collect();
     at.sort_by_key(|(p, _)| p.elements().unwrap_or(0));
     let labels = pair_labels(&at, &|r| match r.elements() {
@@ -685,7 +731,11 @@ fn fig11(inputs: &Inputs) -> Result<Figure, PlotError> {
             "Fig. 11 — proposed − conventional, tip deflection, {}",
             ratio_label(largest)
         ),
-        vec![time_panel(None, "Δ tip deflection, proposed − conventional (mm)", lines)],
+        vec![time_panel(
+            None,
+            "Δ tip deflection, proposed − conventional (mm)",
+            lines,
+        )],
     );
     f.stats_what = "proposed − conventional".into();
     f.stats_reference = "conventional".into();
@@ -704,14 +754,18 @@ fn fig14(inputs: &Inputs) -> Result<Figure, PlotError> {
     if pool.is_empty() {
         return Err(PlotError::NoMatch {
             figure: name.into(),
-            message: "needs Example 2 cases (a pinned link with rigid_hub_theta); found none".into(),
+            message: "needs Example 2 cases (a pinned link with rigid_hub_theta); found none"
+                .into(),
         });
     }
     // one run per damping case
     let mut seen = Vec::new();
     let mut runs = Vec::new();
     for r in pool {
-        let k = (r.alpha().map(|a| format!("{a:e}")), r.beta().map(|b| format!("{b:e}")));
+        let k = (
+            r.alpha().map(|a| format!("{a:e}")),
+            r.beta().map(|b| format!("{b:e}")),
+        );
         if !seen.contains(&k) {
             seen.push(k);
             runs.push(r);
@@ -729,7 +783,11 @@ fn fig14(inputs: &Inputs) -> Result<Figure, PlotError> {
     };
     let mut panels = Vec::new();
     let signals: [(&str, &str, &str); 3] = [
-        ("rigid_hub_theta", "(a) orientation at the hub", "θ hub (rad)"),
+        (
+            "rigid_hub_theta",
+            "(a) orientation at the hub",
+            "θ hub (rad)",
+        ),
         ("rigid_tip_x", "(b) X position of the free tip", "x tip (m)"),
         ("rigid_tip_y", "(c) Y position of the free tip", "y tip (m)"),
     ];
@@ -793,7 +851,9 @@ fn fig16(inputs: &Inputs) -> Result<Figure, PlotError> {
     for (p, _) in &pairs {
         rigid_ratio(name, p)?;
     }
-    let labels = pair_labels(&pairs, &|r| r.rigid_ratio().map(ratio_label).unwrap_or_default());
+    let labels = pair_labels(&pairs, &|r| {
+        r.rigid_ratio().map(ratio_label).unwrap_or_default()
+    });
     let mut overlay = Vec::new();
     for (i, (p, c)) in pairs.iter().enumerate() {
         let (tp, yp) = p.signal(HUB, name)?;
@@ -944,7 +1004,9 @@ fn ex3_frames(inputs: &Inputs) -> Result<Figure, PlotError> {
         }
     };
     let h = r.history(name)?;
-    let nodes = (0..).take_while(|i| h.signals.contains_key(&format!("node{i}_x"))).count();
+    let nodes = (0..)
+        .take_while(|i| h.signals.contains_key(&format!("node{i}_x")))
+        .count();
     if nodes == 0 {
         return Err(PlotError::MissingColumn {
             figure: name.into(),
@@ -960,7 +1022,11 @@ fn ex3_frames(inputs: &Inputs) -> Result<Figure, PlotError> {
     // nodes of each link: elements + 1, in chain order
     let mut per_link = Vec::new();
     for k in 1..=links {
-        match r.resolved.get(&format!("link{k}_elements")).and_then(Val::num) {
+        match r
+            .resolved
+            .get(&format!("link{k}_elements"))
+            .and_then(Val::num)
+        {
             Some(e) => per_link.push(e.round() as usize + 1),
             None => {
                 return Err(PlotError::MissingColumn {
@@ -994,12 +1060,19 @@ fn ex3_frames(inputs: &Inputs) -> Result<Figure, PlotError> {
     let frames = 8usize.min(ns);
     let mut lines = Vec::new();
     for f in 0..frames {
-        let i = if frames == 1 { 0 } else { f * (ns - 1) / (frames - 1) };
+        let i = if frames == 1 {
+            0
+        } else {
+            f * (ns - 1) / (frames - 1)
+        };
         let mut pts = vec![(bx, by)];
         let mut node = 0usize;
         for (k, n) in per_link.iter().enumerate() {
             for _ in 0..*n {
-                pts.push((col(format!("node{node}_x"))?[i], col(format!("node{node}_y"))?[i]));
+                pts.push((
+                    col(format!("node{node}_x"))?[i],
+                    col(format!("node{node}_y"))?[i],
+                ));
                 node += 1;
             }
             pts.push((
@@ -1007,7 +1080,11 @@ fn ex3_frames(inputs: &Inputs) -> Result<Figure, PlotError> {
                 col(format!("link{}_tip_y", k + 1))?[i],
             ));
         }
-        let w = if frames == 1 { 1.0 } else { f as f64 / (frames - 1) as f64 };
+        let w = if frames == 1 {
+            1.0
+        } else {
+            f as f64 / (frames - 1) as f64
+        };
         let mix = |a: u8, b: u8| (a as f64 + (b as f64 - a as f64) * w).round() as u8;
         lines.push(Line {
             label: Some(format!("t = {} s", fmt_num(h.t[i]))),
@@ -1051,7 +1128,7 @@ fn table3(inputs: &Inputs) -> Result<Figure, PlotError> {
         });
     }
     // element count → (ratio %, ours, verified, paper)
-    let mut cells: BTreeMap<i64, Vec<(f64, Option<f64>, bool, Option<f64>)>> = BTreeMap::new();
+    let mut cells = Cells::new();
     for t in &inputs.stability {
         read_stability(name, t, &mut cells)?;
     }
@@ -1138,10 +1215,12 @@ fn read_stability(name: &str, t: &Table, cells: &mut Cells) -> Result<(), PlotEr
         } else {
             pred[i].num().or(stable[i].num())
         };
-        cells
-            .entry(n.round() as i64)
-            .or_default()
-            .push((r * 100.0, ours.filter(|d| *d > 0.0), v, paper[i].num().filter(|d| *d > 0.0)));
+        cells.entry(n.round() as i64).or_default().push((
+            r * 100.0,
+            ours.filter(|d| *d > 0.0),
+            v,
+            paper[i].num().filter(|d| *d > 0.0),
+        ));
     }
     Ok(())
 }

@@ -97,7 +97,12 @@ pub fn write(fig: &Figure, out: &Path) -> Result<Vec<PathBuf>, PlotError> {
     Ok(vec![png_path, svg_path])
 }
 
-fn encode_png(w: &mut impl std::io::Write, rgb: &[u8], width: u32, height: u32) -> Result<(), String> {
+fn encode_png(
+    w: &mut impl std::io::Write,
+    rgb: &[u8],
+    width: u32,
+    height: u32,
+) -> Result<(), String> {
     let mut enc = png::Encoder::new(w, width, height);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
@@ -193,7 +198,9 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         } else {
             (1e-9, 1.0)
         };
-        let mut chart = b.build_cartesian_2d(x0..x1, (lo..hi).log_scale()).map_err(e)?;
+        let mut chart = b
+            .build_cartesian_2d(x0..x1, (lo..hi).log_scale())
+            .map_err(e)?;
         series(&mut chart, p)
     } else {
         let (mut y0, mut y1) = range(pts().map(|q| q.1), 0.05);
@@ -229,7 +236,11 @@ where
     let yr = chart.y_range();
     let (xs, ys) = (
         xr.start.abs().max(xr.end.abs()),
-        if p.log_y { 0.0 } else { yr.start.abs().max(yr.end.abs()) },
+        if p.log_y {
+            0.0
+        } else {
+            yr.start.abs().max(yr.end.abs())
+        },
     );
     let fx = move |v: &f64| tick(*v, xs);
     let log = p.log_y;
@@ -262,7 +273,11 @@ where
             continue;
         }
         let c = rgb(l);
-        let pts = l.points.iter().copied().filter(|q| q.0.is_finite() && q.1.is_finite());
+        let pts = l
+            .points
+            .iter()
+            .copied()
+            .filter(|q| q.0.is_finite() && q.1.is_finite());
         let anno = match l.style {
             Style::Solid => chart
                 .draw_series(LineSeries::new(pts, c.stroke_width(2)))
@@ -297,7 +312,9 @@ where
             let anno = anno.label(label.as_str());
             match l.style {
                 Style::Solid => {
-                    anno.legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(2)));
+                    anno.legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(2))
+                    });
                 }
                 Style::Dashed => {
                     anno.legend(move |(x, y)| {
@@ -322,7 +339,9 @@ where
                     anno.legend(move |(x, y)| TriangleMarker::new((x + 12, y), 6, c.filled()));
                 }
                 Style::OpenMarkers(Marker::Triangle) => {
-                    anno.legend(move |(x, y)| TriangleMarker::new((x + 12, y), 6, c.stroke_width(2)));
+                    anno.legend(move |(x, y)| {
+                        TriangleMarker::new((x + 12, y), 6, c.stroke_width(2))
+                    });
                 }
             }
         }
