@@ -553,3 +553,57 @@ fn bad_inputs_are_refused_with_what_is_missing() {
     );
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// (t, signal) of a wide history file.
+fn wide(file: &Path, signal: &str) -> (Vec<f64>, Vec<f64>) {
+    let mut t = Vec::new();
+    let mut s = Vec::new();
+    for b in batches(&[file.to_path_buf()]) {
+        let bt = b.column_by_name("t").unwrap().as_primitive::<Float64Type>();
+        let bs = b
+            .column_by_name(signal)
+            .unwrap()
+            .as_primitive::<Float64Type>();
+        t.extend(bt.values().iter());
+        s.extend(bs.values().iter());
+    }
+    (t, s)
+}
+
+#[test]
+fn twins_sampled_at_other_times_are_compared_by_interpolation() {
+    let d = tmpdir("interp");
+    let base = crate::common::cantilever_toml(0.05, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 2e-3);
+    let si = "sample_interval = 1e-5";
+    assert!(base.contains(si), "the template's sample interval");
+    let p = simulate(&d, "prop", &format!("formulation = \"proposed\"\n{base}"));
+    let c = simulate(
+        &d,
+        "conv",
+        &format!(
+            "formulation = \"conventional\"\n{}",
+            base.replace(si, "sample_interval = 3e-5")
+        ),
+    );
+    let figs = d.join("figs");
+    let r = plot("fig10", &[p.clone(), c.clone()], &figs).unwrap();
+    check_files(&r, &figs, "fig10");
+    let (tp, yp) = wide(&p, "link1_tip_deflection");
+    let (tc, yc) = wide(&c, "link1_tip_deflection");
+    assert_ne!(tp.len(), tc.len());
+    // linear interpolation of the conventional history at the proposed times
+    let mut md = 0.0f64;
+    for (t, y) in tp.iter().zip(&yp) {
+        if *t > tc[tc.len() - 1] {
+            continue;
+        }
+        let j = tc.iter().rposition(|s| s <= t).unwrap().min(tc.len() - 2);
+        let w = (t - tc[j]) / (tc[j + 1] - tc[j]);
+        md = md.max((y - (yc[j] + w * (yc[j + 1] - yc[j]))).abs());
+    }
+    let mc = yc.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let (pd, pc, _) = printed(&r.text, "Lr/Lbm = 6.25 %");
+    close(pd, md * 1e3, "interpolated max |proposed − conventional|");
+    close(pc, mc * 1e3, "max |conventional|");
+    std::fs::remove_dir_all(&d).unwrap();
+}
