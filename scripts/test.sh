@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The whole test suite: Rust tests (release profile, the only profile the
 # project builds), then Python checks that read a history file and a
-# two-shard results folder back with pyarrow, as pandas and polars users do.
-# Installs pyarrow into target/pyenv. Ends with one "N passed, M failed" line.
+# two-shard results folder back with pyarrow, as pandas and polars users do,
+# and the README's polars comparison snippet. Installs pyarrow and polars into
+# target/pyenv. Ends with one "N passed, M failed" line.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -15,7 +16,9 @@ rust_failed=$(awk '/^test result:/ {s += $6} END {print s + 0}' "$log")
 cargo build --release -p flexlink-sweep --bin sweep
 if [ ! -x target/pyenv/bin/python ]; then
   python3 -m venv target/pyenv
-  target/pyenv/bin/python -m pip install --quiet --disable-pip-version-check "pyarrow>=14"
+fi
+if ! target/pyenv/bin/python -c "import pyarrow, polars" 2>/dev/null; then
+  target/pyenv/bin/python -m pip install --quiet --disable-pip-version-check "pyarrow>=14" "polars>=1"
 fi
 out=$(mktemp -d)
 trap 'rm -rf "$out" "$log"' EXIT
@@ -24,5 +27,8 @@ target/pyenv/bin/python tests/python/read_history.py "$out/history.parquet"
 ./target/release/sweep run tests/data/small_grid.toml --out "$out/grid" --shard 1/2 -q
 ./target/release/sweep run tests/data/small_grid.toml --out "$out/grid" --shard 2/2 -q
 target/pyenv/bin/python tests/python/read_grid.py "$out/grid"
-# one closing line for the whole suite (Rust tests + the two Python checks)
-echo "flexlink: $((rust_passed + 2)) passed, ${rust_failed} failed"
+./target/release/sweep run tests/data/small_compare.toml --out "$out/compare" -q
+./target/release/sweep plot fig10 "$out/compare" --out "$out/figures" > "$out/fig10.txt"
+target/pyenv/bin/python tests/python/compare.py "$out/compare" "$out/fig10.txt" 0.0625
+# one closing line for the whole suite (Rust tests + the three Python checks)
+echo "flexlink: $((rust_passed + 3)) passed, ${rust_failed} failed"
