@@ -839,7 +839,12 @@ fn fig15(inputs: &Inputs) -> Result<Figure, PlotError> {
             elements_text(n)
         ),
         vec![
-            time_panel(Some("(a) hub angle"), "hub angle (rad)", hub),
+            {
+                // the hub angle rises: the lower right is free
+                let mut a = time_panel(Some("(a) hub angle"), "hub angle (rad)", hub);
+                a.legend = Legend::LowerRight;
+                a
+            },
             time_panel(Some("(b) tip deflection"), "tip deflection (mm)", tip),
         ],
     ))
@@ -879,11 +884,15 @@ fn fig16(inputs: &Inputs) -> Result<Figure, PlotError> {
             elements_text(n)
         ),
         vec![
-            time_panel(
-                Some("(a) hub angle (solid: proposed, dashed: conventional)"),
-                "hub angle (rad)",
-                overlay,
-            ),
+            {
+                let mut a = time_panel(
+                    Some("(a) hub angle (solid: proposed, dashed: conventional)"),
+                    "hub angle (rad)",
+                    overlay,
+                );
+                a.legend = Legend::LowerRight;
+                a
+            },
             time_panel(
                 Some("(b) proposed − conventional"),
                 "Δ hub angle (rad)",

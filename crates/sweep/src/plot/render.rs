@@ -58,13 +58,13 @@ pub fn write(fig: &Figure, out: &Path) -> Result<Vec<PathBuf>, PlotError> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
-        draw(&root, fig).map_err(rerr)?;
+        draw(&root, fig, false).map_err(rerr)?;
         root.present().map_err(|e| rerr(e.to_string()))?;
     }
     let mut rgb = vec![255u8; w as usize * h as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-        draw(&root, fig).map_err(rerr)?;
+        draw(&root, fig, true).map_err(rerr)?;
         root.present().map_err(|e| rerr(e.to_string()))?;
     }
     if let Err(e) = std::fs::create_dir_all(out) {
@@ -111,14 +111,21 @@ fn encode_png(
     wr.finish().map_err(|e| e.to_string())
 }
 
-fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Result<(), String> {
+/// `segments`: draw solid lines segment by segment (the bitmap backend joins
+/// the segments of a wide polyline with unlimited miters, which shoot out
+/// as spikes where a curve turns sharply; SVG viewers limit them).
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    fig: &Figure,
+    segments: bool,
+) -> Result<(), String> {
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
     root.fill(&WHITE).map_err(e)?;
     let (top, body) = root.split_vertically(TITLE_HEIGHT);
     top.titled(&fig.title, ("sans-serif", 22)).map_err(e)?;
     let n = fig.panels.len().max(1);
     for (area, panel) in body.split_evenly((n, 1)).iter().zip(&fig.panels) {
-        draw_panel(area, panel)?;
+        draw_panel(area, panel, segments)?;
     }
     Ok(())
 }
@@ -166,7 +173,11 @@ fn tick(v: f64, scale: f64) -> String {
     }
 }
 
-fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<(), String> {
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Panel,
+    segments: bool,
+) -> Result<(), String> {
     let pts = || p.lines.iter().flat_map(|l| l.points.iter());
     // markers at the ends of the x range would be cut in half: pad then
     let markers = p
@@ -201,7 +212,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         let mut chart = b
             .build_cartesian_2d(x0..x1, (lo..hi).log_scale())
             .map_err(e)?;
-        series(&mut chart, p)
+        series(&mut chart, p, segments)
     } else {
         let (mut y0, mut y1) = range(pts().map(|q| q.1), 0.05);
         if p.equal_axes {
@@ -215,7 +226,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
             (y0, y1) = (cy - s * ph / 2.0, cy + s * ph / 2.0);
         }
         let mut chart = b.build_cartesian_2d(x0..x1, y0..y1).map_err(e)?;
-        series(&mut chart, p)
+        series(&mut chart, p, segments)
     }
 }
 
@@ -226,6 +237,7 @@ fn rgb(l: &Line) -> RGBColor {
 fn series<'a, DB, Y>(
     chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, Y>>,
     p: &Panel,
+    segments: bool,
 ) -> Result<(), String>
 where
     DB: DrawingBackend + 'a,
@@ -279,6 +291,15 @@ where
             .copied()
             .filter(|q| q.0.is_finite() && q.1.is_finite());
         let anno = match l.style {
+            Style::Solid if segments => {
+                let v: Vec<(f64, f64)> = pts.collect();
+                chart
+                    .draw_series(
+                        v.windows(2)
+                            .map(|w| PathElement::new(vec![w[0], w[1]], c.stroke_width(2))),
+                    )
+                    .map_err(e)?
+            }
             Style::Solid => chart
                 .draw_series(LineSeries::new(pts, c.stroke_width(2)))
                 .map_err(e)?,
