@@ -342,7 +342,10 @@ impl Run {
     pub fn history(&self, figure: &str) -> Result<&History, PlotError> {
         self.history.as_ref().ok_or_else(|| PlotError::NoMatch {
             figure: figure.to_string(),
-            message: format!("no history was read for {}", self.source.history_origin()),
+            message: format!(
+                "needs the history of {}, which is not there (run the grid with histories = true)",
+                self.source.history_origin()
+            ),
         })
     }
 
