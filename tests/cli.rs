@@ -57,6 +57,7 @@ fn simulate_writes_the_documented_history() {
     for c in ["x", "y", "theta", "deflection"] {
         expected.push(format!("link1_tip_{c}"));
     }
+    expected.push("joint0_angle".into());
     for e in [
         "kinetic_energy",
         "strain_energy",

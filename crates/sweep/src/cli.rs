@@ -103,6 +103,13 @@ pub fn run(cli: Cli) -> Result<i32, SweepError> {
                 model.settings.n_steps,
                 model.settings.dt
             );
+            if model.formulation == flexlink_solver::scenario::Formulation::Conventional {
+                println!(
+                    "conventional formulation: {} rigid zones as rigid bodies, {} constraint equations (projected after each step)",
+                    model.conventional.bodies.len(),
+                    model.conventional.n_equations()
+                );
+            }
             match flexlink_solver::stability::predict(&model) {
                 Ok(p) => println!(
                     "predicted RK4 stability limit at the initial state: {:.4e} s (time_step is {:.3} of it)",

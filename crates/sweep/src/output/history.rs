@@ -4,8 +4,11 @@
 //! `unit`): `t` (s), then the signals of [`flexlink_solver::observe`]:
 //! `node{i}_x`, `node{i}_y` (m), `node{i}_theta` (rad) for nodes i = 0.. along
 //! the chain; `link{k}_tip_x`, `link{k}_tip_y` (m), `link{k}_tip_theta` (rad),
-//! `link{k}_tip_deflection` (m) for links k = 1..; `kinetic_energy`,
-//! `strain_energy`, `external_work`, `dissipated_energy` (J).
+//! `link{k}_tip_deflection` (m) for links k = 1..; `joint{k}_angle` (rad) for
+//! k = 0 (the base) and each joint; actuator torques and the rigid
+//! equivalents where the model has them; `kinetic_energy`, `strain_energy`,
+//! `external_work`, `dissipated_energy`, `neglected_inertia_work` (J); and in
+//! the conventional formulation with constraints `constraint_violation` (m).
 //!
 //! Key-value metadata: `flexlink.scenario` (the scenario file's text),
 //! `flexlink.scenario_path`, `flexlink.version`, `flexlink.created` (UTC, RFC
