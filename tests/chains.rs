@@ -3,7 +3,6 @@
 //! stiff-spring limit.
 
 use crate::common::model;
-use flexlink_solver::simulate::Run;
 use flexlink_solver::{simulate, Outcome};
 
 const RHO: f64 = 0.72;
@@ -83,43 +82,8 @@ fn free_two_link_chain_conserves_angular_momentum_and_energy() {
         3 * 8 - 2 - 2,
         "two shared translations and the pin eliminated"
     );
-    let mut h_mom = Vec::new();
-    let mut energy = Vec::new();
-    let mut run = Run::new(&m);
-    let out = run.run_with(m.settings.n_steps, 2500, |s, ws| {
-        let (ke, u) = flexlink_solver::dynamics::energies(&m, ws, s.t, &s.q, &s.qd);
-        energy.push((ke + u, s.neglected_inertia_work));
-        // generalized momentum p = M·ẋ in full coordinates; H = Σ (x p_y − y p_x + p_θ)
-        let mm = flexlink_solver::statics::mass_matrix(&m, &s.q);
-        let n = m.n_red();
-        let mut hm = 0.0;
-        for r in 0..n {
-            let p: f64 = (0..n).map(|c| mm[(r, c)] * s.qd[c]).sum();
-            let d = m.reduction.red_to_full[r];
-            let node = d / 3;
-            hm += match d % 3 {
-                0 => -ws.x[3 * node + 1] * p,
-                1 => ws.x[3 * node] * p,
-                _ => p,
-            };
-        }
-        h_mom.push(hm);
-    });
-    assert!(matches!(out, Outcome::Completed { .. }));
-    let h0 = h_mom[0];
-    let h_drift = h_mom.iter().map(|v| (v - h0).abs()).fold(0.0, f64::max) / h0.abs();
-    let e0 = energy[0].0;
-    let e_drift = energy
-        .iter()
-        .map(|(e, _)| (e - e0).abs())
-        .fold(0.0, f64::max)
-        / e0;
-    let e_closed = energy
-        .iter()
-        .map(|(e, w)| (e - w - e0).abs())
-        .fold(0.0, f64::max)
-        / e0;
-    eprintln!("free chain: angular momentum drift {h_drift:.3e}, energy drift {e_drift:.3e}, with W_M {e_closed:.3e} (H0 = {h0:.6e}, E0 = {e0:.6e})");
+    let crate::common::FreeRun { h0, h_drift, e_drift, e_closed } = crate::common::free_run(&m);
+    eprintln!("free chain: angular momentum drift {h_drift:.3e}, energy drift {e_drift:.3e}, with W_M {e_closed:.3e} (H0 = {h0:.6e})");
     // J about the pin of a straight 0.8 m chain: ρL³/3
     let j = RHO * 0.8f64.powi(3) / 3.0;
     assert!((h0 - j).abs() < 1e-12 * j, "H0 = J·ω for a rigid spin");

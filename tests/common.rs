@@ -78,3 +78,55 @@ pub fn analytic_tip_deflection(l: f64, a: f64, b: f64, ei: f64, p: f64) -> f64 {
     let lf = l - a - b;
     p / ei * (lf.powi(3) / 3.0 + b * lf * lf + b * b * lf)
 }
+
+/// A free run's conservation figures, sampled every 2 500 steps.
+pub struct FreeRun {
+    /// Angular momentum about the origin at t = 0 (kg·m²/s).
+    pub h0: f64,
+    /// Largest |H − H₀| / |H₀|.
+    pub h_drift: f64,
+    /// Largest |E − E₀| / E₀, E = KE + U.
+    pub e_drift: f64,
+    /// Largest |E − W_M − E₀| / E₀ (the balance with the neglected inertia).
+    pub e_closed: f64,
+}
+
+/// Runs `m` to its end time (no loads or torques expected) and measures the
+/// drift of the angular momentum about the origin,
+/// `H = Σ (x·p_y − y·p_x + p_θ)` with the generalized momenta `p = M·ẋ`
+/// (also right for a rigid body on a node: `r × m·ċ + m·c·(e × ċ) + J_c·θ̇`),
+/// and of the energy.
+pub fn free_run(m: &Model) -> FreeRun {
+    use flexlink_solver::simulate::Run;
+    let mut h_mom = Vec::new();
+    let mut energy = Vec::new();
+    let mut run = Run::new(m);
+    let out = run.run_with(m.settings.n_steps, 2500, |s, ws| {
+        let (ke, u) = flexlink_solver::dynamics::energies(m, ws, s.t, &s.q, &s.qd);
+        energy.push((ke + u, s.neglected_inertia_work));
+        let mm = flexlink_solver::statics::mass_matrix(m, &s.q);
+        let n = m.n_red();
+        let mut hm = 0.0;
+        for r in 0..n {
+            let p: f64 = (0..n).map(|c| mm[(r, c)] * s.qd[c]).sum();
+            let d = m.reduction.red_to_full[r];
+            let node = d / 3;
+            hm += match d % 3 {
+                0 => -ws.x[3 * node + 1] * p,
+                1 => ws.x[3 * node] * p,
+                _ => p,
+            };
+        }
+        h_mom.push(hm);
+    });
+    assert!(matches!(out, flexlink_solver::Outcome::Completed { .. }), "{out:?}");
+    let h0 = h_mom[0];
+    let e0 = energy[0].0;
+    let worst = |f: &dyn Fn(&(f64, f64)) -> f64| energy.iter().map(f).fold(0.0, f64::max) / e0;
+    FreeRun {
+        h0,
+        h_drift: h_mom.iter().map(|v| (v - h0).abs()).fold(0.0, f64::max) / h0.abs(),
+        e_drift: worst(&|(e, _)| (e - e0).abs()),
+        e_closed: worst(&|(e, w)| (e - w - e0).abs()),
+    }
+}

@@ -208,38 +208,7 @@ fn free_conventional_chain_conserves_angular_momentum_and_energy() {
     assert_eq!(m.n_red(), 3 * 8, "nothing eliminated: pin and joint are equations");
     assert_eq!(m.conventional.n_equations(), 4);
     assert_eq!(m.conventional.bodies.len(), 4);
-    let mut h_mom = Vec::new();
-    let mut energy = Vec::new();
-    let mut run = Run::new(&m);
-    let out = run.run_with(m.settings.n_steps, 2500, |s, ws| {
-        let (ke, u) = flexlink_solver::dynamics::energies(&m, ws, s.t, &s.q, &s.qd);
-        energy.push((ke + u, s.neglected_inertia_work));
-        // H = Σ (x·p_y − y·p_x + p_θ) with p = M·ẋ (also right for a rigid
-        // body on a node: r × m·ċ + m·c·(e × ċ) + J_c·θ̇)
-        let mm = flexlink_solver::statics::mass_matrix(&m, &s.q);
-        let n = m.n_red();
-        let mut hm = 0.0;
-        for r in 0..n {
-            let p: f64 = (0..n).map(|c| mm[(r, c)] * s.qd[c]).sum();
-            let d = m.reduction.red_to_full[r];
-            let node = d / 3;
-            hm += match d % 3 {
-                0 => -ws.x[3 * node + 1] * p,
-                1 => ws.x[3 * node] * p,
-                _ => p,
-            };
-        }
-        h_mom.push(hm);
-    });
-    assert!(matches!(out, Outcome::Completed { .. }), "{out:?}");
-    let h0 = h_mom[0];
-    let h_drift = h_mom.iter().map(|v| (v - h0).abs()).fold(0.0, f64::max) / h0.abs();
-    let e0 = energy[0].0;
-    let e_closed = energy
-        .iter()
-        .map(|(e, w)| (e - w - e0).abs())
-        .fold(0.0, f64::max)
-        / e0;
+    let crate::common::FreeRun { h0, h_drift, e_closed, .. } = crate::common::free_run(&m);
     eprintln!("free conventional chain: angular momentum drift {h_drift:.3e}, energy balance {e_closed:.3e} (H0 = {h0:.6e})");
     let j = 0.72 * 0.8f64.powi(3) / 3.0;
     assert!((h0 - j).abs() < 1e-12 * j, "H0 = J·ω for a rigid spin: {h0} vs {j}");
