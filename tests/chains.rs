@@ -82,7 +82,12 @@ fn free_two_link_chain_conserves_angular_momentum_and_energy() {
         3 * 8 - 2 - 2,
         "two shared translations and the pin eliminated"
     );
-    let crate::common::FreeRun { h0, h_drift, e_drift, e_closed } = crate::common::free_run(&m);
+    let crate::common::FreeRun {
+        h0,
+        h_drift,
+        e_drift,
+        e_closed,
+    } = crate::common::free_run(&m);
     eprintln!("free chain: angular momentum drift {h_drift:.3e}, energy drift {e_drift:.3e}, with W_M {e_closed:.3e} (H0 = {h0:.6e})");
     // J about the pin of a straight 0.8 m chain: ρL³/3
     let j = RHO * 0.8f64.powi(3) / 3.0;

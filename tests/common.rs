@@ -119,7 +119,10 @@ pub fn free_run(m: &Model) -> FreeRun {
         }
         h_mom.push(hm);
     });
-    assert!(matches!(out, flexlink_solver::Outcome::Completed { .. }), "{out:?}");
+    assert!(
+        matches!(out, flexlink_solver::Outcome::Completed { .. }),
+        "{out:?}"
+    );
     let h0 = h_mom[0];
     let e0 = energy[0].0;
     let worst = |f: &dyn Fn(&(f64, f64)) -> f64| energy.iter().map(f).fold(0.0, f64::max) / e0;

@@ -48,7 +48,11 @@ fn run(text: &str) -> (Model, History) {
 fn diff(a: &History, b: &History, sig: &str) -> (f64, f64) {
     let (x, y) = (a.column(sig).unwrap(), b.column(sig).unwrap());
     assert_eq!(x.len(), y.len(), "{sig}: sample counts");
-    let d = x.iter().zip(y).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+    let d = x
+        .iter()
+        .zip(y)
+        .map(|(p, q)| (p - q).abs())
+        .fold(0.0, f64::max);
     (d, y.iter().map(|v| v.abs()).fold(0.0, f64::max))
 }
 
@@ -94,21 +98,36 @@ fn with_zero_rigid_lengths_the_two_formulations_agree_to_rounding() {
         (
             "example 3",
             example3(0.0, 0.3, 1.8e7, 2e-6),
-            &["link3_tip_x", "link3_tip_y", "ee_deviation", "actuator1_torque", "actuator2_torque", "actuator3_torque"],
+            &[
+                "link3_tip_x",
+                "link3_tip_y",
+                "ee_deviation",
+                "actuator1_torque",
+                "actuator2_torque",
+                "actuator3_torque",
+            ],
         ),
     ];
     for (name, text, signals) in cases {
         let (_, hp) = run(&text);
         let (mc, hc) = run(&format!("{CONV}{text}"));
         assert!(mc.conventional.bodies.is_empty());
-        assert_eq!(mc.constrained(), name != "example 1", "{name}: pins kept as equations");
+        assert_eq!(
+            mc.constrained(),
+            name != "example 1",
+            "{name}: pins kept as equations"
+        );
         for sig in signals {
             let (d, scale) = diff(&hp, &hc, sig);
             eprintln!("{name}: {sig}: max |proposed − conventional| = {d:.3e} (max |conventional| {scale:.3e})");
             // positions agree to rounding; the recovered torques, which
             // difference large elastic and constraint forces, to 1e-8
             // (positions relative to the link length, 0.8 m, at least)
-            let bound = if sig.ends_with("torque") { 1e-8 * scale } else { 1e-12 * scale.max(0.8) };
+            let bound = if sig.ends_with("torque") {
+                1e-8 * scale
+            } else {
+                1e-12 * scale.max(0.8)
+            };
             assert!(d <= bound, "{name}: {sig} differs by {d:e} of {scale:e}");
         }
     }
@@ -119,7 +138,10 @@ fn conventional_static_cantilever_is_analytic() {
     for &n in &[1u32, 2, 4, 8] {
         for &ratio in &[0.0, 0.0125, 0.025, 0.0375, 0.05, 0.0625, 0.2] {
             let r = ratio * 0.8;
-            let m = model(&format!("{CONV}{}", cantilever_toml(r, n, 1.8e7, 0.0, 0.0, 1e-6, 1e-3)));
+            let m = model(&format!(
+                "{CONV}{}",
+                cantilever_toml(r, n, 1.8e7, 0.0, 0.0, 1e-6, 1e-3)
+            ));
             let q = flexlink_solver::statics::linear_static(&m, 0.0).unwrap();
             let mut x = vec![0.0; m.mesh.n_full()];
             m.reduction.expand(&q, &mut x);
@@ -148,7 +170,11 @@ fn the_meshes_differ_as_the_paper_describes() {
     // two rigid bodies of ρ·L_r = 0.036 kg
     assert!((c.mesh.nodes[0].x - 0.05).abs() < 1e-15);
     assert!((c.mesh.nodes[4].x - 0.75).abs() < 1e-15);
-    assert!(c.mesh.elements.iter().all(|e| e.props.lri == 0.0 && e.props.lrr == 0.0));
+    assert!(c
+        .mesh
+        .elements
+        .iter()
+        .all(|e| e.props.lri == 0.0 && e.props.lrr == 0.0));
     assert!((c.mesh.elements[0].props.leo - 0.175).abs() < 1e-15);
     assert_eq!(c.conventional.bodies.len(), 2);
     for b in &c.conventional.bodies {
@@ -165,13 +191,21 @@ fn the_meshes_differ_as_the_paper_describes() {
     let free_x_mass = |m: &Model| {
         let mm = flexlink_solver::statics::mass_matrix(m, &m.reference_q());
         let xs: Vec<usize> = (0..m.n_red())
-            .filter(|&r| m.reduction.red_to_full[r] % 3 == 0)
+            .filter(|&r| m.reduction.red_to_full[r].is_multiple_of(3))
             .collect();
-        xs.iter().map(|&r| xs.iter().map(|&s| mm[(r, s)]).sum::<f64>()).sum::<f64>()
+        xs.iter()
+            .map(|&r| xs.iter().map(|&s| mm[(r, s)]).sum::<f64>())
+            .sum::<f64>()
     };
     let (mp, mc) = (free_x_mass(&p), free_x_mass(&c));
-    assert!((mp - (0.576 - 2.0 / 3.0 * 0.72 * 0.2)).abs() < 1e-12, "proposed {mp}");
-    assert!((mc - (0.576 - 0.036 - 2.0 / 3.0 * 0.72 * 0.175)).abs() < 1e-12, "conventional {mc}");
+    assert!(
+        (mp - (0.576 - 2.0 / 3.0 * 0.72 * 0.2)).abs() < 1e-12,
+        "proposed {mp}"
+    );
+    assert!(
+        (mc - (0.576 - 0.036 - 2.0 / 3.0 * 0.72 * 0.175)).abs() < 1e-12,
+        "conventional {mc}"
+    );
 }
 
 #[test]
@@ -191,7 +225,10 @@ fn stiff_conventional_pinned_link_follows_eq15() {
             worst = worst.max(((hub[k] - rigid[k]) / rigid[k]).abs());
         }
     }
-    eprintln!("conventional eq. 15: worst relative {worst:.2e}; violation {:.2e} m", max_violation(&h));
+    eprintln!(
+        "conventional eq. 15: worst relative {worst:.2e}; violation {:.2e} m",
+        max_violation(&h)
+    );
     assert!(worst < 1e-3, "hub angle off eq. (15) by {worst}");
 }
 
@@ -205,13 +242,25 @@ fn free_conventional_chain_conserves_angular_momentum_and_energy() {
         link(1.8e7, 13.5, 0.0, 0.0, 0.025, 3).replace("length = 0.8", "length = 0.4"),
     );
     let m = model(&text);
-    assert_eq!(m.n_red(), 3 * 8, "nothing eliminated: pin and joint are equations");
+    assert_eq!(
+        m.n_red(),
+        3 * 8,
+        "nothing eliminated: pin and joint are equations"
+    );
     assert_eq!(m.conventional.n_equations(), 4);
     assert_eq!(m.conventional.bodies.len(), 4);
-    let crate::common::FreeRun { h0, h_drift, e_closed, .. } = crate::common::free_run(&m);
+    let crate::common::FreeRun {
+        h0,
+        h_drift,
+        e_closed,
+        ..
+    } = crate::common::free_run(&m);
     eprintln!("free conventional chain: angular momentum drift {h_drift:.3e}, energy balance {e_closed:.3e} (H0 = {h0:.6e})");
     let j = 0.72 * 0.8f64.powi(3) / 3.0;
-    assert!((h0 - j).abs() < 1e-12 * j, "H0 = J·ω for a rigid spin: {h0} vs {j}");
+    assert!(
+        (h0 - j).abs() < 1e-12 * j,
+        "H0 = J·ω for a rigid spin: {h0} vs {j}"
+    );
     assert!(h_drift < 1e-9, "angular momentum drift {h_drift}");
     assert!(e_closed < 1e-8, "energy balance {e_closed}");
 }
@@ -237,14 +286,20 @@ fn the_constrained_accelerations_keep_the_joints_to_third_order() {
     flexlink_solver::dynamics::accelerations(&m, ws, s.t, &s.q, &s.qd, &mut qdd).unwrap();
     let mut phi = vec![0.0; m.conventional.n_equations()];
     let mut at = |h: f64| {
-        let q: Vec<f64> = (0..n).map(|i| s.q[i] + h * s.qd[i] + 0.5 * h * h * qdd[i]).collect();
+        let q: Vec<f64> = (0..n)
+            .map(|i| s.q[i] + h * s.qd[i] + 0.5 * h * h * qdd[i])
+            .collect();
         flexlink_solver::dynamics::expand_state(&m, ws, s.t, &q, &s.qd);
         flexlink_solver::dae::residual(&m, &ws.x, &ws.cs, &mut phi)
     };
     let (e0, e1, e2) = (at(0.0), at(1e-3), at(5e-4));
     eprintln!("constraint residual along the quadratic path: {e0:.2e}, {e1:.3e} (h), {e2:.3e} (h/2), ratio {:.2}", e1 / e2);
     assert!(e0 < 1e-14, "the state is consistent: {e0}");
-    assert!(e1 / e2 > 7.0 && e1 / e2 < 9.0, "third order: ratio {}", e1 / e2);
+    assert!(
+        e1 / e2 > 7.0 && e1 / e2 < 9.0,
+        "third order: ratio {}",
+        e1 / e2
+    );
 }
 
 #[test]
@@ -256,14 +311,19 @@ fn constraint_violation_stays_below_1e_12_m_over_examples_2_and_3() {
     )
     .unwrap();
     for (name, text) in [
-        ("example 2", format!("{CONV}{}", example2(0.05, 2.0, 0.1, 1.6e-4))),
+        (
+            "example 2",
+            format!("{CONV}{}", example2(0.05, 2.0, 0.1, 1.6e-4)),
+        ),
         ("example 3", text3),
     ] {
         let (m, h) = run(&text);
         assert!(m.constrained());
         let v = max_violation(&h);
         let e = energy_balance(&h);
-        eprintln!("{name}, conventional: largest constraint violation {v:.3e} m, energy balance {e:.2e}");
+        eprintln!(
+            "{name}, conventional: largest constraint violation {v:.3e} m, energy balance {e:.2e}"
+        );
         assert!(v < 1e-12, "{name}: violation {v}");
         assert!(e < 1e-8, "{name}: energy balance {e}");
     }
@@ -272,15 +332,24 @@ fn constraint_violation_stays_below_1e_12_m_over_examples_2_and_3() {
 #[test]
 fn energy_balance_closes_in_both_formulations() {
     for (name, text) in [
-        ("example 1", cantilever_toml(0.05, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 0.1)),
+        (
+            "example 1",
+            cantilever_toml(0.05, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 0.1),
+        ),
         ("example 2", example2(0.05, 0.6, 0.1, 1.6e-4)),
         ("example 3", example3(0.05, 0.6, 1.8e7, 2e-6)),
     ] {
         for conv in [false, true] {
-            let text = if conv { format!("{CONV}{text}") } else { text.clone() };
+            let text = if conv {
+                format!("{CONV}{text}")
+            } else {
+                text.clone()
+            };
             let (_, h) = run(&text);
             let e = energy_balance(&h);
-            eprintln!("{name}, conventional = {conv}: |KE + U − W + D − W_M| / max(KE + U) = {e:.2e}");
+            eprintln!(
+                "{name}, conventional = {conv}: |KE + U − W + D − W_M| / max(KE + U) = {e:.2e}"
+            );
             assert!(e < 1e-8, "{name} conventional={conv}: {e}");
         }
     }

@@ -317,7 +317,10 @@ fn motion_reactions(model: &Model, ws: &mut Workspace, t: f64, qdd: &[f64]) -> f
             let (c, s) = ws.cs[node];
             let mb = body.mass_matrix(c, s);
             let k = d % 3;
-            let (xd, xdd) = (&ws.xd[3 * node..3 * node + 3], &ws.xdd[3 * node..3 * node + 3]);
+            let (xd, xdd) = (
+                &ws.xd[3 * node..3 * node + 3],
+                &ws.xdd[3 * node..3 * node + 3],
+            );
             let fc = body.centripetal(c, s, xd[2]);
             for b in 0..3 {
                 r += mb[k][b] * (xdd[b] + body.alpha * xd[b]);
@@ -505,7 +508,11 @@ pub fn joint_forces(model: &Model, x: &[f64], xd: &[f64], mut add: impl FnMut(us
 /// Gap `p_b − p_a` (m) between a flexible joint's two points and its rate
 /// (m/s), `p = r + arm·e(θ)`.
 #[inline]
-pub fn joint_gap(fj: &crate::model::FlexibleJoint, x: &[f64], xd: &[f64]) -> ((f64, f64), (f64, f64)) {
+pub fn joint_gap(
+    fj: &crate::model::FlexibleJoint,
+    x: &[f64],
+    xd: &[f64],
+) -> ((f64, f64), (f64, f64)) {
     let point = |n: usize, arm: f64| {
         let (s, c) = x[3 * n + 2].sin_cos();
         let w = xd[3 * n + 2];
@@ -534,7 +541,8 @@ fn add_body_masses(model: &Model, ws: &mut Workspace) {
             for b in 0..=a {
                 let rb = red[3 * body.node + b];
                 if rb != FIXED {
-                    ws.mass.add(ra.max(rb) as usize, ra.min(rb) as usize, mb[a][b]);
+                    ws.mass
+                        .add(ra.max(rb) as usize, ra.min(rb) as usize, mb[a][b]);
                 }
             }
         }
@@ -545,7 +553,12 @@ fn add_body_masses(model: &Model, ws: &mut Workspace) {
 /// the centripetal inertia force, mass-proportional damping `−α·m_b·ẋ`
 /// and, with prescribed motions and `with_gdd`, `−m_b·g̈`; handed to
 /// `add(full DOF, force)`. Returns the damping power `α·ẋᵀ·m_b·ẋ` (W).
-fn body_forces(model: &Model, ws: &Workspace, with_gdd: bool, mut add: impl FnMut(usize, f64)) -> f64 {
+fn body_forces(
+    model: &Model,
+    ws: &Workspace,
+    with_gdd: bool,
+    mut add: impl FnMut(usize, f64),
+) -> f64 {
     let mut dissipated = 0.0;
     for body in &model.conventional.bodies {
         let n = body.node;

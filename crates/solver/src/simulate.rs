@@ -164,7 +164,8 @@ impl<'m> Run<'m> {
             self.state.t = (k + 1) as f64 * dt;
             if self.model.constrained() {
                 let s = &mut self.state;
-                if let Err(e) = crate::dae::project(self.model, &mut self.ws, s.t, &mut s.q, &mut s.qd)
+                if let Err(e) =
+                    crate::dae::project(self.model, &mut self.ws, s.t, &mut s.q, &mut s.qd)
                 {
                     return Outcome::Unstable {
                         t: s.t,

@@ -89,8 +89,16 @@ impl Mesh {
                 });
             }
             for e in 0..n {
-                let lri = if e == 0 && !conventional { l.rigid_left } else { 0.0 };
-                let lrr = if e == n - 1 && !conventional { l.rigid_right } else { 0.0 };
+                let lri = if e == 0 && !conventional {
+                    l.rigid_left
+                } else {
+                    0.0
+                };
+                let lrr = if e == n - 1 && !conventional {
+                    l.rigid_right
+                } else {
+                    0.0
+                };
                 elements.push(Element {
                     node_i: first + e,
                     node_j: first + e + 1,

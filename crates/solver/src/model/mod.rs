@@ -339,7 +339,10 @@ impl Model {
     pub fn link_root(&self, k: usize, x: &[f64]) -> (f64, f64) {
         let e = &self.link_ends[k];
         let (s, c) = x[3 * e.first + 2].sin_cos();
-        (x[3 * e.first] + e.root_arm * c, x[3 * e.first + 1] + e.root_arm * s)
+        (
+            x[3 * e.first] + e.root_arm * c,
+            x[3 * e.first + 1] + e.root_arm * s,
+        )
     }
 
     /// Tip point `(x, y)` of link `k`: its last node, or in the conventional
@@ -347,7 +350,10 @@ impl Model {
     pub fn link_tip(&self, k: usize, x: &[f64]) -> (f64, f64) {
         let e = &self.link_ends[k];
         let (s, c) = x[3 * e.last + 2].sin_cos();
-        (x[3 * e.last] + e.tip_arm * c, x[3 * e.last + 1] + e.tip_arm * s)
+        (
+            x[3 * e.last] + e.tip_arm * c,
+            x[3 * e.last + 1] + e.tip_arm * s,
+        )
     }
 
     /// Number of reduced coordinates.
