@@ -303,7 +303,7 @@ fn the_constrained_accelerations_keep_the_joints_to_third_order() {
 }
 
 #[test]
-fn constraint_violation_stays_below_1e_12_m_over_examples_2_and_3() {
+fn constraint_violation_stays_below_1e_13_m_over_examples_2_and_3() {
     // Example 3 as shipped (6 s, EA 1.8e9, 2e-6 s); Example 2 over its whole
     // 2 s with EA 1.8e7 (the shipped EA 1.8e9 needs 160 M steps; README)
     let text3 = std::fs::read_to_string(
@@ -324,7 +324,7 @@ fn constraint_violation_stays_below_1e_12_m_over_examples_2_and_3() {
         eprintln!(
             "{name}, conventional: largest constraint violation {v:.3e} m, energy balance {e:.2e}"
         );
-        assert!(v < 1e-12, "{name}: violation {v}");
+        assert!(v < 1e-13, "{name}: violation {v}");
         assert!(e < 1e-8, "{name}: energy balance {e}");
     }
 }
@@ -353,4 +353,168 @@ fn energy_balance_closes_in_both_formulations() {
             assert!(e < 1e-8, "{name} conventional={conv}: {e}");
         }
     }
+}
+
+/// φ̇ and φ̈ of the quintic rise `φ = A·(10s³ − 15s⁴ + 6s⁵)`, `s = t/T`.
+fn quintic_rates(a: f64, rise: f64, t: f64) -> (f64, f64) {
+    let s = (t / rise).clamp(0.0, 1.0);
+    (
+        a / rise * (30.0 * s * s - 60.0 * s.powi(3) + 30.0 * s.powi(4)),
+        a / (rise * rise) * (60.0 * s - 180.0 * s * s + 120.0 * s.powi(3)),
+    )
+}
+
+#[test]
+fn recovered_torques_with_rigid_zones_and_damping_are_the_rigid_body_torques() {
+    // A stiff pinned link (EI 1.35e6) with 0.1 m rigid zones, α = 0.5, turned
+    // by a quintic motion at the base: the torque it takes is J·(φ̈ + α·φ̇),
+    // J = ρL³/3, up to the link's vibration. In the conventional model the
+    // rigid bodies' inertia and damping and the hub constraint's force all
+    // enter the recovered torque; the energy balance (the motion's work from
+    // that torque) checks it again.
+    let j = 0.72 * 0.8f64.powi(3) / 3.0;
+    // (predicted RK4 limits 1.15e-6 s conventional, 4.2e-7 s proposed, whose
+    // end elements are stiffer: 0.1 m flexible of 0.2 m)
+    for (conv, dt) in [(true, 5e-7), (false, 2.5e-7)] {
+        let text = format!(
+            "{}[simulation]\nend_time = 0.5\ntime_step = {dt:e}\nsample_interval = 0.01\n[base]\nsupport = \"pinned\"\n{}\n[[actuator]]\njoint = 0\nkind = \"motion\"\nmotion = {{ kind = \"quintic\", angle = 0.5, rise_time = 0.5 }}\n",
+            if conv { CONV } else { "" },
+            link(1.8e7, 1.35e6, 0.5, 0.0, 0.1, 4)
+        );
+        let (_, h) = run(&text);
+        let tau = h.column("actuator1_torque").unwrap();
+        let (mut worst, mut scale): (f64, f64) = (0.0, 0.0);
+        for (k, &t) in h.t.iter().enumerate() {
+            let (d, dd) = quintic_rates(0.5, 0.5, t);
+            let want = j * (dd + 0.5 * d);
+            worst = worst.max((tau[k] - want).abs());
+            scale = scale.max(want.abs());
+        }
+        let e = energy_balance(&h);
+        eprintln!("base motion, conventional = {conv}: max |τ − J(φ̈ + αφ̇)| = {worst:.3e} of {scale:.3e} ({:.2e}); energy balance {e:.2e}", worst / scale);
+        assert!(
+            worst < 3e-3 * scale,
+            "conventional = {conv}: torque off by {worst:e} of {scale:e}"
+        );
+        assert!(e < 1e-8, "conventional = {conv}: energy balance {e}");
+    }
+}
+
+#[test]
+fn a_stiff_conventional_flexible_joint_converges_to_the_perfect_joint() {
+    // Two clamped links with 25 mm rigid zones: the flexible joint pulls the
+    // far ends of the rigid zones together (force and moment on the nodes),
+    // the perfect joint is a constraint. Tip loaded, 0.05 s.
+    let base = |joint: &str| {
+        format!(
+            "{CONV}[simulation]\nend_time = 0.05\ntime_step = 2e-7\nsample_interval = 0.005\n[base]\nsupport = \"clamped\"\n{}{}{joint}\n[[load]]\nlink = 2\nfy = 1.0\n",
+            link(1.8e7, 13.5, 0.0, 0.0, 0.025, 2).replace("length = 0.8", "length = 0.4"),
+            link(1.8e7, 13.5, 0.0, 0.0, 0.025, 2).replace("length = 0.8", "length = 0.4"),
+        )
+    };
+    let tip = |text: &str| {
+        let (m, h) = run(text);
+        (
+            m,
+            h.column("link2_tip_y").unwrap().last().copied().unwrap(),
+            energy_balance(&h),
+        )
+    };
+    let (mp, perfect, ep) = tip(&base("[[joint]]\nbetween = [1, 2]\n"));
+    assert!(mp.constrained());
+    let mut diffs = Vec::new();
+    for k in [1e9, 1e10, 1e11] {
+        let (mf, flex, e) = tip(&base(&format!(
+            "[[joint]]\nbetween = [1, 2]\nkind = \"flexible\"\nradial_stiffness = {k:e}\nradial_damping = 10.0\n"
+        )));
+        assert!(!mf.constrained());
+        assert!(
+            (mf.flexible_joints[0].arm_a - 0.025).abs() < 1e-15
+                && (mf.flexible_joints[0].arm_b + 0.025).abs() < 1e-15
+        );
+        eprintln!("conventional flexible joint {k:e} N/m: tip y {flex:.9e} vs perfect {perfect:.9e}; energy balance {e:.2e} ({ep:.2e} perfect)");
+        diffs.push((flex - perfect).abs());
+        assert!(e < 1e-8, "energy balance {e}");
+    }
+    assert!(diffs[0] > diffs[1] && diffs[1] > diffs[2], "{diffs:?}");
+    assert!(diffs[2] < 1e-8 * perfect.abs(), "{diffs:?}");
+}
+
+#[test]
+fn flexible_joint_stiffness_with_arms_is_the_hessian_of_its_energy() {
+    // The tangent stiffness of a conventional chain with a flexible joint
+    // (no loads) against central differences of the static residual, at a
+    // deformed state where the joint's gap is open (its second-order terms
+    // k·Δp·∂²Δp then matter).
+    let text = format!(
+        "{CONV}[simulation]\nend_time = 0.01\ntime_step = 1e-6\n[base]\nsupport = \"clamped\"\n{}{}[[joint]]\nbetween = [1, 2]\nkind = \"flexible\"\nradial_stiffness = 1e7\n",
+        link(1.8e7, 13.5, 0.0, 0.0, 0.05, 2).replace("length = 0.8", "length = 0.4"),
+        link(1.8e7, 13.5, 0.0, 0.0, 0.04, 2).replace("length = 0.8", "length = 0.4"),
+    );
+    let m = model(&text);
+    let mut rng = crate::common::Rng::new(7);
+    let q: Vec<f64> = m
+        .reference_q()
+        .iter()
+        .map(|v| v + rng.range(-1e-3, 1e-3))
+        .collect();
+    let k = flexlink_solver::statics::tangent_stiffness_matrix(&m, &q);
+    let n = q.len();
+    let h = 1e-6;
+    let (mut worst, mut scale): (f64, f64) = (0.0, 0.0);
+    for j in 0..n {
+        let mut qp = q.clone();
+        let mut qm = q.clone();
+        qp[j] += h;
+        qm[j] -= h;
+        let (rp, rm) = (
+            flexlink_solver::statics::static_residual(&m, &qp, 0.0),
+            flexlink_solver::statics::static_residual(&m, &qm, 0.0),
+        );
+        for i in 0..n {
+            let fd = -(rp[i] - rm[i]) / (2.0 * h);
+            worst = worst.max((k[(i, j)] - fd).abs());
+            scale = scale.max(k[(i, j)].abs());
+        }
+    }
+    eprintln!("tangent stiffness vs central differences: {worst:.3e} of {scale:.3e}");
+    assert!(worst < 1e-6 * scale, "{worst:e} of {scale:e}");
+}
+
+#[test]
+fn the_projection_lands_on_the_constraints_with_consistent_velocities() {
+    // Example 3's conventional arm off its constraints: the reference
+    // configuration at t = 1 s, when the base motion (eliminated, with
+    // ġ ≠ 0) has turned the first node but not the rest, plus 1e-6 noise on
+    // q and q̇. After one projection: |Φ| at the tolerance, Φ̇ = 0.
+    let m = model(&format!("{CONV}{}", example3(0.05, 2.0, 1.8e7, 2e-6)));
+    let mut rng = crate::common::Rng::new(11);
+    let (q0, _) = m.initial_state();
+    let mut q: Vec<f64> = q0.iter().map(|v| v + rng.range(-1e-6, 1e-6)).collect();
+    let mut qd: Vec<f64> = q0.iter().map(|_| rng.range(-1e-6, 1e-6)).collect();
+    let mut run = Run::new(&m);
+    let ws = &mut run.ws;
+    let t = 1.0;
+    let mut phi = vec![0.0; m.conventional.n_equations()];
+    flexlink_solver::dynamics::expand_state(&m, ws, t, &q, &qd);
+    let before = flexlink_solver::dae::residual(&m, &ws.x, &ws.cs, &mut phi);
+    flexlink_solver::dae::project(&m, ws, t, &mut q, &mut qd).unwrap();
+    flexlink_solver::dynamics::expand_state(&m, ws, t, &q, &qd);
+    let after = flexlink_solver::dae::residual(&m, &ws.x, &ws.cs, &mut phi);
+    flexlink_solver::dae::rate(&m, &ws.xd, &ws.cs, &mut phi);
+    let rate = phi.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    eprintln!("projection: |Φ| {before:.3e} → {after:.3e} m, |Φ̇| after {rate:.3e} m/s");
+    assert!(
+        before > 1e-3,
+        "the state starts off the constraints: {before}"
+    );
+    assert!(
+        after <= flexlink_solver::dae::projection_tolerance(&m),
+        "{after}"
+    );
+    assert!(rate < 1e-13, "{rate}");
+    assert_eq!(
+        ws.dae.max_violation, before,
+        "the violation found is recorded"
+    );
 }

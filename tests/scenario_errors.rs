@@ -466,3 +466,20 @@ fn conventional_rigid_zones_must_leave_a_flexible_part() {
         &["link[1].rigid_right", "rigid_left + rigid_right < length"],
     );
 }
+
+#[test]
+fn conventional_node_loads_on_links_with_rigid_zones() {
+    let text = format!(
+        "formulation = \"conventional\"\n{}",
+        cantilever_toml(0.05, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 1e-3).replace("at = \"tip\"", "at = 2")
+    );
+    refused(
+        "conventional-node-load",
+        &text,
+        &[
+            "load[1].at",
+            "different points in the two formulations",
+            "\"tip\"",
+        ],
+    );
+}

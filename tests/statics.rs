@@ -93,3 +93,22 @@ fn nonlinear_static_converges_to_the_elastica_correction() {
         );
     }
 }
+
+#[test]
+fn a_mechanism_has_no_static_solution_and_says_so() {
+    // a clamped link and a second one on an unactuated perfect joint: the
+    // stiffness is singular, and a tip load has no equilibrium
+    let link = "\n[[link]]\nlength = 0.4\nea = 1.8e7\nei = 13.5\nmass_per_length = 0.72\nrigid_left = 0.025\nrigid_right = 0.025\nelements = 2\n";
+    let text = format!(
+        "[simulation]\nend_time = 0.01\ntime_step = 1e-6\n[base]\nsupport = \"clamped\"\n{link}{link}[[load]]\nlink = 2\nfy = 1.0\n"
+    );
+    let err = linear_static(&model(&text), 0.0).expect_err("a mechanism");
+    assert!(err.to_string().contains("singular"), "{err}");
+    // the conventional formulation keeps the joint as an equation: refused
+    let conv = model(&format!("formulation = \"conventional\"\n{text}"));
+    let err = linear_static(&conv, 0.0).expect_err("constrained");
+    assert!(
+        err.to_string().contains("conventional formulation"),
+        "{err}"
+    );
+}

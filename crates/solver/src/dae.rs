@@ -16,12 +16,16 @@
 //! **Stabilization: projection after each step.** RK4 keeps `Φ̈ = 0` only to
 //! its order, so positions and velocities drift off the constraint manifold.
 //! After every step the coordinates are projected back by Newton iterations
-//! `q ← q − Cᵀ·(C·Cᵀ)⁻¹·Φ(q)` until `max|Φ| ≤ 1e-14 × the model's total
-//! length` (at most [`MAX_PROJECTION_ITERATIONS`]), then the velocities by
+//! `q ← q − Cᵀ·(C·Cᵀ)⁻¹·Φ(q)` until `max|Φ|` is below
+//! [`projection_tolerance`] (1e-14 of the model's size; at most
+//! [`MAX_PROJECTION_ITERATIONS`]; a residual still 1000 times above it ends
+//! the run as unstable), then the velocities by
 //! `q̇ ← q̇ − Cᵀ·(C·Cᵀ)⁻¹·Φ̇` (one linear step: `Φ̇` is linear in `q̇`). The
 //! largest `|Φ|` seen before projection since the last output sample is the
 //! history's `constraint_violation` (m). No parameter has to be tuned, unlike
-//! Baumgarte's method, and the step's stability limit is the ODE's.
+//! Baumgarte's method, and the step's stability limit is the ODE's. What the
+//! projection changes in the energy shows in the energy balance, which the
+//! tests bound (below 1e-8 of max KE + U; measured 1e-13 to 5e-10).
 //! Nothing here allocates after [`DaeWork::new`].
 
 use crate::dynamics::{expand_state, Workspace};
@@ -105,8 +109,8 @@ pub fn residual(model: &Model, x: &[f64], cs: &[(f64, f64)], out: &mut [f64]) ->
     worst
 }
 
-/// `Φ̇ = Φ_x·ẋ` (m/s) into `out`.
-fn rate(model: &Model, xd: &[f64], cs: &[(f64, f64)], out: &mut [f64]) {
+/// `Φ̇ = Φ_x·ẋ` (m/s) into `out` (node angles from `cs`).
+pub fn rate(model: &Model, xd: &[f64], cs: &[(f64, f64)], out: &mut [f64]) {
     for (k, pc) in model.conventional.constraints.iter().enumerate() {
         let (ax, ay) = crate::model::conventional::anchor_velocity(&pc.a, xd, cs);
         let (bx, by) = crate::model::conventional::anchor_velocity(&pc.b, xd, cs);
@@ -258,7 +262,7 @@ pub fn project(
     q: &mut [f64],
     qd: &mut [f64],
 ) -> Result<(), SolverError> {
-    let tol = 1e-14 * model.scenario.total_length();
+    let tol = projection_tolerance(model);
     expand_state(model, ws, t, q, qd);
     let mut worst = residual(model, &ws.x, &ws.cs, &mut ws.dae.rhs);
     ws.dae.max_violation = ws.dae.max_violation.max(worst);
@@ -270,9 +274,24 @@ pub fn project(
         worst = residual(model, &ws.x, &ws.cs, &mut ws.dae.rhs);
         it += 1;
     }
+    // a residual left far above rounding is a failure, not a step to keep
+    if !(worst <= 1e3 * tol) {
+        return Err(SolverError::Numerical(format!(
+            "projection onto the constraints did not converge: |Φ| = {worst:e} m after \
+             {MAX_PROJECTION_ITERATIONS} Newton iterations"
+        )));
+    }
     fill_c(model, &ws.cs, &mut ws.dae);
     rate(model, &ws.xd, &ws.cs, &mut ws.dae.rhs);
     project_with(&mut ws.dae, qd)
+}
+
+/// The projection's target `max|Φ|` (m): 1e-14 of the model's size, the
+/// total link length plus the base's distance from the origin (rounding of
+/// the coordinates grows with both).
+pub fn projection_tolerance(model: &Model) -> f64 {
+    let b = &model.scenario.base;
+    1e-14 * (model.scenario.total_length() + b.x.abs() + b.y.abs())
 }
 
 /// `(Φ_xᵀ·λ)` at full DOF `d` for the multipliers of the last evaluation.

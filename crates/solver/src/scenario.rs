@@ -790,10 +790,21 @@ impl Scenario {
             if ld.link == 0 || ld.link as usize > self.link.len() {
                 rule(f("link"), "must name an existing link, numbered from 1");
             } else if let LoadPoint::Node(n) = ld.at {
-                if n > self.link[ld.link as usize - 1].elements {
+                let l = &self.link[ld.link as usize - 1];
+                if n > l.elements {
                     rule(
                         f("at"),
                         "node index must be between 0 and the link's element count",
+                    );
+                } else if self.formulation == Formulation::Conventional
+                    && (l.rigid_left > 0.0 || l.rigid_right > 0.0)
+                {
+                    // node k is at k·L/n in one mesh and L_rl + k·L_f/n in the
+                    // other: the same file would load different points
+                    rule(
+                        f("at"),
+                        "a node index names different points in the two formulations when the \
+                         link has rigid zones; with formulation = \"conventional\" use \"tip\" or \"first\"",
                     );
                 }
             }

@@ -142,6 +142,18 @@ fn scaled_residual(model: &Model, q: &[f64], t: f64, lambda: f64) -> Vec<f64> {
     r
 }
 
+/// Statics eliminate every constraint; the conventional formulation keeps
+/// its joints and pinned base as equations.
+fn refuse_constrained(model: &Model, what: &str) -> Result<(), SolverError> {
+    if model.constrained() {
+        return Err(SolverError::Numerical(format!(
+            "{what} needs every constraint eliminated; the conventional formulation \
+             keeps its joints and pinned base as equations"
+        )));
+    }
+    Ok(())
+}
+
 fn solve_dense(a: &Mat<f64>, b: &[f64]) -> Result<Vec<f64>, SolverError> {
     let llt = a
         .llt(Side::Lower)
@@ -161,10 +173,26 @@ fn solve_dense(a: &Mat<f64>, b: &[f64]) -> Result<Vec<f64>, SolverError> {
 /// Linear static solution: reduced coordinates `q0 + K0⁻¹·F_ext(q0, t)` with
 /// the tangent stiffness at the reference configuration.
 pub fn linear_static(model: &Model, t: f64) -> Result<Vec<f64>, SolverError> {
+    refuse_constrained(model, "a static solution")?;
     let q0 = model.reference_q();
     let k = tangent_stiffness_matrix(model, &q0);
     let f = static_residual(model, &q0, t); // internal force is zero at q0
     let dq = solve_dense(&k, &f)?;
+    // a mechanism (pinned base or unactuated hinge) has a singular stiffness
+    // that Cholesky may factor with a tiny pivot: check the solution
+    let n = dq.len();
+    let fnorm = f.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let mut res: f64 = 0.0;
+    for i in 0..n {
+        let kd: f64 = (0..n).map(|j| k[(i, j)] * dq[j]).sum();
+        res = res.max((kd - f[i]).abs());
+    }
+    if !(res <= 1e-6 * fnorm.max(f64::MIN_POSITIVE)) || dq.iter().any(|v| !v.is_finite()) {
+        return Err(SolverError::Numerical(format!(
+            "stiffness is singular (a mechanism: a pinned base or an unactuated joint); \
+             residual {res:e} of {fnorm:e}"
+        )));
+    }
     Ok(q0.iter().zip(&dq).map(|(a, b)| a + b).collect())
 }
 
@@ -181,6 +209,7 @@ pub fn nonlinear_static(
     tol: f64,
     max_iter: usize,
 ) -> Result<Vec<f64>, SolverError> {
+    refuse_constrained(model, "a static solution")?;
     let mut q = model.reference_q();
     let n = q.len();
     for inc in 1..=LOAD_STEPS {
@@ -220,13 +249,7 @@ pub const LOAD_STEPS: usize = 4;
 /// Natural angular frequencies (rad/s, ascending) of the undamped system
 /// linearized at reduced coordinates `q`: `K·φ = ω²·M·φ`.
 pub fn natural_frequencies(model: &Model, q: &[f64]) -> Result<Vec<f64>, SolverError> {
-    if model.constrained() {
-        return Err(SolverError::Numerical(
-            "natural frequencies need every constraint eliminated; the conventional \
-             formulation keeps its joints and pinned base as equations"
-                .into(),
-        ));
-    }
+    refuse_constrained(model, "natural frequencies")?;
     let k = tangent_stiffness_matrix(model, q);
     let m = mass_matrix(model, q);
     let llt = m
