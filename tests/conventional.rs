@@ -518,3 +518,23 @@ fn the_projection_lands_on_the_constraints_with_consistent_velocities() {
         "the violation found is recorded"
     );
 }
+
+#[test]
+fn every_conventional_history_has_the_constraint_violation_column() {
+    // the clamped cantilever has no constraint equation: the column is there, 0
+    let (m, h) = run(&format!(
+        "{CONV}{}",
+        cantilever_toml(0.05, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 1e-3)
+    ));
+    assert!(!m.constrained());
+    assert!(h
+        .column("constraint_violation")
+        .unwrap()
+        .iter()
+        .all(|&v| v == 0.0));
+    let (_, h) = run(&cantilever_toml(0.05, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 1e-3));
+    assert!(
+        h.column("constraint_violation").is_none(),
+        "proposed histories do not carry it"
+    );
+}

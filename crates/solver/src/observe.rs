@@ -27,7 +27,8 @@
 //! formulation the tips are the far ends of the rigid zones (beyond the end
 //! nodes) and the history ends with `constraint_violation` (m): the largest
 //! `|Φ|` of the joint constraints that a step produced, before its
-//! projection, since the previous sample ([`crate::dae`]).
+//! projection, since the previous sample ([`crate::dae`]; 0 without
+//! constraints, e.g. a clamped single link).
 
 use crate::dynamics::{energies, Workspace};
 use crate::integrator::State;
@@ -83,7 +84,7 @@ pub fn signals(model: &Model) -> Vec<Signal> {
     ] {
         v.push(s(e.to_string(), "J"));
     }
-    if model.constrained() {
+    if model.formulation == crate::scenario::Formulation::Conventional {
         v.push(s("constraint_violation".into(), "m"));
     }
     v
@@ -167,7 +168,7 @@ pub fn sample(model: &Model, ws: &mut Workspace, s: &State, out: &mut Vec<f64>) 
         s.dissipated,
         s.neglected_inertia_work,
     ]);
-    if model.constrained() {
+    if model.formulation == crate::scenario::Formulation::Conventional {
         out.push(ws.dae.max_violation);
         ws.dae.max_violation = 0.0;
     }
