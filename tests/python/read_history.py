@@ -11,7 +11,7 @@ assert meta["flexlink.outcome"] == "completed", meta["flexlink.outcome"]
 assert "[[link]]" in meta["flexlink.scenario"]
 names = table.column_names
 expected = ["t"] + [f"node{i}_{c}" for i in range(5) for c in ("x", "y", "theta")] \
-    + [f"link1_tip_{c}" for c in ("x", "y", "theta", "deflection")] \
+    + [f"link1_tip_{c}" for c in ("x", "y", "theta", "deflection")] + ["joint0_angle"] \
     + ["kinetic_energy", "strain_energy", "external_work", "dissipated_energy", "neglected_inertia_work"]
 assert names == expected, names
 units = {f.name: f.metadata[b"unit"].decode() for f in table.schema}
