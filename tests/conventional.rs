@@ -290,7 +290,7 @@ fn the_constrained_accelerations_keep_the_joints_to_third_order() {
             .map(|i| s.q[i] + h * s.qd[i] + 0.5 * h * h * qdd[i])
             .collect();
         flexlink_solver::dynamics::expand_state(&m, ws, s.t, &q, &s.qd);
-        flexlink_solver::dae::residual(&m, &ws.x, &ws.cs, &mut phi)
+        flexlink_solver::dae::residual(&m, s.t, &ws.x, &ws.cs, &mut phi)
     };
     let (e0, e1, e2) = (at(0.0), at(1e-3), at(5e-4));
     eprintln!("constraint residual along the quadratic path: {e0:.2e}, {e1:.3e} (h), {e2:.3e} (h/2), ratio {:.2}", e1 / e2);
@@ -497,11 +497,11 @@ fn the_projection_lands_on_the_constraints_with_consistent_velocities() {
     let t = 1.0;
     let mut phi = vec![0.0; m.conventional.n_equations()];
     flexlink_solver::dynamics::expand_state(&m, ws, t, &q, &qd);
-    let before = flexlink_solver::dae::residual(&m, &ws.x, &ws.cs, &mut phi);
+    let before = flexlink_solver::dae::residual(&m, t, &ws.x, &ws.cs, &mut phi);
     flexlink_solver::dae::project(&m, ws, t, &mut q, &mut qd).unwrap();
     flexlink_solver::dynamics::expand_state(&m, ws, t, &q, &qd);
-    let after = flexlink_solver::dae::residual(&m, &ws.x, &ws.cs, &mut phi);
-    flexlink_solver::dae::rate(&m, &ws.xd, &ws.cs, &mut phi);
+    let after = flexlink_solver::dae::residual(&m, t, &ws.x, &ws.cs, &mut phi);
+    flexlink_solver::dae::rate(&m, t, &ws.xd, &ws.cs, &mut phi);
     let rate = phi.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     eprintln!("projection: |Φ| {before:.3e} → {after:.3e} m, |Φ̇| after {rate:.3e} m/s");
     assert!(

@@ -7,6 +7,9 @@
 //! [ C    0  ] [ λ  ] = [ γ   ]      C = Φ_x·T,  γ = −Φ_x·g̈ + Σ σ·a·θ̇²·e(θ)
 //! ```
 //!
+//! (for a motion kept as an angle constraint `θ_r − θ_s − φ(t) = 0` the row
+//! is `θ̈_r − θ̈_s = φ̈(t)`, and the torque the motion takes is `−λ`)
+//!
 //! (`σ = +1` for a constraint's outboard anchor, `−1` for its inboard one,
 //! `a` the anchor's arm; `C·q̈ = γ` is `Φ̈ = 0`). It is solved by the Schur
 //! complement on the factored reduced mass matrix: `q̈₀ = M_r⁻¹·F_r`,
@@ -41,8 +44,11 @@ pub struct DaeWork {
     /// Equations (2 per constraint).
     pub m: usize,
     n: usize,
-    /// `C = Φ_x·T`, `m × n` row-major.
+    /// `C = Φ_x·T`, `m × n` row-major (for the projection).
     c: Vec<f64>,
+    /// The non-zero entries of `C` as (row, reduced column, value), for the
+    /// per-stage solve (repeated columns add up).
+    entries: Vec<(u32, u32, f64)>,
     /// `Y = M_r⁻¹·Cᵀ`, stored by columns (`m` vectors of length `n`).
     y: Vec<f64>,
     /// `C·Y` or `C·Cᵀ`, `m × m`.
@@ -64,6 +70,9 @@ impl DaeWork {
             m,
             n,
             c: vec![0.0; m * n],
+            entries: Vec::with_capacity(
+                8 * model.conventional.constraints.len() + 2 * model.conventional.angles.len(),
+            ),
             y: vec![0.0; m * n],
             s: vec![0.0; m * m],
             rhs: vec![0.0; m],
@@ -94,10 +103,27 @@ pub fn for_each_jacobian_entry(
             }
         }
     }
+    let p = model.conventional.point_rows();
+    for (i, ac) in model.conventional.angles.iter().enumerate() {
+        f(3 * ac.rotor + 2, p + i, 1.0);
+        f(3 * ac.stator + 2, p + i, -1.0);
+    }
 }
 
-/// `Φ(x)` (m) into `out` (length `m`); returns `max |Φ|`.
-pub fn residual(model: &Model, x: &[f64], cs: &[(f64, f64)], out: &mut [f64]) -> f64 {
+/// `(φ, φ̇, φ̈)` of angle constraint `i`'s motion at time `t`.
+#[inline]
+fn angle_motion(model: &Model, i: usize, t: f64) -> (f64, f64, f64) {
+    let a = &model.actuators[model.conventional.angles[i].actuator];
+    a.motion.as_ref().map_or((0.0, 0.0, 0.0), |m| m.eval(t))
+}
+
+/// `Φ(x, t)` into `out` (length `m`: metres for the point rows, radians for
+/// the angle rows); returns `max |Φ|` over the point rows (m).
+pub fn residual(model: &Model, t: f64, x: &[f64], cs: &[(f64, f64)], out: &mut [f64]) -> f64 {
+    let p = model.conventional.point_rows();
+    for (i, ac) in model.conventional.angles.iter().enumerate() {
+        out[p + i] = x[3 * ac.rotor + 2] - x[3 * ac.stator + 2] - angle_motion(model, i, t).0;
+    }
     let mut worst: f64 = 0.0;
     for (k, pc) in model.conventional.constraints.iter().enumerate() {
         let (ax, ay) = crate::model::conventional::anchor_point(&pc.a, x, cs);
@@ -109,8 +135,12 @@ pub fn residual(model: &Model, x: &[f64], cs: &[(f64, f64)], out: &mut [f64]) ->
     worst
 }
 
-/// `Φ̇ = Φ_x·ẋ` (m/s) into `out` (node angles from `cs`).
-pub fn rate(model: &Model, xd: &[f64], cs: &[(f64, f64)], out: &mut [f64]) {
+/// `Φ̇ = Φ_x·ẋ + Φ_t` into `out` (m/s, rad/s; node angles from `cs`).
+pub fn rate(model: &Model, t: f64, xd: &[f64], cs: &[(f64, f64)], out: &mut [f64]) {
+    let p = model.conventional.point_rows();
+    for (i, ac) in model.conventional.angles.iter().enumerate() {
+        out[p + i] = xd[3 * ac.rotor + 2] - xd[3 * ac.stator + 2] - angle_motion(model, i, t).1;
+    }
     for (k, pc) in model.conventional.constraints.iter().enumerate() {
         let (ax, ay) = crate::model::conventional::anchor_velocity(&pc.a, xd, cs);
         let (bx, by) = crate::model::conventional::anchor_velocity(&pc.b, xd, cs);
@@ -175,16 +205,34 @@ fn spd_solve(s: &mut [f64], m: usize, b: &mut [f64]) -> Result<(), SolverError> 
 }
 
 /// After the mass solve (`qdd` holds `q̈₀ = M_r⁻¹·F_r`, the mass factored in
-/// `ws.mass`): enforces `C·q̈ = γ` and stores `λ` in `ws.dae.lambda`.
-/// `ws.x`, `ws.xd`, `ws.cs` and `ws.gdd` must hold the stage's state.
+/// `ws.mass`): enforces `C·q̈ = γ` and stores `λ` in `ws.dae.lambda`, and the
+/// torques of the motions kept as angle constraints (`τ = −λ`, on the rotor)
+/// in `ws.motion_tau`; returns their power `Σ τ·φ̇` (W).
+/// `ws.x`, `ws.xd`, `ws.cs` and `ws.gdd` must hold the stage's state at `t`.
 pub fn constrain_accelerations(
     model: &Model,
     ws: &mut Workspace,
+    t: f64,
     qdd: &mut [f64],
-) -> Result<(), SolverError> {
+) -> Result<f64, SolverError> {
     let dw = &mut ws.dae;
     let (m, n) = (dw.m, dw.n);
-    fill_c(model, &ws.cs, dw);
+    dw.entries.clear();
+    {
+        let red = &model.reduction.full_to_red;
+        let entries = &mut dw.entries;
+        for_each_jacobian_entry(model, &ws.cs, |d, row, v| {
+            let r = red[d];
+            if r != FIXED {
+                entries.push((row as u32, r, v));
+            }
+        });
+    }
+    // angle rows: θ̈_r − θ̈_s = φ̈(t)
+    let p = model.conventional.point_rows();
+    for i in 0..model.conventional.angles.len() {
+        dw.rhs[p + i] = -angle_motion(model, i, t).2;
+    }
     // γ = Σ σ·a·θ̇²·e(θ) − Φ_x·g̈
     for (k, pc) in model.conventional.constraints.iter().enumerate() {
         let (mut gx, mut gy) = (0.0, 0.0);
@@ -200,21 +248,25 @@ pub fn constrain_accelerations(
         dw.rhs[2 * k] = -gx;
         dw.rhs[2 * k + 1] = -gy;
     }
-    // rhs = C·q̈₀ − γ; Y = M_r⁻¹·Cᵀ; S = C·Y
-    for i in 0..m {
-        let ci = &dw.c[i * n..(i + 1) * n];
-        dw.rhs[i] += ci.iter().zip(qdd.iter()).map(|(a, b)| a * b).sum::<f64>();
-        let yi = &mut dw.y[i * n..(i + 1) * n];
-        yi.copy_from_slice(ci);
-        ws.mass.solve_in_place(yi);
+    // rhs = C·q̈₀ − γ; Y = M_r⁻¹·Cᵀ; S = C·Y (C sparse: a few entries a row)
+    dw.y.iter_mut().for_each(|v| *v = 0.0);
+    for &(i, c, v) in &dw.entries {
+        dw.rhs[i as usize] += v * qdd[c as usize];
+        dw.y[i as usize * n + c as usize] += v;
     }
     for i in 0..m {
-        for j in 0..=i {
-            let ci = &dw.c[i * n..(i + 1) * n];
-            let yj = &dw.y[j * n..(j + 1) * n];
-            let v = ci.iter().zip(yj).map(|(a, b)| a * b).sum::<f64>();
-            dw.s[i * m + j] = v;
-            dw.s[j * m + i] = v;
+        ws.mass.solve_in_place(&mut dw.y[i * n..(i + 1) * n]);
+    }
+    dw.s.iter_mut().for_each(|v| *v = 0.0);
+    for &(i, c, v) in &dw.entries {
+        for j in 0..m {
+            dw.s[i as usize * m + j] += v * dw.y[j * n + c as usize];
+        }
+    }
+    for i in 0..m {
+        for j in 0..i {
+            // symmetric up to rounding: use one triangle
+            dw.s[j * m + i] = dw.s[i * m + j];
         }
     }
     spd_solve(&mut dw.s, m, &mut dw.rhs)?;
@@ -226,7 +278,13 @@ pub fn constrain_accelerations(
             *a -= l * y;
         }
     }
-    Ok(())
+    let mut power = 0.0;
+    for (i, ac) in model.conventional.angles.iter().enumerate() {
+        let tau = -dw.lambda[p + i];
+        ws.motion_tau[ac.actuator] = tau;
+        power += tau * angle_motion(model, i, t).1;
+    }
+    Ok(power)
 }
 
 /// Solves `(C·Cᵀ)·μ = v` (v in `dw.rhs`) and applies `z ← z − Cᵀ·μ`.
@@ -263,15 +321,19 @@ pub fn project(
     qd: &mut [f64],
 ) -> Result<(), SolverError> {
     let tol = projection_tolerance(model);
+    // every row (metres and radians) against the tolerance
+    let all = |r: &[f64]| r.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     expand_state(model, ws, t, q, qd);
-    let mut worst = residual(model, &ws.x, &ws.cs, &mut ws.dae.rhs);
-    ws.dae.max_violation = ws.dae.max_violation.max(worst);
+    let points = residual(model, t, &ws.x, &ws.cs, &mut ws.dae.rhs);
+    ws.dae.max_violation = ws.dae.max_violation.max(points);
+    let mut worst = all(&ws.dae.rhs);
     let mut it = 0;
-    while worst > tol && it < MAX_PROJECTION_ITERATIONS {
+    while !(worst <= tol) && it < MAX_PROJECTION_ITERATIONS {
         fill_c(model, &ws.cs, &mut ws.dae);
         project_with(&mut ws.dae, q)?;
         expand_state(model, ws, t, q, qd);
-        worst = residual(model, &ws.x, &ws.cs, &mut ws.dae.rhs);
+        residual(model, t, &ws.x, &ws.cs, &mut ws.dae.rhs);
+        worst = all(&ws.dae.rhs);
         it += 1;
     }
     // a residual left far above rounding is a failure, not a step to keep
@@ -282,7 +344,7 @@ pub fn project(
         )));
     }
     fill_c(model, &ws.cs, &mut ws.dae);
-    rate(model, &ws.xd, &ws.cs, &mut ws.dae.rhs);
+    rate(model, t, &ws.xd, &ws.cs, &mut ws.dae.rhs);
     project_with(&mut ws.dae, qd)
 }
 

@@ -274,7 +274,7 @@ pub fn accelerations(
     factored?;
     ws.mass.solve_in_place(qdd);
     if model.constrained() {
-        crate::dae::constrain_accelerations(model, ws, qdd)?;
+        pe += crate::dae::constrain_accelerations(model, ws, t, qdd)?;
     }
     if driven {
         pe += motion_reactions(model, ws, t, qdd);
@@ -361,7 +361,7 @@ pub fn motion_torques(
     q: &[f64],
     qd: &[f64],
 ) -> Result<Vec<f64>, SolverError> {
-    if model.reduction.driven.is_empty() {
+    if model.reduction.driven.is_empty() && model.conventional.angles.is_empty() {
         return Ok(vec![f64::NAN; model.actuators.len()]);
     }
     let mut qdd = vec![0.0; model.n_red()];

@@ -12,8 +12,9 @@
 //! `y_1 = L_r1·sin θ_1` at the hub), two equations per joint, solved as an
 //! index-1 DAE by [`crate::dae`]. A clamped base fixes the first node (the
 //! rigid zone is clamped with it) and is eliminated like the proposed
-//! model's supports; prescribed motions are eliminated the same way in both
-//! formulations (the rigid zone turns with its node). Loads at a link's tip
+//! model's supports; a prescribed motion at the base is eliminated as in the
+//! proposed model, one at a joint is an [`AngleConstraint`] (the rigid zones
+//! turn with their nodes). Loads at a link's tip
 //! or first point, and flexible joints, act at the rigid-zone ends and are
 //! carried to the node as a force plus a moment.
 
@@ -89,6 +90,21 @@ pub struct PointConstraint {
     pub b: Anchor,
 }
 
+/// A prescribed motion at a joint kept as the equation
+/// `θ_rotor − θ_stator − φ(t) = 0` (one row); the torque it takes is the
+/// reaction `−λ`. (Eliminating it instead, as the proposed model does, would
+/// share the rotor's θ with the stator's and merge the two nodes into one
+/// block of five coordinates, padding every block of the mass solver to six.)
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AngleConstraint {
+    /// Last node of the inboard link.
+    pub stator: usize,
+    /// First node of the outboard link.
+    pub rotor: usize,
+    /// Index of the motion actuator in [`crate::model::Model::actuators`].
+    pub actuator: usize,
+}
+
 /// Signed arms from each link's end nodes to its end points: the root
 /// `r_first + root_arm·e(θ_first)` and the tip `r_last + tip_arm·e(θ_last)`
 /// (both arms 0 in the proposed formulation, whose end nodes are the ends).
@@ -109,8 +125,10 @@ pub struct LinkEnds {
 pub struct Conventional {
     /// Rigid zones of non-zero length, in chain order.
     pub bodies: Vec<RigidBody>,
-    /// The pinned base (if any) and every perfect joint.
+    /// The pinned base (if any) and every perfect joint (rows `2k`, `2k + 1`).
     pub constraints: Vec<PointConstraint>,
+    /// Prescribed motions at joints (rows after the point constraints').
+    pub angles: Vec<AngleConstraint>,
 }
 
 impl Conventional {
@@ -148,14 +166,34 @@ impl Conventional {
             let (a, b) = joint_anchors(ends, k);
             constraints.push(PointConstraint { a, b });
         }
+        let angles = sc
+            .actuator
+            .iter()
+            .enumerate()
+            .filter(|(_, a)| a.kind == crate::scenario::ActuatorKind::Motion && a.joint > 0)
+            .map(|(i, a)| {
+                let k = a.joint as usize - 1;
+                AngleConstraint {
+                    stator: ends[k].last,
+                    rotor: ends[k + 1].first,
+                    actuator: i,
+                }
+            })
+            .collect();
         Conventional {
             bodies,
             constraints,
+            angles,
         }
     }
 
     /// Number of constraint equations.
     pub fn n_equations(&self) -> usize {
+        2 * self.constraints.len() + self.angles.len()
+    }
+
+    /// Rows of the point constraints (metres); the angle rows follow.
+    pub fn point_rows(&self) -> usize {
         2 * self.constraints.len()
     }
 }

@@ -10,7 +10,9 @@ pub mod reduction;
 use crate::error::ScenarioError;
 use crate::linalg::MassSolverKind;
 use crate::scenario::{Formulation, LoadPoint, NamedPoint, Scenario};
-pub use conventional::{Anchor, Conventional, LinkEnds, PointConstraint, RigidBody};
+pub use conventional::{
+    Anchor, AngleConstraint, Conventional, LinkEnds, PointConstraint, RigidBody,
+};
 pub use load::NodalLoad;
 pub use mesh::{Element, LinkNodes, Mesh, Node};
 pub use reduction::{Reduction, FIXED};
@@ -330,7 +332,7 @@ impl Model {
     /// Whether the motion is constrained by equations that are kept (the
     /// conventional formulation's joints and pinned base).
     pub fn constrained(&self) -> bool {
-        !self.conventional.constraints.is_empty()
+        self.conventional.n_equations() > 0
     }
 
     /// Root point `(x, y)` of link `k` (0-based) in full coordinates: its

@@ -83,6 +83,9 @@ impl Reduction {
             if act.joint == 0 {
                 fixed[2] = true;
                 driven.push((2, i));
+            } else if conventional {
+                // kept as an equation (super::conventional::AngleConstraint)
+                continue;
             } else {
                 let k = act.joint as usize - 1;
                 let (a, b) = (mesh.links[k].last, mesh.links[k + 1].first);
