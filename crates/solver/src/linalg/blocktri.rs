@@ -253,6 +253,7 @@ impl<const B: usize> BlockTri<B> {
     /// the next block uses `L·A_k` and `L·A_k·Lᵀ` before scaling them by
     /// `r_k`: the division then runs beside those products instead of
     /// before them, which shortens the serial chain from block to block.
+    #[inline]
     pub fn factor(&mut self) -> Result<(), SolverError> {
         let nb = self.nb;
         let (a, w, sinv) = (&self.a[..2 * nb], &mut self.w[..nb], &mut self.sinv[..nb]);
