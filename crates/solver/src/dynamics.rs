@@ -224,15 +224,21 @@ pub fn accelerations(
     let mut neglected_inertia = 0.0;
     for pair in &model.pairs {
         let (ni, nj) = (&pair.node_i, &pair.node_j);
-        let lanes = |x: &[f64], n: &[u32; 2], a: usize| F2(n.map(|k| x[3 * k as usize + a]));
+        // each node's (x, y, θ) as one slice: one bounds check per node
+        let node = |x: &[f64], k: u32| -> [f64; 3] {
+            let s = &x[3 * k as usize..3 * k as usize + 3];
+            [s[0], s[1], s[2]]
+        };
         let coords = |x: &[f64]| {
+            let (a, b) = (node(x, ni[0]), node(x, ni[1]));
+            let (c, d) = (node(x, nj[0]), node(x, nj[1]));
             [
-                lanes(x, ni, 0),
-                lanes(x, ni, 1),
-                lanes(x, ni, 2),
-                lanes(x, nj, 0),
-                lanes(x, nj, 1),
-                lanes(x, nj, 2),
+                F2([a[0], b[0]]),
+                F2([a[1], b[1]]),
+                F2([a[2], b[2]]),
+                F2([c[0], d[0]]),
+                F2([c[1], d[1]]),
+                F2([c[2], d[2]]),
             ]
         };
         let cs = |n: &[u32; 2]| {
