@@ -8,7 +8,7 @@
 //! k = 0 (the base) and each joint; actuator torques and the rigid
 //! equivalents where the model has them; `kinetic_energy`, `strain_energy`,
 //! `external_work`, `dissipated_energy`, `neglected_inertia_work` (J); and in
-//! the conventional formulation with constraints `constraint_violation` (m).
+//! the conventional formulation `constraint_violation` (m).
 //!
 //! Key-value metadata: `flexlink.scenario` (the scenario file's text),
 //! `flexlink.scenario_path`, `flexlink.version`, `flexlink.created` (UTC, RFC

@@ -107,7 +107,7 @@ impl PlotError {
 pub struct Report {
     /// The files written (PNG first, then SVG).
     pub files: Vec<PathBuf>,
-    /// The comparison table (fig10, fig11, fig17; empty otherwise), as
+    /// The comparison table (fig8, fig10, fig11, fig16, fig17; empty otherwise), as
     /// printed by the CLI.
     pub text: String,
     /// The comparison rows.
