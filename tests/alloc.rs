@@ -34,6 +34,33 @@ fn allocations() -> u64 {
     ALLOCS.with(|c| c.get())
 }
 
+/// 1000 steps of `m` after a warm-up: the allocations counted.
+fn allocations_in_steps(m: &flexlink_solver::Model) -> u64 {
+    let mut run = Run::new(m);
+    run.run_with(10, u64::MAX, |_, _| {}); // warm up
+    let before = allocations();
+    let out = run.run_with(1000, u64::MAX, |_, _| {});
+    assert!(
+        matches!(out, flexlink_solver::Outcome::Completed { .. }),
+        "{out:?}"
+    );
+    allocations() - before
+}
+
+#[test]
+fn conventional_steps_with_constraints_and_projection_do_not_allocate() {
+    // pinned two-link chain: rigid bodies, a pin and a joint as equations,
+    // a motion at the joint kept as an angle equation, the projection
+    let link = "\n[[link]]\nlength = 0.4\nea = 1.8e7\nei = 13.5\nmass_per_length = 0.72\nalpha = 0.1\nrigid_left = 0.03\nrigid_right = 0.03\nelements = 2\n";
+    let text = format!(
+        "formulation = \"conventional\"\n[simulation]\nend_time = 0.01\ntime_step = 1e-6\n[base]\nsupport = \"pinned\"\n{link}{link}[[actuator]]\njoint = 1\nkind = \"motion\"\nmotion = {{ kind = \"quintic\", angle = 0.3, rise_time = 0.01 }}\n"
+    );
+    let m = model(&text);
+    assert_eq!(m.conventional.n_equations(), 5);
+    let n = allocations_in_steps(&m);
+    assert_eq!(n, 0, "{n} allocations in 1000 conventional steps");
+}
+
 #[test]
 fn rk4_steps_do_not_allocate() {
     for solver in ["block_tridiagonal", "banded", "dense"] {
@@ -42,18 +69,9 @@ fn rk4_steps_do_not_allocate() {
             &format!("[simulation]\nmass_solver = \"{solver}\""),
         );
         let m = model(&text);
-        let mut run = Run::new(&m);
-        run.run_with(10, u64::MAX, |_, _| {}); // warm up
-        let before = allocations();
-        let out = run.run_with(1000, u64::MAX, |_, _| {});
+        let n = allocations_in_steps(&m);
+        assert_eq!(n, 0, "{solver}: {n} allocations in 1000 steps");
         let after = allocations();
-        assert!(matches!(out, flexlink_solver::Outcome::Completed { .. }));
-        assert_eq!(
-            after - before,
-            0,
-            "{solver}: {} allocations in 1000 steps",
-            after - before
-        );
         // the counter works: an allocation is seen
         let v = std::hint::black_box(vec![1u8; 16]);
         assert!(

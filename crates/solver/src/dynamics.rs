@@ -275,7 +275,7 @@ pub fn accelerations(
     }
     let (mut pe, pd) = external_forces(model, &ws.x, &ws.xd, t, |d, v| add_full(model, qdd, d, v));
     if !model.conventional.bodies.is_empty() {
-        dissipated += body_forces(model, ws, true, |d, v| add_full(model, qdd, d, v));
+        dissipated += body_forces(model, ws, |d, v| add_full(model, qdd, d, v));
     }
     factored?;
     ws.mass.solve_in_place(qdd);
@@ -320,18 +320,9 @@ fn motion_reactions(model: &Model, ws: &mut Workspace, t: f64, qdd: &[f64]) -> f
         // conventional: the rigid zone on the rotor, and the joint's
         // constraint force −Φ_xᵀ·λ
         for body in model.conventional.bodies.iter().filter(|b| b.node == node) {
-            let (c, s) = ws.cs[node];
-            let mb = body.mass_matrix(c, s);
-            let k = d % 3;
-            let (xd, xdd) = (
-                &ws.xd[3 * node..3 * node + 3],
-                &ws.xdd[3 * node..3 * node + 3],
-            );
-            let fc = body.centripetal(c, s, xd[2]);
-            for b in 0..3 {
-                r += mb[k][b] * (xdd[b] + body.alpha * xd[b]);
-            }
-            r -= fc[k];
+            let (mb, f) = body_state(body, ws);
+            let (k, xdd) = (d % 3, &ws.xdd[3 * node..3 * node + 3]);
+            r += (0..3).map(|b| mb[k][b] * xdd[b]).sum::<f64>() - f[k];
         }
         if model.constrained() {
             r += crate::dae::constraint_force_at(model, ws, d);
@@ -555,33 +546,35 @@ fn add_body_masses(model: &Model, ws: &mut Workspace) {
     }
 }
 
-/// The rigid bodies' forces on their nodes (conventional formulation):
-/// the centripetal inertia force, mass-proportional damping `−α·m_b·ẋ`
-/// and, with prescribed motions and `with_gdd`, `−m_b·g̈`; handed to
+/// A rigid body's mass matrix `m_b` on its node and its force there: the
+/// centripetal inertia force and mass-proportional damping `−α·m_b·ẋ`, in
+/// the state of `ws`.
+#[inline]
+fn body_state(body: &crate::model::RigidBody, ws: &Workspace) -> ([[f64; 3]; 3], [f64; 3]) {
+    let n = body.node;
+    let (c, s) = ws.cs[n];
+    let mb = body.mass_matrix(c, s);
+    let v = &ws.xd[3 * n..3 * n + 3];
+    let fc = body.centripetal(c, s, v[2]);
+    let f =
+        std::array::from_fn(|a| fc[a] - body.alpha * (0..3).map(|b| mb[a][b] * v[b]).sum::<f64>());
+    (mb, f)
+}
+
+/// The rigid bodies' forces on their nodes (conventional formulation),
+/// [`body_state`]'s and, with prescribed motions, `−m_b·g̈`; handed to
 /// `add(full DOF, force)`. Returns the damping power `α·ẋᵀ·m_b·ẋ` (W).
-fn body_forces(
-    model: &Model,
-    ws: &Workspace,
-    with_gdd: bool,
-    mut add: impl FnMut(usize, f64),
-) -> f64 {
+fn body_forces(model: &Model, ws: &Workspace, mut add: impl FnMut(usize, f64)) -> f64 {
     let mut dissipated = 0.0;
     for body in &model.conventional.bodies {
         let n = body.node;
-        let (c, s) = ws.cs[n];
-        let mb = body.mass_matrix(c, s);
-        let v = &ws.xd[3 * n..3 * n + 3];
-        let g = &ws.gdd[3 * n..3 * n + 3];
-        let fc = body.centripetal(c, s, v[2]);
+        let (mb, f) = body_state(body, ws);
+        let (v, g) = (&ws.xd[3 * n..3 * n + 3], &ws.gdd[3 * n..3 * n + 3]);
         for a in 0..3 {
             let mv: f64 = (0..3).map(|b| mb[a][b] * v[b]).sum();
-            let mg: f64 = if with_gdd {
-                (0..3).map(|b| mb[a][b] * g[b]).sum()
-            } else {
-                0.0
-            };
+            let mg: f64 = (0..3).map(|b| mb[a][b] * g[b]).sum();
             dissipated += body.alpha * v[a] * mv;
-            add(3 * n + a, fc[a] - body.alpha * mv - mg);
+            add(3 * n + a, f[a] - mg);
         }
     }
     dissipated

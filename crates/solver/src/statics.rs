@@ -37,6 +37,7 @@ pub fn tangent_stiffness_matrix(model: &Model, q: &[f64]) -> Mat<f64> {
         let kt = tangent_stiffness(&el.props, &element_coords(el.node_i, el.node_j, &x));
         scatter_mat(&mut k, dofs, &kt);
     }
+    let zero = vec![0.0; x.len()];
     for fj in &model.flexible_joints {
         // U = ½·k·|Δp|², Δp = p_b − p_a, p = r + arm·e(θ): the Hessian
         // k·JᵀJ + k·Δp·∂²Δp on [x_a, y_a, θ_a, x_b, y_b, θ_b]
@@ -47,7 +48,6 @@ pub fn tangent_stiffness_matrix(model: &Model, q: &[f64]) -> Mat<f64> {
             [-1.0, 0.0, fj.arm_a * sa, 1.0, 0.0, -fj.arm_b * sb],
             [0.0, -1.0, -fj.arm_a * ca, 0.0, 1.0, fj.arm_b * cb],
         ];
-        let zero = vec![0.0; x.len()];
         let ((dx, dy), _) = crate::dynamics::joint_gap(fj, &x, &zero);
         let mut h = [[0.0; 6]; 6];
         for i in 0..6 {
