@@ -9,9 +9,7 @@ use flexlink_sweep::output::history::history_schema;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
 fn tmpdir(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("flexlink-cli-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    crate::common::tmpdir("cli", name)
 }
 
 #[test]

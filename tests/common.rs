@@ -1,4 +1,5 @@
-//! Shared helpers: a seeded RNG and scenario builders.
+//! Shared helpers: a seeded RNG, scenario builders, temporary folders and
+//! the `sweep` command line.
 
 use flexlink_solver::{Model, Scenario};
 
@@ -37,7 +38,7 @@ pub fn cantilever_toml(
     format!(
         r#"
 [simulation]
-end_time = {end:e}
+end_time = {end}
 time_step = {dt:e}
 sample_interval = {si:e}
 
@@ -132,4 +133,55 @@ pub fn free_run(m: &Model) -> FreeRun {
         e_drift: worst(&|(e, _)| (e - e0).abs()),
         e_closed: worst(&|(e, w)| (e - w - e0).abs()),
     }
+}
+
+/// A fresh, empty temporary folder `flexlink-<group>-<pid>-<name>`.
+pub fn tmpdir(group: &str, name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("flexlink-{group}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Writes `text` to `dir/name`; returns the path.
+pub fn write(dir: &std::path::Path, name: &str, text: &str) -> std::path::PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Runs `sweep ARGS…` in-process; the exit code or the error.
+pub fn sweep(args: &[&str]) -> Result<i32, flexlink_sweep::SweepError> {
+    use clap::Parser;
+    let mut v = vec!["sweep"];
+    v.extend_from_slice(args);
+    flexlink_sweep::cli::run(flexlink_sweep::cli::Cli::try_parse_from(v).unwrap())
+}
+
+/// The inline `[scenario]` of a grid file: the Table I cantilever with
+/// EA = 1.8e7 N, 4 elements, no rigid zones, a unit step tip force, run for
+/// `end` s at 1e-6 s, sampled every `sample` s.
+pub fn grid_scenario(end: f64, sample: f64) -> String {
+    format!(
+        r#"
+[scenario.simulation]
+end_time = {end}
+time_step = 1e-6
+sample_interval = {sample:e}
+
+[[scenario.link]]
+length = 0.8
+ea = 1.8e7
+ei = 13.5
+mass_per_length = 0.72
+alpha = 0.1
+beta = 1.6e-4
+elements = 4
+
+[[scenario.load]]
+link = 1
+fy = 1.0
+profile = {{ kind = "step", t0 = 0.0 }}
+"#
+    )
 }

@@ -2,17 +2,14 @@
 //! determinism across threads and shards, kill + resume, bad input.
 
 use arrow_array::{Array, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray};
-use clap::Parser;
-use flexlink_sweep::cli::{run, Cli};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use crate::common::{grid_scenario, sweep, write};
+
 fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("flexlink-grid-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    crate::common::tmpdir("grid", name)
 }
 
 /// A small grid: 3 rigid ratios × 2 element counts, 0.01 s each.
@@ -26,25 +23,7 @@ histories = true
 flush_rows = 2
 {extra}
 
-[scenario.simulation]
-end_time = 0.01
-time_step = 1e-6
-sample_interval = 1e-4
-
-[[scenario.link]]
-length = 0.8
-ea = 1.8e7
-ei = 13.5
-mass_per_length = 0.72
-alpha = 0.1
-beta = 1.6e-4
-elements = 4
-
-[[scenario.load]]
-link = 1
-fy = 1.0
-profile = {{ kind = "step", t0 = 0.0 }}
-
+{scenario}
 [[axis]]
 parameter = "rigid_ratio"
 values = [0.0, 0.03125, 0.0625]
@@ -52,7 +31,8 @@ values = [0.0, 0.03125, 0.0625]
 [[axis]]
 parameter = "elements_per_link"
 values = [2, 4]
-"#
+"#,
+        scenario = grid_scenario(0.01, 1e-4)
     )
 }
 
@@ -67,18 +47,6 @@ fn stability_cell() -> String {
         )
         .replace("values = [0.0, 0.03125, 0.0625]", "values = [0.0625]")
         .replace("values = [2, 4]", "values = [4]")
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-fn sweep(args: &[&str]) -> Result<i32, flexlink_sweep::SweepError> {
-    let mut v = vec!["sweep"];
-    v.extend_from_slice(args);
-    run(Cli::try_parse_from(v).unwrap())
 }
 
 /// Every row of the `*.parquet` parts of `dir`, as column → printed value.

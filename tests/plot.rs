@@ -7,29 +7,14 @@
 use arrow_array::cast::AsArray;
 use arrow_array::types::{Float64Type, Int64Type};
 use arrow_array::RecordBatch;
-use clap::Parser;
-use flexlink_sweep::cli::{run, Cli};
 use flexlink_sweep::plot::{plot, Report};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::path::{Path, PathBuf};
 
+use crate::common::{grid_scenario, sweep, write};
+
 fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("flexlink-plot-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-fn sweep(args: &[&str]) -> Result<i32, flexlink_sweep::SweepError> {
-    let mut v = vec!["sweep"];
-    v.extend_from_slice(args);
-    run(Cli::try_parse_from(v).unwrap())
+    crate::common::tmpdir("plot", name)
 }
 
 /// A cantilever grid: formulation × rigid ratio × elements, 2 ms each.
@@ -39,27 +24,9 @@ fn grid(axes: &str, histories: bool) -> String {
 [grid]
 name = "plot"
 histories = {histories}
-
-[scenario.simulation]
-end_time = 2e-3
-time_step = 1e-6
-sample_interval = 2e-5
-
-[[scenario.link]]
-length = 0.8
-ea = 1.8e7
-ei = 13.5
-mass_per_length = 0.72
-alpha = 0.1
-beta = 1.6e-4
-elements = 4
-
-[[scenario.load]]
-link = 1
-fy = 1.0
-profile = {{ kind = "step", t0 = 0.0 }}
-{axes}
-"#
+{scenario}{axes}
+"#,
+        scenario = grid_scenario(2e-3, 2e-5)
     )
 }
 

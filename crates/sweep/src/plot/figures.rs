@@ -482,6 +482,14 @@ fn time_panel(caption: Option<&str>, y_label: &str, lines: Vec<Line>) -> Panel {
     }
 }
 
+/// `f` with its comparison rows: what they compare and against what.
+fn compared(mut f: Figure, what: String, reference: String, stats: Vec<Stat>) -> Figure {
+    f.stats_what = what;
+    f.stats_reference = reference;
+    f.stats = stats;
+    f
+}
+
 fn figure(name: &str, title: String, panels: Vec<Panel>) -> Figure {
     Figure {
         name: name.into(),
@@ -610,7 +618,7 @@ fn prop_minus_conv(name: &str, inputs: &Inputs, title: &str) -> Result<Figure, P
         r.rigid_ratio().map(ratio_label).unwrap_or_default()
     });
     let (lines, stats) = diff_lines(name, &pairs, &labels, TIP, MM, "mm")?;
-    let mut f = figure(
+    let f = figure(
         name,
         format!(
             "{title} — proposed − conventional, tip deflection, {}",
@@ -622,10 +630,12 @@ fn prop_minus_conv(name: &str, inputs: &Inputs, title: &str) -> Result<Figure, P
             lines,
         )],
     );
-    f.stats_what = "proposed − conventional".into();
-    f.stats_reference = "conventional".into();
-    f.stats = stats;
-    Ok(f)
+    Ok(compared(
+        f,
+        "proposed − conventional".into(),
+        "conventional".into(),
+        stats,
+    ))
 }
 
 fn fig8(inputs: &Inputs) -> Result<Figure, PlotError> {
@@ -686,7 +696,7 @@ fn fig8(inputs: &Inputs) -> Result<Figure, PlotError> {
         r.rigid_ratio().map(ratio_label).unwrap_or_default()
     });
     let (lines, stats) = diff_lines(name, &pairs, &labels, TIP, MM, "mm")?;
-    let mut f = figure(
+    let f = figure(
         name,
         format!("Fig. 8 — conventional, {hi} − {lo} elements, tip deflection"),
         vec![time_panel(
@@ -695,10 +705,12 @@ fn fig8(inputs: &Inputs) -> Result<Figure, PlotError> {
             lines,
         )],
     );
-    f.stats_what = format!("{hi} − {lo} elements");
-    f.stats_reference = format!("{lo} elements");
-    f.stats = stats;
-    Ok(f)
+    Ok(compared(
+        f,
+        format!("{hi} − {lo} elements"),
+        format!("{lo} elements"),
+        stats,
+    ))
 }
 
 fn fig11(inputs: &Inputs) -> Result<Figure, PlotError> {
@@ -725,7 +737,7 @@ fn fig11(inputs: &Inputs) -> Result<Figure, PlotError> {
         None => r.source.short(),
     });
     let (lines, stats) = diff_lines(name, &at, &labels, TIP, MM, "mm")?;
-    let mut f = figure(
+    let f = figure(
         name,
         format!(
             "Fig. 11 — proposed − conventional, tip deflection, {}",
@@ -737,10 +749,12 @@ fn fig11(inputs: &Inputs) -> Result<Figure, PlotError> {
             lines,
         )],
     );
-    f.stats_what = "proposed − conventional".into();
-    f.stats_reference = "conventional".into();
-    f.stats = stats;
-    Ok(f)
+    Ok(compared(
+        f,
+        "proposed − conventional".into(),
+        "conventional".into(),
+        stats,
+    ))
 }
 
 fn fig14(inputs: &Inputs) -> Result<Figure, PlotError> {
@@ -877,7 +891,7 @@ fn fig16(inputs: &Inputs) -> Result<Figure, PlotError> {
         });
     }
     let (lines, stats) = diff_lines(name, &pairs, &labels, HUB, 1.0, "rad")?;
-    let mut f = figure(
+    let f = figure(
         name,
         format!(
             "Fig. 16 — hub angle, proposed and conventional, {}",
@@ -900,10 +914,12 @@ fn fig16(inputs: &Inputs) -> Result<Figure, PlotError> {
             ),
         ],
     );
-    f.stats_what = "proposed − conventional".into();
-    f.stats_reference = "conventional".into();
-    f.stats = stats;
-    Ok(f)
+    Ok(compared(
+        f,
+        "proposed − conventional".into(),
+        "conventional".into(),
+        stats,
+    ))
 }
 
 /// Largest k with `link{k}_tip_x` in the history.
