@@ -38,7 +38,7 @@ pub fn cantilever_toml(
     format!(
         r#"
 [simulation]
-end_time = {end}
+end_time = {end:e}
 time_step = {dt:e}
 sample_interval = {si:e}
 
