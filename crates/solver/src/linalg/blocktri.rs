@@ -91,6 +91,10 @@ fn renumber(labels: &[u32]) -> Vec<u32> {
 
 type Blk<const B: usize> = [[f64; B]; B];
 
+/// The slot of node *i* in a [`BlockTri::direct_placement`] whose node *i*
+/// is fixed.
+pub const NODE_FIXED: u8 = u8::MAX;
+
 /// Block-tridiagonal storage (`D_k` and `L_k` for each block) and its factor.
 #[derive(Clone, Debug)]
 pub struct BlockTri<const B: usize> {
@@ -180,32 +184,51 @@ impl<const B: usize> BlockTri<B> {
     /// Where element blocks can be added without a scatter table: for an
     /// element whose six reduced coordinates are node *i*'s three, in order,
     /// in one block and node *j*'s three, in order, in the next, returns
-    /// (block of *i*, first slot of *i*, first slot of *j*).
+    /// (block of *i*, first slot of *i*, first slot of *j*). An element whose
+    /// node *i* is fixed (a clamped first element) and whose node *j* has its
+    /// three coordinates in order in one block is placed with
+    /// `(block of j, `[`NODE_FIXED`]`, first slot of j)`: only its (j, j)
+    /// block is added.
     pub fn direct_placement(&self, dofs: &[u32; 6]) -> Option<(u32, u8, u8)> {
-        if dofs.contains(&u32::MAX) {
+        let fixed_i = dofs[..3].iter().all(|&r| r == u32::MAX);
+        if dofs[3..].contains(&u32::MAX) || (!fixed_i && dofs[..3].contains(&u32::MAX)) {
             return None;
         }
-        let p: [usize; 6] = std::array::from_fn(|a| self.pos[dofs[a] as usize] as usize);
-        let (ki, si) = (p[0] / B, p[0] % B);
-        let (kj, sj) = (p[3] / B, p[3] % B);
-        let regular = kj == ki + 1
-            && si + 3 <= B
-            && sj + 3 <= B
-            && (0..3).all(|a| p[a] == p[0] + a && p[3 + a] == p[3] + a);
+        let p = |a: usize| self.pos[dofs[a] as usize] as usize;
+        let (kj, sj) = (p(3) / B, p(3) % B);
+        let j_regular = sj + 3 <= B && (0..3).all(|a| p(3 + a) == p(3) + a);
+        if fixed_i {
+            return j_regular.then_some((kj as u32, NODE_FIXED, sj as u8));
+        }
+        let (ki, si) = (p(0) / B, p(0) % B);
+        let regular =
+            j_regular && kj == ki + 1 && si + 3 <= B && (0..3).all(|a| p(a) == p(0) + a);
         regular.then_some((ki as u32, si as u8, sj as u8))
     }
 
     /// Adds an element's blocks at a [`BlockTri::direct_placement`]: `ii`
     /// (node *i* with itself), `jj` and `ji` (the lower coupling block).
+    /// With node *i* fixed only `jj()` is evaluated and added.
     #[inline(always)]
     pub fn add_direct(
         &mut self,
         (k, si, sj): (u32, u8, u8),
-        ii: &[[f64; 3]; 3],
-        jj: &[[f64; 3]; 3],
-        ji: &[[f64; 3]; 3],
+        ii: impl FnOnce() -> [[f64; 3]; 3],
+        jj: impl FnOnce() -> [[f64; 3]; 3],
+        ji: impl FnOnce() -> [[f64; 3]; 3],
     ) {
         let k = k as usize;
+        if si == NODE_FIXED {
+            let (jj, dj) = (jj(), &mut self.a[2 * k]);
+            let sj = (sj as usize).min(B - 3);
+            for a in 0..3 {
+                for b in 0..3 {
+                    dj[sj + a][sj + b] += jj[a][b];
+                }
+            }
+            return;
+        }
+        let (ii, jj, ji) = (ii(), jj(), ji());
         let [di, _, dj, lj] = &mut self.a[2 * k..2 * k + 4] else {
             unreachable!("placement inside the storage")
         };

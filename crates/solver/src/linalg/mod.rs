@@ -157,25 +157,18 @@ impl MassMatrix {
     ) {
         use crate::element::{global_mass, rotated_block};
         let direct = |sc: &ElementScatter| sc.direct.get(e).copied().flatten();
-        let blocks = || {
-            (
-                rotated_block(me, 0, 0, c, s),
-                rotated_block(me, 3, 3, c, s),
-                rotated_block(me, 3, 0, c, s),
-            )
-        };
+        let ii = || rotated_block(me, 0, 0, c, s);
+        let jj = || rotated_block(me, 3, 3, c, s);
+        let ji = || rotated_block(me, 3, 0, c, s);
         match self {
             MassMatrix::Block3(b, sc) if direct(sc).is_some() => {
-                let (ii, jj, ji) = blocks();
-                b.add_direct(direct(sc).unwrap_or_default(), &ii, &jj, &ji)
+                b.add_direct(direct(sc).unwrap_or_default(), ii, jj, ji)
             }
             MassMatrix::Block4(b, sc) if direct(sc).is_some() => {
-                let (ii, jj, ji) = blocks();
-                b.add_direct(direct(sc).unwrap_or_default(), &ii, &jj, &ji)
+                b.add_direct(direct(sc).unwrap_or_default(), ii, jj, ji)
             }
             MassMatrix::Block6(b, sc) if direct(sc).is_some() => {
-                let (ii, jj, ji) = blocks();
-                b.add_direct(direct(sc).unwrap_or_default(), &ii, &jj, &ji)
+                b.add_direct(direct(sc).unwrap_or_default(), ii, jj, ji)
             }
             _ => self.add_element(e, dofs, &global_mass(me, c, s)),
         }
