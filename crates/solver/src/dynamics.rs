@@ -222,16 +222,14 @@ pub fn accelerations(
     qdd.iter_mut().for_each(|v| *v = 0.0);
     let mut dissipated = 0.0;
     let mut neglected_inertia = 0.0;
+    // each node's (x, y, θ) as one array: one bounds check per node
+    let (xn, vn) = (ws.x.as_chunks::<3>().0, ws.xd.as_chunks::<3>().0);
+    let cs = &ws.cs[..];
     for pair in &model.pairs {
-        let (ni, nj) = (&pair.node_i, &pair.node_j);
-        // each node's (x, y, θ) as one slice: one bounds check per node
-        let node = |x: &[f64], k: u32| -> [f64; 3] {
-            let s = &x[3 * k as usize..3 * k as usize + 3];
-            [s[0], s[1], s[2]]
-        };
-        let coords = |x: &[f64]| {
-            let (a, b) = (node(x, ni[0]), node(x, ni[1]));
-            let (c, d) = (node(x, nj[0]), node(x, nj[1]));
+        let [i0, i1] = pair.node_i.map(|k| k as usize);
+        let [j0, j1] = pair.node_j.map(|k| k as usize);
+        let coords = |x: &[[f64; 3]]| {
+            let (a, b, c, d) = (x[i0], x[i1], x[j0], x[j1]);
             [
                 F2([a[0], b[0]]),
                 F2([a[1], b[1]]),
@@ -241,13 +239,10 @@ pub fn accelerations(
                 F2([c[2], d[2]]),
             ]
         };
-        let cs = |n: &[u32; 2]| {
-            (
-                F2(n.map(|k| ws.cs[k as usize].0)),
-                F2(n.map(|k| ws.cs[k as usize].1)),
-            )
-        };
-        let terms = pair_terms(pair, &coords(&ws.x), &coords(&ws.xd), cs(ni), cs(nj));
+        let (a, b, c, d) = (cs[i0], cs[i1], cs[j0], cs[j1]);
+        let csi = (F2([a.0, b.0]), F2([a.1, b.1]));
+        let csj = (F2([c.0, d.0]), F2([c.1, d.1]));
+        let terms = pair_terms(pair, &coords(xn), &coords(vn), csi, csj);
         for l in 0..pair.count {
             let e = pair.element[l] as usize;
             let dofs = &model.reduction.element_dofs[e];
