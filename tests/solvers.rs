@@ -1,6 +1,7 @@
 //! Every mass solver (faer dense LLᵀ, band Cholesky, block-tridiagonal LDLᵀ)
 //! gives the same motion on every topology the scenario format can describe:
-//! clamped and pinned links, chains with perfect joints (blocks of 4), with
+//! clamped and pinned links, chains with perfect joints (blocks of 4; pinned
+//! and clamped), with
 //! flexible joints, with torque actuators and with prescribed motions. The
 //! dense solver is the independent reference.
 
@@ -39,6 +40,15 @@ fn topologies() -> Vec<(&'static str, String, usize)> {
             format!(
                 "{sim}[base]\nsupport = \"pinned\"\n{}{}{}{chain_tip}{torques}\n[[joint]]\nbetween = [1, 2]\nkind = \"flexible\"\nradial_stiffness = 1e6\nradial_damping = 10.0\n[[joint]]\nbetween = [2, 3]\nkind = \"perfect\"\n",
                 link(3), link(3), link(3)
+            ),
+            4,
+        ),
+        (
+            // blocks of 4, and a clamped first element added directly
+            "clamped chain, perfect joints, torques",
+            format!(
+                "{sim}{}{}{}{chain_tip}\n[[actuator]]\njoint = 1\ntorque = 2.0\n[[actuator]]\njoint = 2\ntorque = -1.0\n",
+                link(2), link(3), link(2)
             ),
             4,
         ),
