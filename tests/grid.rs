@@ -613,3 +613,23 @@ fn cases_resolve_again_to_the_validated_scenario() {
     ids.dedup();
     assert_eq!(ids.len(), 6);
 }
+
+/// The grid fingerprint (what `--resume` compares with a results folder)
+/// of the shipped grids, as computed by the version that wrote the first
+/// results folders (session 3): a change of how it is computed must not
+/// change it, or existing folders could not be resumed.
+#[test]
+fn shipped_grid_fingerprints_are_stable() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps");
+    let pinned = [
+        ("table3.toml", "a0c8f33a1852d96b"),
+        ("compare-example1.toml", "72c073b5d42d2a77"),
+        ("compare-example2.toml", "14d2fd604aed223d"),
+        ("example2-damping.toml", "f6c1b8cdc75e2d60"),
+    ];
+    for (file, hash) in pinned {
+        let plan = flexlink_sweep::grid::Plan::from_file(&root.join(file)).unwrap();
+        eprintln!("{file}: {}", plan.hash);
+        assert_eq!(plan.hash, hash, "{file}");
+    }
+}

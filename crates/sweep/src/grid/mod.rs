@@ -196,12 +196,30 @@ pub const MAX_CASES: usize = 1_000_000;
 
 /// FNV-1a 64-bit hash as 16 hex digits (stable across versions and platforms).
 pub fn fnv1a(bytes: &[u8]) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    let mut h = Fnv::new();
+    h.write(bytes);
+    h.hex()
+}
+
+/// FNV-1a 64 fed piece by piece: the hash of the concatenation, without
+/// building it.
+struct Fnv(u64);
+
+impl Fnv {
+    fn new() -> Fnv {
+        Fnv(0xcbf2_9ce4_8422_2325)
     }
-    format!("{h:016x}")
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 ^= b as u64;
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+
+    fn hex(&self) -> String {
+        format!("{:016x}", self.0)
+    }
 }
 
 impl Plan {
@@ -485,9 +503,9 @@ impl Plan {
         if cases.is_empty() {
             return Err(err(vec!["the grid has no cases".into()]));
         }
-        let mut seen = std::collections::HashMap::new();
+        let mut seen = std::collections::HashMap::with_capacity(cases.len());
         for c in &cases {
-            if let Some(prev) = seen.insert(c.id.clone(), c.index) {
+            if let Some(prev) = seen.insert(c.id.as_str(), c.index) {
                 return Err(err(vec![format!(
                     "cases {} and {} resolve to the same scenario (id {})",
                     prev + 1,
@@ -529,29 +547,38 @@ impl Plan {
                 Some(matches[0])
             }
         };
+        drop(seen);
         // the fingerprint covers the cases and the table layout (parameter
-        // names and kinds), so parts of one folder always share a schema
-        let mut fp = String::new();
+        // names and kinds), so parts of one folder always share a schema:
+        // the FNV-1a of the case ids, then `|name:["kind", …]` per
+        // parameter, then the stability settings, reference and compared
+        // signal, fed piece by piece (the same hash as of the concatenated
+        // text, without holding it: a grid's memory stays that of its cases)
+        let mut fp = Fnv::new();
         for c in &cases {
-            fp.push_str(&c.id);
+            fp.write(c.id.as_bytes());
         }
         for n in &param_names {
-            let kinds: Vec<String> = cases
+            fp.write(format!("|{n}:[").as_bytes());
+            let kinds = cases
                 .iter()
-                .filter_map(|c| {
-                    c.params
-                        .iter()
-                        .find(|(k, _)| k == n)
-                        .map(|p| p.1.type_str().to_string())
-                })
-                .collect();
-            fp.push_str(&format!("|{n}:{kinds:?}"));
+                .filter_map(|c| c.params.iter().find(|(k, _)| k == n).map(|p| p.1.type_str()));
+            for (i, kind) in kinds.enumerate() {
+                if i > 0 {
+                    fp.write(b", ");
+                }
+                fp.write(format!("{kind:?}").as_bytes());
+            }
+            fp.write(b"]");
         }
-        fp.push_str(&format!(
-            "{:?}{:?}{}",
-            grid.stability, grid.grid.reference, compare
-        ));
-        let hash = fnv1a(fp.as_bytes());
+        fp.write(
+            format!(
+                "{:?}{:?}{}",
+                grid.stability, grid.grid.reference, compare
+            )
+            .as_bytes(),
+        );
+        let hash = fp.hex();
         Ok(Plan {
             file: file.to_string(),
             text: text.to_string(),
