@@ -201,8 +201,7 @@ impl<const B: usize> BlockTri<B> {
             return j_regular.then_some((kj as u32, NODE_FIXED, sj as u8));
         }
         let (ki, si) = (p(0) / B, p(0) % B);
-        let regular =
-            j_regular && kj == ki + 1 && si + 3 <= B && (0..3).all(|a| p(a) == p(0) + a);
+        let regular = j_regular && kj == ki + 1 && si + 3 <= B && (0..3).all(|a| p(a) == p(0) + a);
         regular.then_some((ki as u32, si as u8, sj as u8))
     }
 

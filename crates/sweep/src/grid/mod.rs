@@ -560,9 +560,12 @@ impl Plan {
         }
         for n in &param_names {
             fp.write(format!("|{n}:[").as_bytes());
-            let kinds = cases
-                .iter()
-                .filter_map(|c| c.params.iter().find(|(k, _)| k == n).map(|p| p.1.type_str()));
+            let kinds = cases.iter().filter_map(|c| {
+                c.params
+                    .iter()
+                    .find(|(k, _)| k == n)
+                    .map(|p| p.1.type_str())
+            });
             for (i, kind) in kinds.enumerate() {
                 if i > 0 {
                     fp.write(b", ");
@@ -571,13 +574,7 @@ impl Plan {
             }
             fp.write(b"]");
         }
-        fp.write(
-            format!(
-                "{:?}{:?}{}",
-                grid.stability, grid.grid.reference, compare
-            )
-            .as_bytes(),
-        );
+        fp.write(format!("{:?}{:?}{}", grid.stability, grid.grid.reference, compare).as_bytes());
         let hash = fp.hex();
         Ok(Plan {
             file: file.to_string(),
