@@ -598,12 +598,9 @@ fn cases_resolve_again_to_the_validated_scenario() {
             case.id
         );
         assert_eq!(r.id, case.id);
-        let n = case
-            .params
-            .iter()
-            .find(|(k, _)| k == "elements_per_link")
+        let n = plan
+            .param(case, "elements_per_link")
             .unwrap()
-            .1
             .as_integer()
             .unwrap();
         assert_eq!(r.model.mesh.elements.len() as i64, n);

@@ -108,11 +108,7 @@ pub fn main_columns(plan: &Plan) -> Vec<Column> {
         Vec::new()
     };
     for name in plan.param_names.iter().filter(|n| !computed.contains(n)) {
-        let kind = runner::value_kind(
-            plan.cases
-                .iter()
-                .filter_map(|c| c.params.iter().find(|(n, _)| n == name).map(|p| &p.1)),
-        );
+        let kind = runner::value_kind(plan.cases.iter().filter_map(|c| plan.param(c, name)));
         cols.push(Column::new(name, kind, "", "grid parameter"));
     }
     if plan.is_stability() {
@@ -187,10 +183,7 @@ fn full_row(
     let lead = cols.len() - runner_column_names(plan).len();
     for c in &cols[2..lead] {
         if plan.param_names.contains(&c.name) {
-            row.push(runner::cell(
-                c.kind,
-                case.params.iter().find(|(n, _)| n == &c.name).map(|p| &p.1),
-            ));
+            row.push(runner::cell(c.kind, plan.param(case, &c.name).as_ref()));
         } else {
             row.push(runner::cell(
                 c.kind,
@@ -339,10 +332,19 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
         .build()
         .map_err(|e| SweepError::Usage(format!("cannot start {threads} threads: {e}")))?;
     // a worker sends the case's whole row (built beside the run, off the
-    // writing thread), its history rows and its status
-    let (tx, rx) = mpsc::channel::<(usize, Vec<Cell>, Vec<Vec<Cell>>, Status)>();
+    // writing thread), its history rows and its status. The channel is
+    // bounded: when cases finish faster than their rows are written (many
+    // tiny cases), the workers wait for the writer instead of piling rows up
+    // in memory (at most two parts' worth wait), so memory does not grow
+    // with the number of cases.
     let flush_rows = plan.grid.grid.flush_rows;
+    let (tx, rx) = mpsc::sync_channel::<(usize, Vec<Cell>, Vec<Vec<Cell>>, Status)>(
+        (2 * flush_rows).max(4 * threads),
+    );
     let result: Result<usize, SweepError> = std::thread::scope(|s| {
+        // dropped when this closure returns, before the workers are joined:
+        // a worker blocked on a full channel then sees it closed
+        let rx = rx;
         let todo = &todo;
         let reference = reference.as_ref();
         let hist_cols = &hist_cols;

@@ -136,17 +136,85 @@ fn default_max_runs() -> u32 {
     16
 }
 
-/// One case of a grid.
+/// One case of a grid: what scheduling and resuming need. Its parameter
+/// values are not stored but computed again from its index
+/// ([`Plan::params`]), so a plan holds a few dozen bytes per case.
 #[derive(Debug, Clone)]
 pub struct Case {
     /// Position in the whole grid (0-based).
     pub index: usize,
     /// Stable id: FNV-1a 64 of the resolved scenario, 16 hex digits.
     pub id: String,
-    /// Grid parameter values of this case, in axis order.
-    pub params: Vec<(String, Value)>,
     /// Estimated cost (RK4 steps × reduced DOF), for scheduling.
     pub cost: f64,
+}
+
+/// The parameter assignments of a grid, case by case: the cartesian product
+/// of the axes (first axis slowest), then the explicit cases.
+#[derive(Debug, Clone)]
+struct Assignments {
+    /// Each axis's entries, each entry the (parameter, value) pairs it sets.
+    axes: Vec<Vec<Vec<(String, Value)>>>,
+    /// Number of cases of the product (0 when there are only explicit cases).
+    product: usize,
+    /// The explicit cases.
+    explicit: Vec<Vec<(String, Value)>>,
+}
+
+impl Assignments {
+    fn new(axes: Vec<Vec<Vec<(String, Value)>>>, explicit: &[toml::Table]) -> Assignments {
+        let product = if axes.is_empty() && !explicit.is_empty() {
+            0
+        } else {
+            axes.iter().map(Vec::len).product()
+        };
+        Assignments {
+            axes,
+            product,
+            explicit: explicit
+                .iter()
+                .map(|c| c.iter().map(|(k, v)| (k.clone(), v.clone())).collect())
+                .collect(),
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.product + self.explicit.len()
+    }
+
+    /// The value case `index` gives parameter `name`, if any.
+    fn value(&self, index: usize, name: &str) -> Option<&Value> {
+        let find = |entry: &'_ [(String, Value)]| -> Option<usize> {
+            entry.iter().position(|(n, _)| n == name)
+        };
+        if index >= self.product {
+            let e = &self.explicit[index - self.product];
+            return find(e).map(|i| &e[i].1);
+        }
+        let mut stride = self.product;
+        for entries in &self.axes {
+            stride /= entries.len();
+            let e = &entries[(index / stride) % entries.len()];
+            if let Some(i) = find(e) {
+                return Some(&e[i].1);
+            }
+        }
+        None
+    }
+
+    /// The (parameter, value) pairs of case `index`, in axis order.
+    fn get(&self, index: usize) -> Vec<(String, Value)> {
+        if index >= self.product {
+            return self.explicit[index - self.product].clone();
+        }
+        let mut out = Vec::new();
+        let mut stride = self.product;
+        for entries in &self.axes {
+            stride /= entries.len();
+            out.extend(entries[(index / stride) % entries.len()].iter().cloned());
+        }
+        out
+    }
 }
 
 /// A case resolved to its scenario and model. Cases keep only their
@@ -183,6 +251,8 @@ pub struct Plan {
     pub param_names: Vec<String>,
     /// All cases.
     pub cases: Vec<Case>,
+    /// Their parameter assignments.
+    assignments: Assignments,
     /// Every output signal of the cases (name, unit), in first-seen order.
     pub signals: Vec<(String, &'static str)>,
     /// Index of the reference case.
@@ -413,33 +483,17 @@ impl Plan {
         if total > MAX_CASES as f64 {
             return Err(err(vec![format!("the grid has {total:e} cases; at most {MAX_CASES} are allowed (split it into several grids)")]));
         }
-        // cartesian product, first axis slowest, then explicit cases
-        let mut combos: Vec<Vec<(String, Value)>> = vec![Vec::new()];
-        for entries in &axes {
-            let mut next = Vec::with_capacity(combos.len() * entries.len());
-            for c in &combos {
-                for e in entries {
-                    let mut v = c.clone();
-                    v.extend(e.iter().cloned());
-                    next.push(v);
-                }
-            }
-            combos = next;
-        }
-        if axes.is_empty() && !grid.case.is_empty() {
-            combos.clear();
-        }
-        for c in &grid.case {
-            combos.push(c.iter().map(|(k, v)| (k.clone(), v.clone())).collect());
-        }
-
-        let mut cases = Vec::with_capacity(combos.len());
+        // cartesian product, first axis slowest, then explicit cases (each
+        // case's assignment is computed from its index when it is needed)
+        let assignments = Assignments::new(axes, &grid.case);
+        let mut cases = Vec::with_capacity(assignments.len());
         let mut invalid = Vec::new();
         let mut first_links = None;
         let mut no_compare = None;
         // union of the cases' output signals (name, unit), in first-seen order
         let mut signals: Vec<(String, &'static str)> = Vec::new();
-        for (index, assignment) in combos.into_iter().enumerate() {
+        for index in 0..assignments.len() {
+            let assignment = assignments.get(index);
             let mut tree = base.clone();
             let mut bad = None;
             for (n, v) in overrides.iter().chain(assignment.iter()) {
@@ -491,7 +545,6 @@ impl Plan {
                     cases.push(Case {
                         index,
                         id,
-                        params: assignment,
                         cost: model.settings.n_steps as f64 * model.n_red() as f64,
                     });
                 }
@@ -533,7 +586,9 @@ impl Plan {
                     .iter()
                     .filter(|c| {
                         sel.iter().all(|(k, v)| {
-                            c.params.iter().any(|(n, pv)| n == k && values_equal(pv, v))
+                            assignments
+                                .value(c.index, k)
+                                .is_some_and(|pv| values_equal(pv, v))
                         })
                     })
                     .map(|c| c.index)
@@ -560,12 +615,9 @@ impl Plan {
         }
         for n in &param_names {
             fp.write(format!("|{n}:[").as_bytes());
-            let kinds = cases.iter().filter_map(|c| {
-                c.params
-                    .iter()
-                    .find(|(k, _)| k == n)
-                    .map(|p| p.1.type_str())
-            });
+            let kinds = cases
+                .iter()
+                .filter_map(|c| assignments.value(c.index, n).map(Value::type_str));
             for (i, kind) in kinds.enumerate() {
                 if i > 0 {
                     fp.write(b", ");
@@ -586,9 +638,20 @@ impl Plan {
             hash,
             param_names,
             cases,
+            assignments,
             reference,
             compare,
         })
+    }
+
+    /// The grid parameters of `case` (parameter, value), in axis order.
+    pub fn params(&self, case: &Case) -> Vec<(String, Value)> {
+        self.assignments.get(case.index)
+    }
+
+    /// The value of grid parameter `name` in `case`, if the case sets it.
+    pub fn param(&self, case: &Case, name: &str) -> Option<Value> {
+        self.assignments.value(case.index, name).cloned()
     }
 
     /// Whether this is a stability (Table III) grid.
@@ -600,7 +663,7 @@ impl Plan {
     /// case's parameters, exactly as when the plan was validated).
     pub fn scenario(&self, case: &Case) -> Scenario {
         let mut tree = self.base.clone();
-        for (n, v) in self.overrides.iter().chain(case.params.iter()) {
+        for (n, v) in self.overrides.iter().chain(self.params(case).iter()) {
             // validated when the plan was made
             let _ = params::apply(&mut tree, n, v);
         }
