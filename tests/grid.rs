@@ -630,3 +630,68 @@ fn shipped_grid_fingerprints_are_stable() {
         assert_eq!(plan.hash, hash, "{file}");
     }
 }
+
+/// Case order and parameters: the product of the axes with the first axis
+/// slowest, then the explicit cases; a zipped axis sets its parameters
+/// together; with explicit cases only, there is no product case.
+#[test]
+fn cases_are_the_product_of_the_axes_then_the_explicit_cases() {
+    let grid = |axes: &str| {
+        format!(
+            "[grid]\nname = \"order\"\n{}{axes}\n[[case]]\nrigid_ratio = 0.05\nelements_per_link = 6\n[[case]]\nelements_per_link = 3\n",
+            grid_scenario(0.01, 1e-4)
+        )
+    };
+    let axes = "[[axis]]\nparameter = \"rigid_ratio\"\nvalues = [0.0, 0.03125]\n[[axis]]\nparameters = [\"elements_per_link\", \"alpha\"]\nvalues = [[2, 0.1], [4, 0.2], [5, 0.3]]\n";
+    let plan =
+        flexlink_sweep::grid::Plan::from_str(&grid(axes), "order.toml", Path::new(".")).unwrap();
+    let show = |c: &flexlink_sweep::grid::Case| {
+        plan.params(c)
+            .iter()
+            .map(|(k, v)| format!("{k}={v}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let got: Vec<String> = plan.cases.iter().map(show).collect();
+    let want = [
+        "rigid_ratio=0.0 elements_per_link=2 alpha=0.1",
+        "rigid_ratio=0.0 elements_per_link=4 alpha=0.2",
+        "rigid_ratio=0.0 elements_per_link=5 alpha=0.3",
+        "rigid_ratio=0.03125 elements_per_link=2 alpha=0.1",
+        "rigid_ratio=0.03125 elements_per_link=4 alpha=0.2",
+        "rigid_ratio=0.03125 elements_per_link=5 alpha=0.3",
+        "elements_per_link=6 rigid_ratio=0.05",
+        "elements_per_link=3",
+    ];
+    assert_eq!(got, want);
+    assert_eq!(
+        plan.param(&plan.cases[4], "alpha")
+            .and_then(|v| v.as_float()),
+        Some(0.2)
+    );
+    assert_eq!(plan.param(&plan.cases[7], "alpha"), None);
+    // each case resolves to its parameters
+    let r = plan.resolve(&plan.cases[5]);
+    assert_eq!(r.model.mesh.elements.len(), 5);
+    // explicit cases only
+    let only =
+        flexlink_sweep::grid::Plan::from_str(&grid(""), "order.toml", Path::new(".")).unwrap();
+    let got: Vec<String> = only
+        .cases
+        .iter()
+        .map(|c| {
+            only.params(c)
+                .iter()
+                .map(|(k, v)| format!("{k}={v}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        })
+        .collect();
+    assert_eq!(
+        got,
+        [
+            "elements_per_link=6 rigid_ratio=0.05",
+            "elements_per_link=3"
+        ]
+    );
+}
