@@ -15,6 +15,12 @@
 //! `x_k = S_k⁻¹·y_k − W_{k+1}ᵀ·x_{k+1}` backward (`W_{k+1}ᵀ = S_k⁻¹·L_{k+1}ᵀ`). Cost O(n·B²), no
 //! allocation after construction. Positive definiteness is checked by the
 //! leading minors of each `S_k` (Sylvester).
+//!
+//! Dot products start from `−0.0`, the additive identity of IEEE
+//! arithmetic, rather than `0.0` (`0.0 + x` is not `x` when `x = −0.0`, so
+//! the compiler must keep that addition): one addition fewer on every link
+//! of the serial chains, and the same result except possibly the sign of an
+//! exactly zero sum.
 
 use crate::error::SolverError;
 
@@ -287,7 +293,7 @@ impl<const B: usize> BlockTri<B> {
                 let la = mul(l, &adj);
                 for i in 0..B {
                     for j in 0..=i {
-                        let mut acc = 0.0;
+                        let mut acc = -0.0;
                         for m in 0..B {
                             acc += la[i][m] * l[j][m];
                         }
@@ -344,7 +350,7 @@ impl<const B: usize> BlockTri<B> {
             let wk = &w[k];
             let mut cur = zb[k];
             for i in 0..B {
-                let mut acc = 0.0;
+                let mut acc = -0.0;
                 for m in 0..B {
                     acc += wk[i][m] * prev[m];
                 }
@@ -361,7 +367,7 @@ impl<const B: usize> BlockTri<B> {
             let wn = &w[k + 1];
             let mut t = matvec(&sinv[k], &zb[k]);
             for i in 0..B {
-                let mut acc = 0.0;
+                let mut acc = -0.0;
                 for m in 0..B {
                     acc += wn[m][i] * next[m];
                 }
@@ -411,7 +417,7 @@ fn mul<const B: usize>(a: &Blk<B>, b: &Blk<B>) -> Blk<B> {
     let mut c = [[0.0; B]; B];
     for i in 0..B {
         for j in 0..B {
-            let mut acc = 0.0;
+            let mut acc = -0.0;
             for m in 0..B {
                 acc += a[i][m] * b[m][j];
             }
@@ -425,7 +431,7 @@ fn mul<const B: usize>(a: &Blk<B>, b: &Blk<B>) -> Blk<B> {
 fn matvec<const B: usize>(a: &Blk<B>, x: &[f64; B]) -> [f64; B] {
     let mut y = [0.0; B];
     for i in 0..B {
-        let mut acc = 0.0;
+        let mut acc = -0.0;
         for m in 0..B {
             acc += a[i][m] * x[m];
         }
