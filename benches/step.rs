@@ -5,7 +5,9 @@
 //! Run: `cargo bench --bench step` (prints a table; no assertions). Also
 //! `cargo bench --bench step -- --peer`: only Example 1's 4-element
 //! cantilever without rigid zones at the peer comparison's step (2.5e-7 s,
-//! 200 000 steps, no output), as `benches/peer.sh` uses it.
+//! 200 000 steps, no output), as `benches/peer.sh` uses it. With
+//! `-- --svg DIR` the table is also drawn, as `DIR/step-cost.svg` and `.png`
+//! (the README's figure: `cargo bench --bench step -- --svg docs/figures`).
 
 #[path = "common.rs"]
 mod common;
@@ -58,7 +60,15 @@ fn main() {
         );
         return;
     }
+    let args: Vec<String> = std::env::args().collect();
+    let svg_dir = args
+        .iter()
+        .position(|a| a == "--svg")
+        .and_then(|i| args.get(i + 1))
+        .map(std::path::PathBuf::from);
     let solvers = ["dense", "banded", "block_tridiagonal"];
+    // (DOF, ns per step) of the single-link meshes, per solver
+    let mut curves: [Vec<(f64, f64)>; 3] = Default::default();
     println!(
         "{:>10} {:>5} {:>4} {:>14} {:>14} {:>14} {:>13}",
         "model", "dof", "bw", "dense ns/step", "banded ns/step", "block ns/step", "block ns/dof"
@@ -93,5 +103,72 @@ fn main() {
             row[2],
             row[2] / dof as f64
         );
+        if elements.is_some() {
+            for (c, ns) in curves.iter_mut().zip(&row) {
+                c.push((dof as f64, *ns));
+            }
+        }
+    }
+    if let Some(dir) = svg_dir {
+        draw(&curves, &dir);
+    }
+}
+
+/// The cost curves as a two-panel figure: the band and block kernels on
+/// linear axes (a straight line is linear growth), and all three solvers on
+/// a logarithmic axis.
+fn draw(curves: &[Vec<(f64, f64)>; 3], dir: &std::path::Path) {
+    use flexlink_sweep::plot::figures::{Figure, Legend, Line, Marker, Panel, Style};
+    let names = ["faer dense LLᵀ", "band Cholesky", "block-tridiagonal LDLᵀ"];
+    let colors = [(200, 60, 40), (40, 110, 200), (20, 20, 20)];
+    let lines = |which: &[usize]| -> Vec<Line> {
+        which
+            .iter()
+            .flat_map(|&k| {
+                [
+                    Line {
+                        label: Some(names[k].into()),
+                        points: curves[k].clone(),
+                        color: colors[k],
+                        style: Style::Solid,
+                    },
+                    Line {
+                        label: None,
+                        points: curves[k].clone(),
+                        color: colors[k],
+                        style: Style::Markers(Marker::Circle),
+                    },
+                ]
+            })
+            .collect()
+    };
+    let panel = |caption: &str, which: &[usize], log_y: bool| Panel {
+        caption: Some(caption.into()),
+        x_label: "reduced degrees of freedom".into(),
+        y_label: "ns per RK4 step".into(),
+        lines: lines(which),
+        log_y,
+        equal_axes: false,
+        legend: Legend::UpperLeft,
+    };
+    let fig = Figure {
+        name: "step-cost".into(),
+        title: "Cost of one RK4 step, one link of 2 to 64 elements (cargo bench --bench step)"
+            .into(),
+        panels: vec![
+            panel("(a) band and block kernels", &[1, 2], false),
+            panel("(b) all three solvers, logarithmic", &[0, 1, 2], true),
+        ],
+        stats_what: String::new(),
+        stats_reference: String::new(),
+        stats: Vec::new(),
+    };
+    match flexlink_sweep::plot::render::write(&fig, dir) {
+        Ok(paths) => {
+            for p in paths {
+                println!("wrote {}", p.display());
+            }
+        }
+        Err(e) => eprintln!("cannot draw the figure: {e}"),
     }
 }
