@@ -695,3 +695,57 @@ fn cases_are_the_product_of_the_axes_then_the_explicit_cases() {
         ]
     );
 }
+
+/// A write error while the worker waits on a full queue of finished rows
+/// ends the run instead of hanging it: the writer's end of the bounded
+/// queue is dropped before the workers are joined (`exec::run_grid`).
+#[test]
+fn a_write_error_with_a_full_row_queue_ends_the_run() {
+    let d = tmpdir("write-error");
+    // 2 000 cases of 10 steps, one part per case: the worker outpaces the writer
+    let fy: Vec<String> = (1..=2000)
+        .map(|i| format!("{:e}", i as f64 * 1e-3))
+        .collect();
+    let text = format!(
+        "[grid]\nname = \"werr\"\nflush_rows = 1\n{}\n[[axis]]\nparameter = \"load1.fy\"\nvalues = [{}]\n",
+        grid_scenario(1e-5, 1e-5),
+        fy.join(", ")
+    );
+    let g = write(&d, "g.toml", &text);
+    let out = d.join("out");
+    let parts = |p: &Path| {
+        flexlink_sweep::output::table::part_files(p)
+            .map(|v| v.len())
+            .unwrap_or(0)
+    };
+    let mut child = spawn_child(&g, &out);
+    let start = std::time::Instant::now();
+    while parts(&out) < 3 {
+        assert!(start.elapsed().as_secs() < 120, "no parts written");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    // the folder goes away under the writer, and a file takes its name (the
+    // part writer would make a missing folder again)
+    let gone = d.join("gone");
+    std::fs::rename(&out, &gone).unwrap();
+    std::fs::write(&out, b"not a folder").unwrap();
+    let start = std::time::Instant::now();
+    let ended = loop {
+        if child.try_wait().unwrap().is_some() {
+            break true;
+        }
+        if start.elapsed().as_secs() > 60 {
+            let _ = child.kill();
+            break false;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    assert!(ended, "the run hung after a write error");
+    let written = parts(&gone);
+    eprintln!("{written} parts written before the error");
+    assert!(
+        written < 2000,
+        "the run finished before the error: nothing tested"
+    );
+    assert!(out.is_file(), "nothing is written after the error");
+}

@@ -183,7 +183,7 @@ fn full_row(
     let lead = cols.len() - runner_column_names(plan).len();
     for c in &cols[2..lead] {
         if plan.param_names.contains(&c.name) {
-            row.push(runner::cell(c.kind, plan.param(case, &c.name).as_ref()));
+            row.push(runner::cell(c.kind, plan.param(case, &c.name)));
         } else {
             row.push(runner::cell(
                 c.kind,
@@ -335,8 +335,8 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
     // writing thread), its history rows and its status. The channel is
     // bounded: when cases finish faster than their rows are written (many
     // tiny cases), the workers wait for the writer instead of piling rows up
-    // in memory (at most two parts' worth wait), so memory does not grow
-    // with the number of cases.
+    // in memory (at most max(2 × flush_rows, 4 × threads) rows wait), so
+    // memory does not grow with the number of cases.
     let flush_rows = plan.grid.grid.flush_rows;
     let (tx, rx) = mpsc::sync_channel::<(usize, Vec<Cell>, Vec<Vec<Cell>>, Status)>(
         (2 * flush_rows).max(4 * threads),

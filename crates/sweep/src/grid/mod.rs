@@ -217,9 +217,9 @@ impl Assignments {
     }
 }
 
-/// A case resolved to its scenario and model. Cases keep only their
-/// parameters (a few hundred bytes), so that a plan's memory stays small
-/// however many cases it holds; each worker resolves its case when it runs it.
+/// A case resolved to its scenario and model. Cases keep only their index,
+/// id and cost, so that a plan's memory stays small however many cases it
+/// holds; each worker resolves its case when it runs it.
 #[derive(Debug, Clone)]
 pub struct Resolved {
     /// The case's id.
@@ -478,8 +478,14 @@ impl Plan {
             return Err(err(problems));
         }
 
-        let total: f64 =
-            axes.iter().map(|e| e.len() as f64).product::<f64>() + grid.case.len() as f64;
+        // the product of the axes (none when there are only explicit cases),
+        // then the explicit cases (as `Assignments` enumerates them)
+        let product = if axes.is_empty() && !grid.case.is_empty() {
+            0.0
+        } else {
+            axes.iter().map(|e| e.len() as f64).product::<f64>()
+        };
+        let total = product + grid.case.len() as f64;
         if total > MAX_CASES as f64 {
             return Err(err(vec![format!("the grid has {total:e} cases; at most {MAX_CASES} are allowed (split it into several grids)")]));
         }
@@ -650,8 +656,8 @@ impl Plan {
     }
 
     /// The value of grid parameter `name` in `case`, if the case sets it.
-    pub fn param(&self, case: &Case, name: &str) -> Option<Value> {
-        self.assignments.value(case.index, name).cloned()
+    pub fn param(&self, case: &Case, name: &str) -> Option<&Value> {
+        self.assignments.value(case.index, name)
     }
 
     /// Whether this is a stability (Table III) grid.
