@@ -281,7 +281,12 @@ impl<const B: usize> BlockTri<B> {
     /// the next block uses `L·A_k` and `L·A_k·Lᵀ` before scaling them by
     /// `r_k`: the division then runs beside those products instead of
     /// before them, which shortens the serial chain from block to block.
-    #[inline]
+    ///
+    /// Kept out of line: each block size is then one compact function
+    /// (1.5 KB for blocks of 3) instead of a part of `MassMatrix::factor`
+    /// holding every kind's code (15 KB); 0.98 of the step's time in two
+    /// sets of 21 and 31 alternating runs, for 0.7 % more instructions.
+    #[inline(never)]
     pub fn factor(&mut self) -> Result<(), SolverError> {
         let nb = self.nb;
         let (a, w, sinv) = (&self.a[..2 * nb], &mut self.w[..nb], &mut self.sinv[..nb]);
