@@ -618,24 +618,35 @@ fn prop_minus_conv(name: &str, inputs: &Inputs, title: &str) -> Result<Figure, P
         r.rigid_ratio().map(ratio_label).unwrap_or_default()
     });
     let (lines, stats) = diff_lines(name, &pairs, &labels, TIP, MM, "mm")?;
-    let f = figure(
+    Ok(tip_difference(
         name,
         format!(
             "{title} — proposed − conventional, tip deflection, {}",
             elements_text(n)
         ),
+        lines,
+        stats,
+    ))
+}
+
+/// A one-panel figure of proposed − conventional tip deflections (mm) and
+/// their comparison rows against the conventional (Figs. 10, 11, 17).
+fn tip_difference(name: &str, title: String, lines: Vec<Line>, stats: Vec<Stat>) -> Figure {
+    let f = figure(
+        name,
+        title,
         vec![time_panel(
             None,
             "Δ tip deflection, proposed − conventional (mm)",
             lines,
         )],
     );
-    Ok(compared(
+    compared(
         f,
         "proposed − conventional".into(),
         "conventional".into(),
         stats,
-    ))
+    )
 }
 
 fn fig8(inputs: &Inputs) -> Result<Figure, PlotError> {
@@ -737,22 +748,13 @@ fn fig11(inputs: &Inputs) -> Result<Figure, PlotError> {
         None => r.source.short(),
     });
     let (lines, stats) = diff_lines(name, &at, &labels, TIP, MM, "mm")?;
-    let f = figure(
+    Ok(tip_difference(
         name,
         format!(
             "Fig. 11 — proposed − conventional, tip deflection, {}",
             ratio_label(largest)
         ),
-        vec![time_panel(
-            None,
-            "Δ tip deflection, proposed − conventional (mm)",
-            lines,
-        )],
-    );
-    Ok(compared(
-        f,
-        "proposed − conventional".into(),
-        "conventional".into(),
+        lines,
         stats,
     ))
 }
