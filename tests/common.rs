@@ -185,3 +185,11 @@ profile = {{ kind = "step", t0 = 0.0 }}
 "#
     )
 }
+
+/// max |a_k − b_k| over two equally long series.
+pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len(), "series of different lengths");
+    a.iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+}

@@ -204,11 +204,7 @@ fn comparison_figures_from_a_grid_print_the_numbers_of_the_histories() {
         );
         assert_eq!(tp, tc, "twins share their sample times");
         assert!(tp.len() > 50);
-        let md = p
-            .iter()
-            .zip(&c)
-            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
-            * 1e3;
+        let md = crate::common::max_abs_diff(&p, &c) * 1e3;
         let mc = c.iter().fold(0.0f64, |m, b| m.max(b.abs())) * 1e3;
         let (pd, pc, pp) = printed(&r.text, label);
         eprintln!(
@@ -237,11 +233,7 @@ fn comparison_figures_from_a_grid_print_the_numbers_of_the_histories() {
         "link1_tip_deflection",
     );
     assert!(!tp.is_empty());
-    let md = p
-        .iter()
-        .zip(&c)
-        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
-        * 1e3;
+    let md = crate::common::max_abs_diff(&p, &c) * 1e3;
     close(
         printed(&r.text, "Lr/Leo = 12.5 % (2 elements)").0,
         md,
@@ -274,11 +266,7 @@ fn comparison_figures_from_a_grid_print_the_numbers_of_the_histories() {
         "link1_tip_deflection",
     );
     assert_eq!(t4, t2);
-    let md = c4
-        .iter()
-        .zip(&c2)
-        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
-        * 1e3;
+    let md = crate::common::max_abs_diff(&c4, &c2) * 1e3;
     close(printed(&r.text, "Lr/Lbm = 6.25 %").0, md, "fig8");
     // through the command line: exit 0, default names
     assert_eq!(

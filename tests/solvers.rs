@@ -94,10 +94,7 @@ fn every_mass_solver_gives_the_same_motion_on_every_topology() {
         let scale = dense.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         for choice in [MassSolverChoice::Banded, MassSolverChoice::BlockTridiagonal] {
             let (kind, v) = final_state(&text, choice, 3000);
-            let worst = v
-                .iter()
-                .zip(&dense)
-                .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+            let worst = crate::common::max_abs_diff(&v, &dense);
             eprintln!("{name}: {kind:?} vs dense: {worst:.2e} (scale {scale:.2e})");
             assert!(
                 worst <= 1e-11 * scale,
