@@ -182,38 +182,34 @@ impl Assignments {
         self.product + self.explicit.len()
     }
 
+    /// The axis entries (or the explicit case) that make case `index`,
+    /// in axis order: the product's index in mixed radix, first axis
+    /// slowest.
+    fn entries(&self, index: usize) -> impl Iterator<Item = &[(String, Value)]> + '_ {
+        let explicit = index
+            .checked_sub(self.product)
+            .map(|i| self.explicit[i].as_slice());
+        let mut stride = self.product;
+        let product = self
+            .axes
+            .iter()
+            .filter(move |_| index < self.product)
+            .map(move |entries| {
+                stride /= entries.len();
+                entries[(index / stride) % entries.len()].as_slice()
+            });
+        explicit.into_iter().chain(product)
+    }
+
     /// The value case `index` gives parameter `name`, if any.
     fn value(&self, index: usize, name: &str) -> Option<&Value> {
-        let find = |entry: &'_ [(String, Value)]| -> Option<usize> {
-            entry.iter().position(|(n, _)| n == name)
-        };
-        if index >= self.product {
-            let e = &self.explicit[index - self.product];
-            return find(e).map(|i| &e[i].1);
-        }
-        let mut stride = self.product;
-        for entries in &self.axes {
-            stride /= entries.len();
-            let e = &entries[(index / stride) % entries.len()];
-            if let Some(i) = find(e) {
-                return Some(&e[i].1);
-            }
-        }
-        None
+        self.entries(index)
+            .find_map(|e| e.iter().find(|(n, _)| n == name).map(|p| &p.1))
     }
 
     /// The (parameter, value) pairs of case `index`, in axis order.
     fn get(&self, index: usize) -> Vec<(String, Value)> {
-        if index >= self.product {
-            return self.explicit[index - self.product].clone();
-        }
-        let mut out = Vec::new();
-        let mut stride = self.product;
-        for entries in &self.axes {
-            stride /= entries.len();
-            out.extend(entries[(index / stride) % entries.len()].iter().cloned());
-        }
-        out
+        self.entries(index).flatten().cloned().collect()
     }
 }
 
