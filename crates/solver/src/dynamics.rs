@@ -110,6 +110,16 @@ pub fn element_coords(node_i: usize, node_j: usize, x: &[f64]) -> [f64; 6] {
 #[inline]
 pub fn expand_state(model: &Model, ws: &mut Workspace, t: f64, q: &[f64], qd: &[f64]) {
     let red = &model.reduction;
+    // a free node's three coordinates, and its angle's (cos, sin), in one
+    // pass (element by element: no library copy of a few values)
+    let (xn, vn) = (ws.x.as_chunks_mut::<3>().0, ws.xd.as_chunks_mut::<3>().0);
+    for &(k, r) in &red.free_nodes {
+        let (k, r) = (k as usize, r as usize);
+        let (p, v) = (&q[r..r + 3], &qd[r..r + 3]);
+        xn[k] = [p[0], p[1], p[2]];
+        vn[k] = [v[0], v[1], v[2]];
+        ws.cs[k] = sin_cos_near(p[2], &mut ws.cs_base[k]);
+    }
     for &(d, r, n) in &red.free_runs {
         let (d, r, n) = (d as usize, r as usize, n as usize);
         ws.x[d..d + n].copy_from_slice(&q[r..r + n]);

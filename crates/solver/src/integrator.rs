@@ -68,16 +68,12 @@ impl Rk4 {
                 let a = c[stage] * h;
                 let kqp: &[f64] = if stage == 1 { &s.qd } else { &prev[stage - 1] };
                 let kvp = &self.kv[stage - 1];
-                for ((((qs, vs), q), qd), (kq, kv)) in self
-                    .qs
-                    .iter_mut()
-                    .zip(vs.iter_mut())
-                    .zip(&s.q)
-                    .zip(&s.qd)
-                    .zip(kqp.iter().zip(kvp))
-                {
-                    *qs = q + a * kq;
-                    *vs = qd + a * kv;
+                let n = s.q.len();
+                let (qs, vs) = (&mut self.qs[..n], &mut vs[..n]);
+                let (q, qd, kq, kv) = (&s.q[..n], &s.qd[..n], &kqp[..n], &kvp[..n]);
+                for i in 0..n {
+                    qs[i] = q[i] + a * kq[i];
+                    vs[i] = qd[i] + a * kv[i];
                 }
             }
             // stage 1 is evaluated at the state itself

@@ -122,18 +122,24 @@ impl<'m> Run<'m> {
         // is not finite exactly when some coordinate or velocity is not
         // (barring overflow of finite values near 1e308, a blow-up anyway)
         let bound = self.model.settings.blowup_bound;
-        let mut sum = 0.0;
-        let mut worst: f64 = 0.0;
-        for (((&q, &v), &r), &tr) in
-            s.q.iter()
-                .zip(&s.qd)
-                .zip(&self.reference)
-                .zip(&self.translational)
-        {
-            sum += q + v;
-            let d = if tr { (q - r).abs() } else { 0.0 };
-            worst = worst.max(d);
+        // four independent partial sums and maxima (the order of a sum that
+        // only decides finiteness, and of a maximum, does not matter)
+        let n = s.q.len();
+        let (q, v) = (&s.q[..n], &s.qd[..n]);
+        let (reference, tr) = (&self.reference[..n], &self.translational[..n]);
+        let (mut sums, mut worsts) = ([0.0f64; 4], [0.0f64; 4]);
+        for i in 0..n {
+            let l = i % 4;
+            sums[l] += q[i] + v[i];
+            let d = if tr[i] {
+                (q[i] - reference[i]).abs()
+            } else {
+                0.0
+            };
+            worsts[l] = worsts[l].max(d);
         }
+        let sum = (sums[0] + sums[1]) + (sums[2] + sums[3]);
+        let worst = worsts[0].max(worsts[1]).max(worsts[2].max(worsts[3]));
         if !sum.is_finite() {
             return Some("non-finite state (NaN or infinity)".to_string());
         }

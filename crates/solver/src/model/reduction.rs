@@ -36,11 +36,17 @@ pub struct Reduction {
     /// (full DOF, reduced coordinate) of every full DOF that is not fixed,
     /// in full order: the non-zero entries of `T`.
     pub free_pairs: Vec<(u32, u32)>,
-    /// `free_pairs` as runs (first full DOF, first reduced coordinate,
-    /// length) where both indices advance together: `x[d..d+n] = q[r..r+n]`.
+    /// (node, first reduced coordinate `r`) of every node whose three
+    /// coordinates are the reduced coordinates `r, r + 1, r + 2` (a link
+    /// node away from joints and supports): `x[3k..3k+3] = q[r..r+3]`.
+    pub free_nodes: Vec<(u32, u32)>,
+    /// The other entries of `free_pairs`, as runs (first full DOF, first
+    /// reduced coordinate, length) where both indices advance together:
+    /// `x[d..d+n] = q[r..r+n]`.
     pub free_runs: Vec<(u32, u32, u32)>,
-    /// Nodes whose angle changes during a run (free or driven θ); the others
-    /// keep their reference angle, whose sine and cosine are computed once.
+    /// Nodes not in `free_nodes` whose angle changes during a run (free or
+    /// driven θ); the others keep their reference angle, whose sine and
+    /// cosine are computed once.
     pub varying_angles: Vec<u32>,
     /// Rheonomic part `g(t)`: (full DOF, index of its motion actuator in the
     /// scenario's `[[actuator]]` list); `x_d = (T·q)_d + φ(t)`.
@@ -135,20 +141,37 @@ impl Reduction {
             .filter(|(_, &r)| r != FIXED)
             .map(|(d, &r)| (d as u32, r))
             .collect();
+        let is_driven = |d: usize| driven.iter().any(|&(dd, _)| dd == d);
+        let free_nodes: Vec<(u32, u32)> = (0..mesh.nodes.len())
+            .filter(|&k| {
+                let r = full_to_red[3 * k];
+                r != FIXED
+                    && full_to_red[3 * k + 1] == r + 1
+                    && full_to_red[3 * k + 2] == r + 2
+                    && !is_driven(3 * k + 2)
+                    && !same_as[3 * k..3 * k + 3].iter().any(Option::is_some)
+            })
+            .map(|k| (k as u32, full_to_red[3 * k]))
+            .collect();
+        let in_free_node = |k: usize| free_nodes.iter().any(|&(n, _)| n as usize == k);
         let varying_angles = (0..mesh.nodes.len())
             .filter(|&k| {
-                full_to_red[3 * k + 2] != FIXED || driven.iter().any(|&(d, _)| d == 3 * k + 2)
+                !in_free_node(k) && (full_to_red[3 * k + 2] != FIXED || is_driven(3 * k + 2))
             })
             .map(|k| k as u32)
             .collect();
         let mut free_runs: Vec<(u32, u32, u32)> = Vec::new();
-        for &(d, r) in &free_pairs {
+        for &(d, r) in free_pairs
+            .iter()
+            .filter(|&&(d, _)| !in_free_node(d as usize / 3))
+        {
             match free_runs.last_mut() {
                 Some((d0, r0, n)) if *d0 + *n == d && *r0 + *n == r => *n += 1,
                 _ => free_runs.push((d, r, 1)),
             }
         }
         Reduction {
+            free_nodes,
             free_runs,
             free_pairs,
             varying_angles,
