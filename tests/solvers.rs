@@ -103,3 +103,65 @@ fn every_mass_solver_gives_the_same_motion_on_every_topology() {
         }
     }
 }
+
+/// A clamped link is assembled by the chain path (each block written once,
+/// `MassMatrix::assemble_chain`); the matrix it factors equals the sum of
+/// the elements' global masses `Rᵀ·m_e·R` (`element::global_mass`, the full
+/// 6×6 product) scattered through the reduction, in a deformed state.
+/// `tests/solvers.rs`'s first test checks its motion against faer dense.
+#[test]
+fn a_clamped_link_is_assembled_as_a_chain_equal_to_the_element_sum() {
+    use flexlink_solver::dynamics::{accelerations, Workspace};
+    use flexlink_solver::element::global_mass;
+    use flexlink_solver::model::FIXED;
+    let topo = topologies();
+    for (name, text, _) in &topo {
+        let m = Model::build(&Scenario::from_toml_str(text, "test").unwrap(), "test").unwrap();
+        let ws = Workspace::new(&m);
+        // Example 3's reduction is such a chain too (the base motion fixes
+        // node 0, and each joint's motion makes its two nodes one block),
+        // but prescribed motions take the general path, which keeps each
+        // element's matrices for the recovered torques
+        let chain = matches!(*name, "clamped link" | "Example 3 (prescribed motions)");
+        assert_eq!(ws.mass.is_clamped_chain(), chain, "{name}");
+    }
+    for elements in [1, 2, 3, 4, 7] {
+        let text = format!(
+            "[simulation]\nend_time = 1.0\ntime_step = 2e-7\n{}",
+            link(elements)
+        );
+        let m = Model::build(&Scenario::from_toml_str(&text, "test").unwrap(), "test").unwrap();
+        let mut ws = Workspace::new(&m);
+        assert!(ws.mass.is_clamped_chain(), "{elements} elements");
+        let n = m.n_red();
+        let run = Run::new(&m);
+        // bent and stretched: every node angle and position moved
+        let q: Vec<f64> = (0..n)
+            .map(|i| run.state.q[i] + 0.05 * (1.0 + i as f64).sin())
+            .collect();
+        let qd = vec![0.1; n];
+        let mut qdd = vec![0.0; n];
+        accelerations(&m, &mut ws, 0.0, &q, &qd, &mut qdd).unwrap();
+        let got = ws.mass.to_dense();
+        let mut want = vec![0.0; n * n];
+        for (e, el) in m.mesh.elements.iter().enumerate() {
+            let (c, s) = ws.cs[el.node_i];
+            let me = global_mass(&m.local_mass[e], c, s);
+            let dofs = m.reduction.element_dofs[e];
+            for a in 0..6 {
+                for b in 0..6 {
+                    if dofs[a] != FIXED && dofs[b] != FIXED {
+                        want[dofs[a] as usize * n + dofs[b] as usize] += me[a][b];
+                    }
+                }
+            }
+        }
+        let scale = want.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let worst = crate::common::max_abs_diff(&got, &want);
+        assert!(
+            worst <= 1e-15 * scale,
+            "{elements} elements: {worst:e} of {scale:e}"
+        );
+        assert!(qdd.iter().all(|v| v.is_finite()));
+    }
+}

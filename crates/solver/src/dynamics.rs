@@ -10,9 +10,9 @@
 //! integrated beside the state to close the energy balance. All buffers live in a [`Workspace`]
 //! owned by the run; nothing allocates here.
 
-use crate::element::{global_mass, kinematics_sc};
+use crate::element::{global_mass, kinematics_sc, rotated_block, StageTerms};
 use crate::error::SolverError;
-use crate::lanes::{pair_terms, F2};
+use crate::lanes::{pair_terms, ElementPair, F2};
 use crate::linalg::MassMatrix;
 use crate::model::{Model, FIXED};
 
@@ -205,75 +205,83 @@ pub fn accelerations(
     if driven {
         fill_gdd(model, ws, t);
     }
-    // eqs. (2)–(4): M_r = Tᵀ·M·T, then its factor
-    ws.mass.clear();
-    for (e, (el, dofs)) in model
-        .mesh
-        .elements
-        .iter()
-        .zip(&model.reduction.element_dofs)
-        .enumerate()
-    {
-        let (c, s) = ws.cs[el.node_i];
-        if driven {
-            let me = global_mass(&model.local_mass[e], c, s);
-            ws.mass.add_element(e, dofs, &me);
-            ws.elem[e].0 = me;
-        } else {
-            ws.mass
-                .add_element_rotated(e, dofs, &model.local_mass[e], c, s);
-        }
+    // eqs. (2)–(4): M_r = Tᵀ·M·T, then its factor. A clamped chain's blocks
+    // are written once, in order (no clearing, no scatter).
+    let chain = !driven && ws.mass.is_clamped_chain();
+    if chain {
+        let (cs, els, lm) = (&ws.cs, &model.mesh.elements, &model.local_mass);
+        ws.mass.assemble_chain(
+            #[inline(always)]
+            |e| {
+                let ((c, s), me) = (cs[els[e].node_i], &lm[e]);
+                [
+                    rotated_block(me, 0, 0, c, s),
+                    rotated_block(me, 3, 3, c, s),
+                    rotated_block(me, 3, 0, c, s),
+                ]
+            },
+        );
+    } else {
+        assemble(model, ws, driven);
     }
     if !model.conventional.bodies.is_empty() {
         add_body_masses(model, ws);
     }
     let factored = ws.mass.factor();
-    // Tᵀ·F, two elements at a time (crate::lanes)
-    qdd.iter_mut().for_each(|v| *v = 0.0);
     let mut dissipated = 0.0;
     let mut neglected_inertia = 0.0;
     // each node's (x, y, θ) as one array: one bounds check per node
     let (xn, vn) = (ws.x.as_chunks::<3>().0, ws.xd.as_chunks::<3>().0);
     let cs = &ws.cs[..];
-    for pair in &model.pairs {
-        let [i0, i1] = pair.node_i.map(|k| k as usize);
-        let [j0, j1] = pair.node_j.map(|k| k as usize);
-        let coords = |x: &[[f64; 3]]| {
-            let (a, b, c, d) = (x[i0], x[i1], x[j0], x[j1]);
-            [
-                F2([a[0], b[0]]),
-                F2([a[1], b[1]]),
-                F2([a[2], b[2]]),
-                F2([c[0], d[0]]),
-                F2([c[1], d[1]]),
-                F2([c[2], d[2]]),
-            ]
-        };
-        let (a, b, c, d) = (cs[i0], cs[i1], cs[j0], cs[j1]);
-        let csi = (F2([a.0, b.0]), F2([a.1, b.1]));
-        let csj = (F2([c.0, d.0]), F2([c.1, d.1]));
-        let terms = pair_terms(pair, &coords(xn), &coords(vn), csi, csj);
-        for l in 0..pair.count {
-            let e = pair.element[l] as usize;
-            let dofs = &model.reduction.element_dofs[e];
-            let mut fe: [f64; 6] = std::array::from_fn(|a| terms.force[a].0[l]);
-            dissipated += terms.dissipated.0[l];
-            neglected_inertia += terms.neglected.0[l];
-            if driven {
-                let el = &model.mesh.elements[e];
-                ws.elem[e].1 = fe;
-                let me = &ws.elem[e].0;
-                let ge = element_coords(el.node_i, el.node_j, &ws.gdd);
-                if ge.iter().any(|&v| v != 0.0) {
-                    for a in 0..6 {
-                        fe[a] -= (0..6).map(|b| me[a][b] * ge[b]).sum::<f64>();
+    // Tᵀ·F, two elements at a time (crate::lanes)
+    if chain {
+        // reduced block k (node k + 1) = node j of element k + node i of
+        // element k + 1, in that order, as the general scatter adds them
+        let mut pending = [0.0; 3];
+        for pair in &model.pairs {
+            let terms = pair_stage_terms(pair, xn, vn, cs);
+            for l in 0..pair.count {
+                let e = pair.element[l] as usize;
+                let f: [f64; 6] = std::array::from_fn(|a| terms.force[a].0[l]);
+                dissipated += terms.dissipated.0[l];
+                neglected_inertia += terms.neglected.0[l];
+                if e > 0 {
+                    let k = &mut qdd[3 * (e - 1)..3 * e];
+                    for a in 0..3 {
+                        k[a] = pending[a] + f[a];
                     }
                 }
+                pending = [f[3], f[4], f[5]];
             }
-            for a in 0..6 {
-                let r = dofs[a];
-                if r != FIXED {
-                    qdd[r as usize] += fe[a];
+        }
+        let n = qdd.len();
+        qdd[n - 3..].copy_from_slice(&pending);
+    } else {
+        qdd.iter_mut().for_each(|v| *v = 0.0);
+        for pair in &model.pairs {
+            let terms = pair_stage_terms(pair, xn, vn, cs);
+            for l in 0..pair.count {
+                let e = pair.element[l] as usize;
+                let dofs = &model.reduction.element_dofs[e];
+                let mut fe: [f64; 6] = std::array::from_fn(|a| terms.force[a].0[l]);
+                dissipated += terms.dissipated.0[l];
+                neglected_inertia += terms.neglected.0[l];
+                if driven {
+                    let el = &model.mesh.elements[e];
+                    ws.elem[e].1 = fe;
+                    let me = &ws.elem[e].0;
+                    let ge = element_coords(el.node_i, el.node_j, &ws.gdd);
+                    if ge.iter().any(|&v| v != 0.0) {
+                        for a in 0..6 {
+                            fe[a] -= (0..6).map(|b| me[a][b] * ge[b]).sum::<f64>();
+                        }
+                    }
+                }
+                for a in 0..6 {
+                    let r = dofs[a];
+                    if r != FIXED {
+                        qdd[r as usize] += fe[a];
+                    }
                 }
             }
         }
@@ -295,6 +303,58 @@ pub fn accelerations(
         dissipated: dissipated + pd,
         neglected_inertia,
     })
+}
+
+/// General assembly of eqs. (2)–(4): each element's global mass scattered
+/// into the cleared storage (kept in `ws.elem` with prescribed motions).
+#[inline(always)]
+fn assemble(model: &Model, ws: &mut Workspace, driven: bool) {
+    ws.mass.clear();
+    for (e, (el, dofs)) in model
+        .mesh
+        .elements
+        .iter()
+        .zip(&model.reduction.element_dofs)
+        .enumerate()
+    {
+        let (c, s) = ws.cs[el.node_i];
+        if driven {
+            let me = global_mass(&model.local_mass[e], c, s);
+            ws.mass.add_element(e, dofs, &me);
+            ws.elem[e].0 = me;
+        } else {
+            ws.mass
+                .add_element_rotated(e, dofs, &model.local_mass[e], c, s);
+        }
+    }
+}
+
+/// The stage kernel of one pair of elements, gathered from each node's
+/// coordinates `xn`, velocities `vn` and (cos θ, sin θ) `cs`.
+#[inline(always)]
+fn pair_stage_terms(
+    pair: &ElementPair,
+    xn: &[[f64; 3]],
+    vn: &[[f64; 3]],
+    cs: &[(f64, f64)],
+) -> StageTerms<F2> {
+    let [i0, i1] = pair.node_i.map(|k| k as usize);
+    let [j0, j1] = pair.node_j.map(|k| k as usize);
+    let coords = |x: &[[f64; 3]]| {
+        let (a, b, c, d) = (x[i0], x[i1], x[j0], x[j1]);
+        [
+            F2([a[0], b[0]]),
+            F2([a[1], b[1]]),
+            F2([a[2], b[2]]),
+            F2([c[0], d[0]]),
+            F2([c[1], d[1]]),
+            F2([c[2], d[2]]),
+        ]
+    };
+    let (a, b, c, d) = (cs[i0], cs[i1], cs[j0], cs[j1]);
+    let csi = (F2([a.0, b.0]), F2([a.1, b.1]));
+    let csj = (F2([c.0, d.0]), F2([c.1, d.1]));
+    pair_terms(pair, &coords(xn), &coords(vn), csi, csj)
 }
 
 /// After the solve: the torque each motion actuator applies, the constraint

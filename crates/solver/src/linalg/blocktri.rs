@@ -258,6 +258,52 @@ impl<const B: usize> BlockTri<B> {
         }
     }
 
+    /// Whether elements with these [`BlockTri::direct_placement`]s form one
+    /// clamped chain that fills every block: element 0 is placed with its
+    /// node *i* fixed at block 0, element `e ≥ 1` at blocks `e − 1` and `e`
+    /// from slot 0, there are as many blocks as elements, and the padded
+    /// vector is the reduced one (blocks of 3, no padding).
+    pub fn is_clamped_chain(&self, direct: &[Option<(u32, u8, u8)>]) -> bool {
+        B == 3
+            && self.identity
+            && direct.len() == self.nb
+            && direct.iter().enumerate().all(|(e, d)| match e {
+                0 => *d == Some((0, NODE_FIXED, 0)),
+                _ => *d == Some((e as u32 - 1, 0, 0)),
+            })
+    }
+
+    /// Writes the matrix of a clamped chain of `n_el` elements
+    /// ([`BlockTri::is_clamped_chain`]) from the elements' node blocks
+    /// `[ii, jj, ji] = blocks(e)`: `D_k = jj(k) + ii(k + 1)`
+    /// (`D_{n−1} = jj(n − 1)`), `L_k = ji(k)`, the sums in the order
+    /// [`BlockTri::add_direct`] makes them, without a [`BlockTri::clear`]
+    /// first. `L_0` stays zero, and element 0's `ii` and `ji` are unused.
+    #[inline(always)]
+    pub fn assemble_chain(&mut self, n_el: usize, blocks: impl Fn(usize) -> [[[f64; 3]; 3]; 3]) {
+        if B != 3 || n_el == 0 || self.a.len() < 2 * n_el {
+            return;
+        }
+        let a = &mut self.a[..2 * n_el];
+        let mut d = blocks(0)[1];
+        for e in 1..n_el {
+            let [bi, bj, bl] = blocks(e);
+            let (dk, lk) = (2 * e - 2, 2 * e + 1);
+            for r in 0..3 {
+                for c in 0..3 {
+                    a[dk][r][c] = d[r][c] + bi[r][c];
+                    a[lk][r][c] = bl[r][c];
+                }
+            }
+            d = bj;
+        }
+        for r in 0..3 {
+            for c in 0..3 {
+                a[2 * n_el - 2][r][c] = d[r][c];
+            }
+        }
+    }
+
     /// The raw storage, flattened (offsets from [`BlockTri::offsets`]).
     #[inline(always)]
     pub fn storage_mut(&mut self) -> &mut [f64] {

@@ -100,6 +100,7 @@ impl MassMatrix {
                 let b = blocktri::BlockTri::<3>::new(layout);
                 let mut sc = ElementScatter::build(element_dofs, |i, j| b.offsets(i, j));
                 sc.direct = element_dofs.iter().map(|d| b.direct_placement(d)).collect();
+                sc.clamped_chain = b.is_clamped_chain(&sc.direct);
                 MassMatrix::Block3(b, sc)
             }
             MassSolverKind::BlockTridiagonal if layout.max_block <= 4 => {
@@ -174,6 +175,30 @@ impl MassMatrix {
         }
     }
 
+    /// Whether the elements form one clamped chain in blocks of 3
+    /// (`blocktri::BlockTri::is_clamped_chain`): element `e` joins reduced
+    /// coordinates `3(e − 1)..3e` (none for `e = 0`, whose node *i* is
+    /// clamped) to `3e..3e + 3`, and nothing else couples them. Then
+    /// [`MassMatrix::assemble_chain`] may replace `clear` and
+    /// [`MassMatrix::add_element_rotated`].
+    pub fn is_clamped_chain(&self) -> bool {
+        matches!(self, MassMatrix::Block3(_, sc) if sc.clamped_chain)
+    }
+
+    /// Assembles the whole matrix of a clamped chain
+    /// ([`MassMatrix::is_clamped_chain`]) from each element's rotated node
+    /// blocks `[ii, jj, ji] = blocks(e)` (as [`MassMatrix::add_element_rotated`]
+    /// computes them): each block is written once, without clearing the
+    /// storage first. Does nothing for any other matrix.
+    #[inline(always)]
+    pub fn assemble_chain(&mut self, blocks: impl Fn(usize) -> [[[f64; 3]; 3]; 3]) {
+        if let MassMatrix::Block3(b, sc) = self {
+            if sc.clamped_chain {
+                b.assemble_chain(sc.direct.len(), blocks);
+            }
+        }
+    }
+
     /// Adds `v` at (i, j), i ≥ j.
     pub fn add(&mut self, i: usize, j: usize, v: f64) {
         match self {
@@ -244,6 +269,9 @@ pub struct ElementScatter {
     /// Block storage only: elements added directly, without the table (see
     /// [`blocktri::BlockTri::direct_placement`]).
     direct: Vec<Option<(u32, u8, u8)>>,
+    /// Blocks of 3 only: the elements form one clamped chain (see
+    /// [`blocktri::BlockTri::is_clamped_chain`]).
+    clamped_chain: bool,
 }
 
 impl ElementScatter {
@@ -255,6 +283,7 @@ impl ElementScatter {
             entries: Vec::new(),
             ranges: Vec::new(),
             direct: Vec::new(),
+            clamped_chain: false,
         };
         for dofs in element_dofs {
             let start = sc.entries.len() as u32;
