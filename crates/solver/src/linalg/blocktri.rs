@@ -23,6 +23,7 @@
 //! exactly zero sum.
 
 use crate::error::SolverError;
+use crate::lanes::F2;
 
 /// Block layout of the reduced coordinates: block index of each reduced
 /// coordinate (non-decreasing, consecutive) and the number of blocks.
@@ -334,6 +335,9 @@ impl<const B: usize> BlockTri<B> {
     /// sets of 21 and 31 alternating runs, for 0.7 % more instructions.
     #[inline(never)]
     pub fn factor(&mut self) -> Result<(), SolverError> {
+        if B == 3 {
+            return self.factor3();
+        }
         let nb = self.nb;
         let (a, w, sinv) = (&self.a[..2 * nb], &mut self.w[..nb], &mut self.sinv[..nb]);
         let (mut adj, mut r) = ([[0.0; B]; B], 0.0);
@@ -362,6 +366,84 @@ impl<const B: usize> BlockTri<B> {
                 }
             }
             scale_into(&adj, r, &mut sinv[k]);
+        }
+        Ok(())
+    }
+
+    /// [`BlockTri::factor`] for blocks of 3, the same operations in the
+    /// same order on rows held as a pair `(x, y)` ([`F2`]) and a scalar `z`,
+    /// so that the compiler packs each row's first two columns into one SSE
+    /// register instead of shuffling scattered entries (bit-identical to the
+    /// generic code: every entry is the same sum of the same products).
+    #[inline(always)]
+    fn factor3(&mut self) -> Result<(), SolverError> {
+        let nb = self.nb;
+        let (a, w, sinv) = (&self.a[..2 * nb], &mut self.w[..nb], &mut self.sinv[..nb]);
+        let row = |b: &Blk<B>, i: usize| (F2([b[i][0], b[i][1]]), b[i][2]);
+        // adjugate of the last Schur complement, by rows, and 1 / its determinant
+        let mut adj = [(F2([0.0; 2]), 0.0); 3];
+        let mut r = 0.0;
+        for k in 0..nb {
+            let d = &a[2 * k];
+            let (mut s00, mut s10, mut s11) = (d[0][0], d[1][0], d[1][1]);
+            let (mut s20, mut s21, mut s22) = (d[2][0], d[2][1], d[2][2]);
+            if k > 0 {
+                let l = &a[2 * k + 1];
+                let lr = [row(l, 0), row(l, 1), row(l, 2)];
+                // la = l·adj, row by row
+                let la = lr.map(|(lxy, lz)| {
+                    let (l0, l1, l2) = (lxy.0[0], lxy.0[1], lz);
+                    let sp = |v: f64| F2([v; 2]);
+                    (
+                        (sp(l0) * adj[0].0 + sp(l1) * adj[1].0) + sp(l2) * adj[2].0,
+                        (l0 * adj[0].1 + l1 * adj[1].1) + l2 * adj[2].1,
+                    )
+                });
+                // (la·lᵀ)_ij = la_i · l_j
+                let dot = |i: usize, j: usize| {
+                    let p = la[i].0 * lr[j].0;
+                    (p.0[0] + p.0[1]) + la[i].1 * lr[j].1
+                };
+                s00 -= dot(0, 0) * r;
+                s10 -= dot(1, 0) * r;
+                s11 -= dot(1, 1) * r;
+                s20 -= dot(2, 0) * r;
+                s21 -= dot(2, 1) * r;
+                s22 -= dot(2, 2) * r;
+                let wk = &mut w[k];
+                for i in 0..3 {
+                    let xy = la[i].0 * F2([r; 2]);
+                    wk[i][0] = xy.0[0];
+                    wk[i][1] = xy.0[1];
+                    wk[i][2] = la[i].1 * r;
+                }
+            }
+            // inv_spd for B = 3
+            let c00 = s11 * s22 - s21 * s21;
+            let c10 = s20 * s21 - s10 * s22;
+            let c20 = s10 * s21 - s20 * s11;
+            let c11 = s00 * s22 - s20 * s20;
+            let c21 = s10 * s20 - s00 * s21;
+            let c22 = s00 * s11 - s10 * s10;
+            let det = s00 * c00 + s10 * c10 + s20 * c20;
+            if !(s00 > 0.0 && c22 > 0.0 && det > 0.0) {
+                return Err(SolverError::MassNotPositiveDefinite {
+                    index: self.first[k],
+                });
+            }
+            r = 1.0 / det;
+            adj = [
+                (F2([c00, c10]), c20),
+                (F2([c10, c11]), c21),
+                (F2([c20, c21]), c22),
+            ];
+            let sk = &mut sinv[k];
+            for i in 0..3 {
+                let xy = adj[i].0 * F2([r; 2]);
+                sk[i][0] = xy.0[0];
+                sk[i][1] = xy.0[1];
+                sk[i][2] = adj[i].1 * r;
+            }
         }
         Ok(())
     }
