@@ -331,7 +331,13 @@ fn assemble(model: &Model, ws: &mut Workspace, driven: bool) {
 
 /// The stage kernel of one pair of elements, gathered from each node's
 /// coordinates `xn`, velocities `vn` and (cos θ, sin θ) `cs`.
-#[inline(always)]
+///
+/// Kept out of line: the kernel needs more values than the processor has
+/// vector registers, and inlined into [`accelerations`] it also competed
+/// with the assembly's and the caller's live values. On its own it spills
+/// less: 8 % fewer instructions per step and 0.92–0.94 of the time
+/// (two sets of 41 alternating pairs), bit-identical.
+#[inline(never)]
 fn pair_stage_terms(
     pair: &ElementPair,
     xn: &[[f64; 3]],

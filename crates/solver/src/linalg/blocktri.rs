@@ -280,6 +280,9 @@ impl<const B: usize> BlockTri<B> {
     /// (`D_{n−1} = jj(n − 1)`), `L_k = ji(k)`, the sums in the order
     /// [`BlockTri::add_direct`] makes them, without a [`BlockTri::clear`]
     /// first. `L_0` stays zero, and element 0's `ii` and `ji` are unused.
+    /// `blocks` is called once per block it places and inlined, so that
+    /// only one block's values are live at a time (0.986 of the step's time
+    /// against calling it once per element and keeping all three).
     #[inline(always)]
     pub fn assemble_chain(&mut self, n_el: usize, blocks: impl Fn(usize) -> [[[f64; 3]; 3]; 3]) {
         if B != 3 || n_el == 0 || self.a.len() < 2 * n_el {
@@ -288,15 +291,20 @@ impl<const B: usize> BlockTri<B> {
         let a = &mut self.a[..2 * n_el];
         let mut d = blocks(0)[1];
         for e in 1..n_el {
-            let [bi, bj, bl] = blocks(e);
             let (dk, lk) = (2 * e - 2, 2 * e + 1);
+            let bi = blocks(e)[0];
             for r in 0..3 {
                 for c in 0..3 {
                     a[dk][r][c] = d[r][c] + bi[r][c];
+                }
+            }
+            let bl = blocks(e)[2];
+            for r in 0..3 {
+                for c in 0..3 {
                     a[lk][r][c] = bl[r][c];
                 }
             }
-            d = bj;
+            d = blocks(e)[1];
         }
         for r in 0..3 {
             for c in 0..3 {
