@@ -110,15 +110,23 @@ pub fn element_coords(node_i: usize, node_j: usize, x: &[f64]) -> [f64; 6] {
 #[inline]
 pub fn expand_state(model: &Model, ws: &mut Workspace, t: f64, q: &[f64], qd: &[f64]) {
     let red = &model.reduction;
-    // a free node's three coordinates, and its angle's (cos, sin), in one
-    // pass (element by element: no library copy of a few values)
+    // free nodes' three coordinates, and their angles' (cos, sin), in one
+    // pass over each run of nodes (value by value: no library copy of a few
+    // values, and no bounds check per node)
     let (xn, vn) = (ws.x.as_chunks_mut::<3>().0, ws.xd.as_chunks_mut::<3>().0);
-    for &(k, r) in &red.free_nodes {
-        let (k, r) = (k as usize, r as usize);
-        let (p, v) = (&q[r..r + 3], &qd[r..r + 3]);
-        xn[k] = [p[0], p[1], p[2]];
-        vn[k] = [v[0], v[1], v[2]];
-        ws.cs[k] = sin_cos_near(p[2], &mut ws.cs_base[k]);
+    for &(k, r, n) in &red.free_node_runs {
+        let (k, r, n) = (k as usize, r as usize, n as usize);
+        let (p, v) = (&q[r..r + 3 * n], &qd[r..r + 3 * n]);
+        let source = p.as_chunks::<3>().0.iter().zip(v.as_chunks::<3>().0);
+        let nodes = xn[k..k + n]
+            .iter_mut()
+            .zip(&mut vn[k..k + n])
+            .zip(ws.cs[k..k + n].iter_mut().zip(&mut ws.cs_base[k..k + n]));
+        for (((x, xd), (cs, base)), (p, v)) in nodes.zip(source) {
+            *x = *p;
+            *xd = *v;
+            *cs = sin_cos_near(p[2], base);
+        }
     }
     for &(d, r, n) in &red.free_runs {
         let (d, r, n) = (d as usize, r as usize, n as usize);

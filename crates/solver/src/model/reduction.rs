@@ -36,15 +36,16 @@ pub struct Reduction {
     /// (full DOF, reduced coordinate) of every full DOF that is not fixed,
     /// in full order: the non-zero entries of `T`.
     pub free_pairs: Vec<(u32, u32)>,
-    /// (node, first reduced coordinate `r`) of every node whose three
-    /// coordinates are the reduced coordinates `r, r + 1, r + 2` (a link
-    /// node away from joints and supports): `x[3k..3k+3] = q[r..r+3]`.
-    pub free_nodes: Vec<(u32, u32)>,
-    /// The other entries of `free_pairs`, as runs (first full DOF, first
+    /// Nodes whose three coordinates are the reduced coordinates
+    /// `r, r + 1, r + 2` (link nodes away from joints and supports), as runs
+    /// (first node `k`, its `r`, number of nodes `n`) of consecutive nodes
+    /// with consecutive coordinates: `x[3k..3(k+n)] = q[r..r+3n]`.
+    pub free_node_runs: Vec<(u32, u32, u32)>,
+    /// The entries of `free_pairs` not in `free_node_runs`, as runs (first full DOF, first
     /// reduced coordinate, length) where both indices advance together:
     /// `x[d..d+n] = q[r..r+n]`.
     pub free_runs: Vec<(u32, u32, u32)>,
-    /// Nodes not in `free_nodes` whose angle changes during a run (free or
+    /// Nodes not in `free_node_runs` whose angle changes during a run (free or
     /// driven θ); the others keep their reference angle, whose sine and
     /// cosine are computed once.
     pub varying_angles: Vec<u32>,
@@ -154,6 +155,13 @@ impl Reduction {
             .map(|k| (k as u32, full_to_red[3 * k]))
             .collect();
         let in_free_node = |k: usize| free_nodes.iter().any(|&(n, _)| n as usize == k);
+        let mut free_node_runs: Vec<(u32, u32, u32)> = Vec::new();
+        for &(k, r) in &free_nodes {
+            match free_node_runs.last_mut() {
+                Some((k0, r0, n)) if *k0 + *n == k && *r0 + 3 * *n == r => *n += 1,
+                _ => free_node_runs.push((k, r, 1)),
+            }
+        }
         let varying_angles = (0..mesh.nodes.len())
             .filter(|&k| {
                 !in_free_node(k) && (full_to_red[3 * k + 2] != FIXED || is_driven(3 * k + 2))
@@ -171,7 +179,7 @@ impl Reduction {
             }
         }
         Reduction {
-            free_nodes,
+            free_node_runs,
             free_runs,
             free_pairs,
             varying_angles,
