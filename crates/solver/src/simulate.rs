@@ -83,7 +83,8 @@ pub struct Run<'m> {
     pub ws: Workspace,
     rk4: Rk4,
     reference: Vec<f64>,
-    translational: Vec<bool>,
+    /// 1 for a translational reduced coordinate (x or y), 0 for an angle.
+    translational: Vec<f64>,
 }
 
 impl<'m> Run<'m> {
@@ -95,7 +96,7 @@ impl<'m> Run<'m> {
             .reduction
             .red_to_full
             .iter()
-            .map(|d| d % 3 != 2)
+            .map(|d| if d % 3 != 2 { 1.0 } else { 0.0 })
             .collect();
         Run {
             model,
@@ -128,15 +129,23 @@ impl<'m> Run<'m> {
         let (q, v) = (&s.q[..n], &s.qd[..n]);
         let (reference, tr) = (&self.reference[..n], &self.translational[..n]);
         let (mut sums, mut worsts) = ([0.0f64; 4], [0.0f64; 4]);
-        for i in 0..n {
-            let l = i % 4;
-            sums[l] += q[i] + v[i];
-            let d = if tr[i] {
-                (q[i] - reference[i]).abs()
-            } else {
-                0.0
-            };
-            worsts[l] = worsts[l].max(d);
+        // |q − q_ref| of a translation (times 1), 0 for an angle (times 0; a
+        // non-finite angle gives NaN, which `max` ignores and the sum catches)
+        let mut lane = |l: usize, q: f64, v: f64, r: f64, m: f64| {
+            sums[l] += q + v;
+            worsts[l] = worsts[l].max((q - r).abs() * m);
+        };
+        let (qc, qt) = q.as_chunks::<4>();
+        let (vc, vt) = v.as_chunks::<4>();
+        let (rc, rt) = reference.as_chunks::<4>();
+        let (mc, mt) = tr.as_chunks::<4>();
+        for (((q, v), r), m) in qc.iter().zip(vc).zip(rc).zip(mc) {
+            for l in 0..4 {
+                lane(l, q[l], v[l], r[l], m[l]);
+            }
+        }
+        for (l, (((q, v), r), m)) in qt.iter().zip(vt).zip(rt).zip(mt).enumerate() {
+            lane(l, *q, *v, *r, *m);
         }
         let sum = (sums[0] + sums[1]) + (sums[2] + sums[3]);
         let worst = worsts[0].max(worsts[1]).max(worsts[2].max(worsts[3]));
