@@ -165,3 +165,71 @@ fn a_clamped_link_is_assembled_as_a_chain_equal_to_the_element_sum() {
         assert!(qdd.iter().all(|v| v.is_finite()));
     }
 }
+
+/// The clamped-chain path (blocks written in chain order, forces summed per
+/// node block) against the general path (cleared storage, scatter tables):
+/// the same matrix and the same accelerations to the last bit, for 1 to 7
+/// elements with tip loads, evaluated twice on one workspace (so a block
+/// added to instead of written would show in the second evaluation).
+#[test]
+fn the_clamped_chain_path_equals_the_general_path_bit_for_bit() {
+    use flexlink_solver::dynamics::{accelerations, Workspace};
+    for elements in [1, 2, 3, 4, 7] {
+        let text = format!(
+            "[simulation]\nend_time = 1.0\ntime_step = 2e-7\n{}\n[[load]]\nlink = 1\nfx = 0.3\nfy = 1.0\nmoment = 0.2\n",
+            link(elements)
+        );
+        let m = Model::build(&Scenario::from_toml_str(&text, "test").unwrap(), "test").unwrap();
+        let n = m.n_red();
+        let (mut chain, mut general) = (Workspace::new(&m), Workspace::new(&m));
+        general.mass.disable_chain_assembly();
+        assert!(chain.mass.is_clamped_chain() && !general.mass.is_clamped_chain());
+        let q0 = Run::new(&m).state.q;
+        for pass in 0..2 {
+            let amp = 0.05 * (1 + pass) as f64;
+            let q: Vec<f64> = (0..n).map(|i| q0[i] + amp * (1.0 + i as f64).sin()).collect();
+            let qd: Vec<f64> = (0..n).map(|i| amp * (2.0 + i as f64).cos()).collect();
+            let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+            let pa = accelerations(&m, &mut chain, 0.0, &q, &qd, &mut a).unwrap();
+            let pb = accelerations(&m, &mut general, 0.0, &q, &qd, &mut b).unwrap();
+            assert_eq!(a, b, "{elements} elements, pass {pass}: accelerations");
+            assert_eq!(pa, pb, "{elements} elements, pass {pass}: powers");
+            assert_eq!(
+                chain.mass.to_dense(),
+                general.mass.to_dense(),
+                "{elements} elements, pass {pass}: mass"
+            );
+        }
+    }
+}
+
+/// `dynamics::expand_state` (free nodes in runs, the other free coordinates
+/// in runs, driven angles, each varying angle's cosine and sine) against the
+/// plain map `x = T·q + x_fixed`, `ẋ = T·q̇` of `Reduction::expand`, on every
+/// topology, in a deformed state at t = 0 (where the prescribed motions
+/// start from zero).
+#[test]
+fn expand_state_equals_the_reduction_map_on_every_topology() {
+    use flexlink_solver::dynamics::{expand_state, Workspace};
+    for (name, text, _) in topologies() {
+        let m = Model::build(&Scenario::from_toml_str(&text, "test").unwrap(), "test").unwrap();
+        let (n, nf) = (m.n_red(), m.mesh.n_full());
+        let q0 = Run::new(&m).state.q;
+        let q: Vec<f64> = (0..n).map(|i| q0[i] + 0.03 * (1.0 + i as f64).sin()).collect();
+        let qd: Vec<f64> = (0..n).map(|i| 0.2 * (3.0 + i as f64).cos()).collect();
+        let mut ws = Workspace::new(&m);
+        expand_state(&m, &mut ws, 0.0, &q, &qd);
+        let (mut x, mut xd) = (vec![0.0; nf], vec![0.0; nf]);
+        m.reduction.expand(&q, &mut x);
+        m.reduction.expand_rate(&qd, &mut xd);
+        assert_eq!(ws.x, x, "{name}: coordinates");
+        assert_eq!(ws.xd, xd, "{name}: velocities");
+        for (k, &(c, s)) in ws.cs.iter().enumerate() {
+            let (s0, c0) = x[3 * k + 2].sin_cos();
+            assert!(
+                (c - c0).abs() <= 4e-16 && (s - s0).abs() <= 4e-16,
+                "{name}: node {k} angle"
+            );
+        }
+    }
+}

@@ -185,6 +185,15 @@ impl MassMatrix {
         matches!(self, MassMatrix::Block3(_, sc) if sc.clamped_chain)
     }
 
+    /// Turns the clamped-chain path off: [`MassMatrix::is_clamped_chain`]
+    /// then says no and every element goes through the general scatter
+    /// (for tests and benchmarks that compare the two paths).
+    pub fn disable_chain_assembly(&mut self) {
+        if let MassMatrix::Block3(_, sc) = self {
+            sc.clamped_chain = false;
+        }
+    }
+
     /// Assembles the whole matrix of a clamped chain
     /// ([`MassMatrix::is_clamped_chain`]) from each element's rotated node
     /// blocks `[ii, jj, ji] = blocks(e)` (as [`MassMatrix::add_element_rotated`]
