@@ -187,7 +187,9 @@ fn the_clamped_chain_path_equals_the_general_path_bit_for_bit() {
         let q0 = Run::new(&m).state.q;
         for pass in 0..2 {
             let amp = 0.05 * (1 + pass) as f64;
-            let q: Vec<f64> = (0..n).map(|i| q0[i] + amp * (1.0 + i as f64).sin()).collect();
+            let q: Vec<f64> = (0..n)
+                .map(|i| q0[i] + amp * (1.0 + i as f64).sin())
+                .collect();
             let qd: Vec<f64> = (0..n).map(|i| amp * (2.0 + i as f64).cos()).collect();
             let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
             let pa = accelerations(&m, &mut chain, 0.0, &q, &qd, &mut a).unwrap();
@@ -215,7 +217,9 @@ fn expand_state_equals_the_reduction_map_on_every_topology() {
         let m = Model::build(&Scenario::from_toml_str(&text, "test").unwrap(), "test").unwrap();
         let (n, nf) = (m.n_red(), m.mesh.n_full());
         let q0 = Run::new(&m).state.q;
-        let q: Vec<f64> = (0..n).map(|i| q0[i] + 0.03 * (1.0 + i as f64).sin()).collect();
+        let q: Vec<f64> = (0..n)
+            .map(|i| q0[i] + 0.03 * (1.0 + i as f64).sin())
+            .collect();
         let qd: Vec<f64> = (0..n).map(|i| 0.2 * (3.0 + i as f64).cos()).collect();
         let mut ws = Workspace::new(&m);
         expand_state(&m, &mut ws, 0.0, &q, &qd);
