@@ -21,7 +21,7 @@
 //!    dense LLᵀ, band Cholesky, block-tridiagonal LDLᵀ);
 //! 5. [`dynamics`] — the right-hand side `M_r(q)·q̈ = F_r` (eq. 1);
 //! 6. [`integrator`] — fixed-step RK4;
-//! 7. [`simulate`] and [`observe`] — the run loop, blow-up detection, the
+//! 7. [`simulate`](mod@simulate) and [`observe`] — the run loop, blow-up detection, the
 //!    sampled history and the [`simulate::Outcome`].
 //!
 //! [`statics`] holds linearized analyses (static solves, natural

@@ -163,7 +163,7 @@ pub enum ActuatorKind {
 ///   parabolic-blend rise of Example 3), `φ = angle·2s²` for s ≤ ½,
 ///   `angle·(1 − 2(1 − s)²)` after;
 /// * `cubic`: `angle·(3s² − 2s³)`; `quintic`: `angle·(10s³ − 15s⁴ + 6s⁵)`;
-/// * `table`: piecewise linear through (t, value), value[0] = 0.
+/// * `table`: piecewise linear through (t, value), `value[0] = 0`.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 pub enum Motion {

@@ -9,9 +9,9 @@
 //! Factorization (block LDLᵀ, the Schur complements of the Thomas algorithm):
 //! `S_0 = D_0`, `W_k = L_k·S_{k−1}⁻¹`, `S_k = D_k − W_k·L_kᵀ`, with `L_k` the
 //! block (k, k−1). Each `S_k` is symmetric positive definite when `M_r` is;
-//! it is inverted explicitly (closed-form cofactors for `B = 3`: one division
-//! per block instead of three dependent ones, which shortens the serial chain
-//! of the factorization). Solve: `y_k = b_k − W_k·y_{k−1}` forward,
+//! it is inverted explicitly (for `B = 3` in closed form from its cofactors,
+//! `BlockTri::factor3`: one division per block instead of three dependent
+//! ones; otherwise through its Cholesky factor). Solve: `y_k = b_k − W_k·y_{k−1}` forward,
 //! `x_k = S_k⁻¹·y_k − W_{k+1}ᵀ·x_{k+1}` backward (`W_{k+1}ᵀ = S_k⁻¹·L_{k+1}ᵀ`). Cost O(n·B²), no
 //! allocation after construction. Positive definiteness is checked by the
 //! leading minors of each `S_k` (Sylvester).
@@ -331,8 +331,10 @@ impl<const B: usize> BlockTri<B> {
 
     /// Factors (the assembled matrix is kept).
     ///
-    /// The inverse of each Schur complement is kept as its adjugate `A_k`
-    /// and the reciprocal `r_k` of its determinant (`S_k⁻¹ = r_k·A_k`), and
+    /// Blocks of 3 go to `BlockTri::factor3`. There the inverse of each
+    /// Schur complement is kept as its adjugate `A_k` and the reciprocal
+    /// `r_k` of its determinant (`S_k⁻¹ = r_k·A_k`; for other sizes `A_k` is
+    /// the inverse and `r_k = 1`), and
     /// the next block uses `L·A_k` and `L·A_k·Lᵀ` before scaling them by
     /// `r_k`: the division then runs beside those products instead of
     /// before them, which shortens the serial chain from block to block.
@@ -582,31 +584,11 @@ fn matvec<const B: usize>(a: &Blk<B>, x: &[f64; B]) -> [f64; B] {
 }
 
 /// Inverse of a symmetric positive definite block from its lower triangle,
-/// as `out · r` (returned `r`): for `B = 3` the adjugate and the reciprocal
-/// of the determinant, otherwise the inverse itself and 1; `None` when a
-/// leading minor is not positive.
+/// as `out · r` (returned `r`, here always 1: blocks of 3, whose inverse is
+/// kept as adjugate and reciprocal determinant, go through
+/// `BlockTri::factor3`); `None` when a leading minor is not positive.
 #[inline(always)]
 fn inv_spd<const B: usize>(s: &Blk<B>, out: &mut Blk<B>) -> Option<f64> {
-    if B == 3 {
-        let (s00, s10, s11, s20, s21, s22) = (s[0][0], s[1][0], s[1][1], s[2][0], s[2][1], s[2][2]);
-        let c00 = s11 * s22 - s21 * s21;
-        let c10 = s20 * s21 - s10 * s22;
-        let c20 = s10 * s21 - s20 * s11;
-        let c11 = s00 * s22 - s20 * s20;
-        let c21 = s10 * s20 - s00 * s21;
-        let c22 = s00 * s11 - s10 * s10;
-        let det = s00 * c00 + s10 * c10 + s20 * c20;
-        if !(s00 > 0.0 && c22 > 0.0 && det > 0.0) {
-            return None;
-        }
-        let v = [[c00, c10, c20], [c10, c11, c21], [c20, c21, c22]];
-        for i in 0..3 {
-            for j in 0..3 {
-                out[i][j] = v[i][j];
-            }
-        }
-        return Some(1.0 / det);
-    }
     // General B: Cholesky s = L·Lᵀ, then s⁻¹ = L⁻ᵀ·L⁻¹.
     let mut l = [[0.0; B]; B];
     for i in 0..B {
