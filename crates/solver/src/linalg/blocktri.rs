@@ -420,13 +420,7 @@ impl<const B: usize> BlockTri<B> {
                 s20 -= dot(2, 0) * r;
                 s21 -= dot(2, 1) * r;
                 s22 -= dot(2, 2) * r;
-                let wk = &mut w[k];
-                for i in 0..3 {
-                    let xy = la[i].0 * F2([r; 2]);
-                    wk[i][0] = xy.0[0];
-                    wk[i][1] = xy.0[1];
-                    wk[i][2] = la[i].1 * r;
-                }
+                scale_rows(&la, r, &mut w[k]);
             }
             // inv_spd for B = 3
             let c00 = s11 * s22 - s21 * s21;
@@ -447,13 +441,7 @@ impl<const B: usize> BlockTri<B> {
                 (F2([c10, c11]), c21),
                 (F2([c20, c21]), c22),
             ];
-            let sk = &mut sinv[k];
-            for i in 0..3 {
-                let xy = adj[i].0 * F2([r; 2]);
-                sk[i][0] = xy.0[0];
-                sk[i][1] = xy.0[1];
-                sk[i][2] = adj[i].1 * r;
-            }
+            scale_rows(&adj, r, &mut sinv[k]);
         }
         Ok(())
     }
@@ -542,6 +530,17 @@ impl<const B: usize> BlockTri<B> {
             }
         }
         d
+    }
+}
+
+/// `out = rows·r` for a block of 3 held as rows `((x, y), z)`.
+#[inline(always)]
+fn scale_rows<const B: usize>(rows: &[(F2, f64); 3], r: f64, out: &mut Blk<B>) {
+    for i in 0..3 {
+        let xy = rows[i].0 * F2([r; 2]);
+        out[i][0] = xy.0[0];
+        out[i][1] = xy.0[1];
+        out[i][2] = rows[i].1 * r;
     }
 }
 
