@@ -331,13 +331,12 @@ impl<const B: usize> BlockTri<B> {
 
     /// Factors (the assembled matrix is kept).
     ///
-    /// Blocks of 3 go to `BlockTri::factor3`. There the inverse of each
-    /// Schur complement is kept as its adjugate `A_k` and the reciprocal
-    /// `r_k` of its determinant (`S_k⁻¹ = r_k·A_k`; for other sizes `A_k` is
-    /// the inverse and `r_k = 1`), and
-    /// the next block uses `L·A_k` and `L·A_k·Lᵀ` before scaling them by
-    /// `r_k`: the division then runs beside those products instead of
-    /// before them, which shortens the serial chain from block to block.
+    /// Blocks of 3 go to `BlockTri::factor3`, which keeps the inverse of
+    /// each Schur complement as its adjugate `A_k` and the reciprocal `r_k`
+    /// of its determinant (`S_k⁻¹ = r_k·A_k`): the next block uses `L·A_k`
+    /// and `L·A_k·Lᵀ` before scaling them by `r_k`, so the division runs
+    /// beside those products instead of before them. Larger blocks are
+    /// inverted through their Cholesky factor.
     ///
     /// Kept out of line: each block size is then one compact function
     /// (1.5 KB for blocks of 3) instead of a part of `MassMatrix::factor`
@@ -350,32 +349,27 @@ impl<const B: usize> BlockTri<B> {
         }
         let nb = self.nb;
         let (a, w, sinv) = (&self.a[..2 * nb], &mut self.w[..nb], &mut self.sinv[..nb]);
-        let (mut adj, mut r) = ([[0.0; B]; B], 0.0);
         for k in 0..nb {
             let mut s = a[2 * k];
             if k > 0 {
                 let l = &a[2 * k + 1];
-                let la = mul(l, &adj);
+                let wk = mul(l, &sinv[k - 1]);
                 for i in 0..B {
                     for j in 0..=i {
                         let mut acc = -0.0;
                         for m in 0..B {
-                            acc += la[i][m] * l[j][m];
+                            acc += wk[i][m] * l[j][m];
                         }
-                        s[i][j] -= acc * r;
+                        s[i][j] -= acc;
                     }
                 }
-                scale_into(&la, r, &mut w[k]);
+                w[k] = wk;
             }
-            match inv_spd(&s, &mut adj) {
-                Some(rk) => r = rk,
-                None => {
-                    return Err(SolverError::MassNotPositiveDefinite {
-                        index: self.first[k],
-                    })
-                }
+            if !inv_spd(&s, &mut sinv[k]) {
+                return Err(SolverError::MassNotPositiveDefinite {
+                    index: self.first[k],
+                });
             }
-            scale_into(&adj, r, &mut sinv[k]);
         }
         Ok(())
     }
@@ -422,7 +416,7 @@ impl<const B: usize> BlockTri<B> {
                 s22 -= dot(2, 2) * r;
                 scale_rows(&la, r, &mut w[k]);
             }
-            // inv_spd for B = 3
+            // closed-form inverse: cofactors (the adjugate) and determinant
             let c00 = s11 * s22 - s21 * s21;
             let c10 = s20 * s21 - s10 * s22;
             let c20 = s10 * s21 - s20 * s11;
@@ -544,16 +538,6 @@ fn scale_rows<const B: usize>(rows: &[(F2, f64); 3], r: f64, out: &mut Blk<B>) {
     }
 }
 
-/// `out = a·r`.
-#[inline(always)]
-fn scale_into<const B: usize>(a: &Blk<B>, r: f64, out: &mut Blk<B>) {
-    for i in 0..B {
-        for j in 0..B {
-            out[i][j] = a[i][j] * r;
-        }
-    }
-}
-
 #[inline(always)]
 fn mul<const B: usize>(a: &Blk<B>, b: &Blk<B>) -> Blk<B> {
     let mut c = [[0.0; B]; B];
@@ -583,11 +567,11 @@ fn matvec<const B: usize>(a: &Blk<B>, x: &[f64; B]) -> [f64; B] {
 }
 
 /// Inverse of a symmetric positive definite block from its lower triangle,
-/// as `out · r` (returned `r`, here always 1: blocks of 3, whose inverse is
-/// kept as adjugate and reciprocal determinant, go through
-/// `BlockTri::factor3`); `None` when a leading minor is not positive.
+/// through its Cholesky factor, into `out` (both triangles); `false` when a
+/// leading minor is not positive. (Blocks of 3 are inverted in closed form
+/// by `BlockTri::factor3`.)
 #[inline(always)]
-fn inv_spd<const B: usize>(s: &Blk<B>, out: &mut Blk<B>) -> Option<f64> {
+fn inv_spd<const B: usize>(s: &Blk<B>, out: &mut Blk<B>) -> bool {
     // General B: Cholesky s = L·Lᵀ, then s⁻¹ = L⁻ᵀ·L⁻¹.
     let mut l = [[0.0; B]; B];
     for i in 0..B {
@@ -598,7 +582,7 @@ fn inv_spd<const B: usize>(s: &Blk<B>, out: &mut Blk<B>) -> Option<f64> {
             }
             if i == j {
                 if !(acc > 0.0) {
-                    return None;
+                    return false;
                 }
                 l[i][i] = acc.sqrt();
             } else {
@@ -627,5 +611,5 @@ fn inv_spd<const B: usize>(s: &Blk<B>, out: &mut Blk<B>) -> Option<f64> {
             out[j][i] = acc;
         }
     }
-    Some(1.0)
+    true
 }
