@@ -183,8 +183,8 @@ pub fn history_columns(plan: &Plan) -> Vec<Column> {
 }
 
 /// Kind of a parameter column from its values across cases.
-pub fn value_kind<V: std::borrow::Borrow<Value>>(values: impl Iterator<Item = V>) -> Kind {
-    combine_kinds(values.map(|v| match v.borrow() {
+pub fn value_kind<'a>(values: impl Iterator<Item = &'a Value>) -> Kind {
+    combine_kinds(values.map(|v| match v {
         Value::Integer(_) => Kind::I64,
         Value::Float(_) => Kind::F64,
         Value::Boolean(_) => Kind::Bool,

@@ -154,7 +154,10 @@ impl Reduction {
             })
             .map(|k| (k as u32, full_to_red[3 * k]))
             .collect();
-        let in_free_node = |k: usize| free_nodes.iter().any(|&(n, _)| n as usize == k);
+        let mut in_free_node = vec![false; mesh.nodes.len()];
+        for &(k, _) in &free_nodes {
+            in_free_node[k as usize] = true;
+        }
         let mut free_node_runs: Vec<(u32, u32, u32)> = Vec::new();
         for &(k, r) in &free_nodes {
             match free_node_runs.last_mut() {
@@ -164,14 +167,14 @@ impl Reduction {
         }
         let varying_angles = (0..mesh.nodes.len())
             .filter(|&k| {
-                !in_free_node(k) && (full_to_red[3 * k + 2] != FIXED || is_driven(3 * k + 2))
+                !in_free_node[k] && (full_to_red[3 * k + 2] != FIXED || is_driven(3 * k + 2))
             })
             .map(|k| k as u32)
             .collect();
         let mut free_runs: Vec<(u32, u32, u32)> = Vec::new();
         for &(d, r) in free_pairs
             .iter()
-            .filter(|&&(d, _)| !in_free_node(d as usize / 3))
+            .filter(|&&(d, _)| !in_free_node[d as usize / 3])
         {
             match free_runs.last_mut() {
                 Some((d0, r0, n)) if *d0 + *n == d && *r0 + *n == r => *n += 1,

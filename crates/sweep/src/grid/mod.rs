@@ -604,7 +604,6 @@ impl Plan {
                 Some(matches[0])
             }
         };
-        drop(seen);
         // the fingerprint covers the cases and the table layout (parameter
         // names and kinds), so parts of one folder always share a schema:
         // the FNV-1a of the case ids, then `|name:["kind", …]` per
