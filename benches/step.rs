@@ -12,14 +12,16 @@
 #[path = "common.rs"]
 mod common;
 
+use flexlink_solver::integrate::Rk4;
 use flexlink_solver::simulate::Run;
+use flexlink_solver::system::Proposed;
 use flexlink_solver::{Model, Scenario};
 
 /// Median ns per step of `model` with `solver`, over batches of `steps`.
 fn ns_per_step(text: &str, steps: u64) -> (f64, usize, usize) {
     let sc = Scenario::from_toml_str(text, "bench").unwrap();
     let model = Model::build(&sc, "bench").unwrap();
-    let mut run = Run::new(&model);
+    let mut run = Run::new(&model, Proposed::new(&model), Rk4::new(model.n_red()));
     let (_, med) = common::time_ns(
         || {
             let out = run.run_with(steps, u64::MAX, |_, _| {});
@@ -41,7 +43,7 @@ fn main() {
         let model = Model::build(&sc, "peer").unwrap();
         let mut times = Vec::new();
         for _ in 0..3 {
-            let mut run = Run::new(&model);
+            let mut run = Run::new(&model, Proposed::new(&model), Rk4::new(model.n_red()));
             let t = std::time::Instant::now();
             let out = run.run_with(model.settings.n_steps, u64::MAX, |_, _| {});
             let w = t.elapsed().as_secs_f64();

@@ -3,7 +3,9 @@
 //! allocations over a thousand RK4 steps, for both mass solvers.
 
 use crate::common::{cantilever_toml, model};
-use flexlink_solver::simulate::Run;
+use flexlink_solver::integrate::Integrator;
+use flexlink_solver::simulate::{with_run, Run, RunVisitor};
+use flexlink_solver::system::ModelSystem;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
@@ -36,15 +38,21 @@ fn allocations() -> u64 {
 
 /// 1000 steps of `m` after a warm-up: the allocations counted.
 fn allocations_in_steps(m: &flexlink_solver::Model) -> u64 {
-    let mut run = Run::new(m);
-    run.run_with(10, u64::MAX, |_, _| {}); // warm up
-    let before = allocations();
-    let out = run.run_with(1000, u64::MAX, |_, _| {});
-    assert!(
-        matches!(out, flexlink_solver::Outcome::Completed { .. }),
-        "{out:?}"
-    );
-    allocations() - before
+    struct Count;
+    impl<'m> RunVisitor<'m> for Count {
+        type Output = u64;
+        fn visit<S: ModelSystem, I: Integrator>(self, mut run: Run<'m, S, I>) -> u64 {
+            run.run_with(10, u64::MAX, |_, _| {}); // warm up
+            let before = allocations();
+            let out = run.run_with(1000, u64::MAX, |_, _| {});
+            assert!(
+                matches!(out, flexlink_solver::Outcome::Completed { .. }),
+                "{out:?}"
+            );
+            allocations() - before
+        }
+    }
+    with_run(m, Count)
 }
 
 #[test]

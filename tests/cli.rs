@@ -62,6 +62,7 @@ fn simulate_writes_the_documented_history() {
         "external_work",
         "dissipated_energy",
         "neglected_inertia_work",
+        "numerical_dissipation",
     ] {
         expected.push(e.into());
     }

@@ -98,13 +98,11 @@ pub struct FreeRun {
 /// (also right for a rigid body on a node: `r × m·ċ + m·c·(e × ċ) + J_c·θ̇`),
 /// and of the energy.
 pub fn free_run(m: &Model) -> FreeRun {
-    use flexlink_solver::simulate::Run;
     let mut h_mom = Vec::new();
     let mut energy = Vec::new();
-    let mut run = Run::new(m);
-    let out = run.run_with(m.settings.n_steps, 2500, |s, ws| {
+    let (out, _, _) = flexlink_solver::simulate::run_model(m, m.settings.n_steps, 2500, |s, ws| {
         let (ke, u) = flexlink_solver::dynamics::energies(m, ws, s.t, &s.q, &s.qd);
-        energy.push((ke + u, s.neglected_inertia_work));
+        energy.push((ke + u, s.neglected_inertia_work()));
         let mm = flexlink_solver::statics::mass_matrix(m, &s.q);
         let n = m.n_red();
         let mut hm = 0.0;

@@ -3,7 +3,8 @@
 //! the proposed one, analytic values and conservation laws.
 
 use crate::common::{analytic_tip_deflection, cantilever_toml, model};
-use flexlink_solver::simulate::Run;
+use flexlink_solver::dynamics::Workspace;
+use flexlink_solver::simulate::run_model;
 use flexlink_solver::{simulate, History, Model, Outcome};
 
 const CONV: &str = "formulation = \"conventional\"\n";
@@ -276,13 +277,11 @@ fn the_constrained_accelerations_keep_the_joints_to_third_order() {
         link(1.8e7, 13.5, 0.0, 0.0, 0.1, 2).replace("length = 0.8", "length = 0.5"),
     );
     let m = model(&text);
-    let mut run = Run::new(&m);
-    let out = run.run_with(m.settings.n_steps, u64::MAX, |_, _| {});
+    let (out, s, _) = run_model(&m, m.settings.n_steps, u64::MAX, |_, _| {});
     assert!(matches!(out, Outcome::Completed { .. }));
-    let s = run.state.clone();
     let n = m.n_red();
     let mut qdd = vec![0.0; n];
-    let ws = &mut run.ws;
+    let ws = &mut Workspace::new(&m);
     flexlink_solver::dynamics::accelerations(&m, ws, s.t, &s.q, &s.qd, &mut qdd).unwrap();
     let mut phi = vec![0.0; m.conventional.n_equations()];
     let mut at = |h: f64| {
@@ -492,8 +491,7 @@ fn the_projection_lands_on_the_constraints_with_consistent_velocities() {
     let (q0, _) = m.initial_state();
     let mut q: Vec<f64> = q0.iter().map(|v| v + rng.range(-1e-6, 1e-6)).collect();
     let mut qd: Vec<f64> = q0.iter().map(|_| rng.range(-1e-6, 1e-6)).collect();
-    let mut run = Run::new(&m);
-    let ws = &mut run.ws;
+    let ws = &mut Workspace::new(&m);
     let t = 1.0;
     let mut phi = vec![0.0; m.conventional.n_equations()];
     flexlink_solver::dynamics::expand_state(&m, ws, t, &q, &qd);

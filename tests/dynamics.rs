@@ -2,8 +2,10 @@
 //! a heavily damped run settling at the static solution, Example 1.
 
 use crate::common::{analytic_tip_deflection, cantilever_toml, model};
-use flexlink_solver::simulate::Run;
+use flexlink_solver::integrate::Rk4;
+use flexlink_solver::simulate::{run_model, Run};
 use flexlink_solver::statics::{natural_frequencies, nonlinear_static};
+use flexlink_solver::system::Proposed;
 use flexlink_solver::{simulate, Outcome, Scenario};
 
 const L: f64 = 0.8;
@@ -161,15 +163,14 @@ fn shipped_example1_is_table_one_and_runs() {
     assert_eq!(sc.load[0].fy, 1.0);
     // its time step is stable: the first 2e-4 s complete and stay bounded
     let m = flexlink_solver::Model::build(&sc, path).unwrap();
-    let mut run = Run::new(&m);
     let steps = (2e-4 / m.settings.dt) as u64;
-    let out = run.run_with(steps, steps, |_, _| {});
+    let (out, _, _) = run_model(&m, steps, steps, |_, _| {});
     assert_eq!(out, Outcome::Completed { steps });
     // and 2.5e-8 s is not: the outcome says unstable, no panic
     let mut sc2 = sc.clone();
     sc2.simulation.time_step = 2.5e-8;
     let m2 = flexlink_solver::Model::build(&sc2, path).unwrap();
-    let out2 = Run::new(&m2).run_with(8000, 8000, |_, _| {});
+    let (out2, _, _) = run_model(&m2, 8000, 8000, |_, _| {});
     assert!(matches!(out2, Outcome::Unstable { .. }), "{out2:?}");
 }
 
@@ -185,12 +186,12 @@ fn free_vibration_from_the_static_shape_conserves_energy() {
     let q0 = nonlinear_static(&loaded, 0.0, 1e-14, 50).unwrap();
     let mut free = loaded.clone();
     free.loads.clear();
-    let mut run = Run::new(&free);
+    let mut run = Run::new(&free, Proposed::new(&free), Rk4::new(free.n_red()));
     run.state.q.copy_from_slice(&q0);
     let mut e = Vec::new();
     let out = run.run_with(free.settings.n_steps, 500, |s, ws| {
         let (ke, u) = flexlink_solver::dynamics::energies(&free, ws, s.t, &s.q, &s.qd);
-        e.push((ke, u, s.neglected_inertia_work));
+        e.push((ke, u, s.neglected_inertia_work()));
     });
     assert!(matches!(out, Outcome::Completed { .. }));
     let e0 = e[0].0 + e[0].1;

@@ -7,7 +7,7 @@
 
 use flexlink_solver::linalg::MassSolverKind;
 use flexlink_solver::scenario::MassSolverChoice;
-use flexlink_solver::simulate::Run;
+use flexlink_solver::simulate::run_model;
 use flexlink_solver::{Model, Scenario};
 
 fn link(elements: u32) -> String {
@@ -68,14 +68,13 @@ fn final_state(text: &str, choice: MassSolverChoice, steps: u64) -> (MassSolverK
     let mut sc = Scenario::from_toml_str(text, "test").unwrap();
     sc.simulation.mass_solver = choice;
     let m = Model::build(&sc, "test").unwrap();
-    let mut run = Run::new(&m);
-    let out = run.run_with(steps, u64::MAX, |_, _| {});
+    let (out, state, _) = run_model(&m, steps, u64::MAX, |_, _| {});
     assert!(
         matches!(out, flexlink_solver::Outcome::Completed { .. }),
         "{out:?}"
     );
-    let mut v = run.state.q.clone();
-    v.extend(&run.state.qd);
+    let mut v = state.q.clone();
+    v.extend(&state.qd);
     (m.settings.mass_solver, v)
 }
 
@@ -134,10 +133,10 @@ fn a_clamped_link_is_assembled_as_a_chain_equal_to_the_element_sum() {
         let mut ws = Workspace::new(&m);
         assert!(ws.mass.is_clamped_chain(), "{elements} elements");
         let n = m.n_red();
-        let run = Run::new(&m);
+        let (q_ref, _) = m.initial_state();
         // bent and stretched: every node angle and position moved
         let q: Vec<f64> = (0..n)
-            .map(|i| run.state.q[i] + 0.05 * (1.0 + i as f64).sin())
+            .map(|i| q_ref[i] + 0.05 * (1.0 + i as f64).sin())
             .collect();
         let qd = vec![0.1; n];
         let mut qdd = vec![0.0; n];
@@ -184,7 +183,7 @@ fn the_clamped_chain_path_equals_the_general_path_bit_for_bit() {
         let (mut chain, mut general) = (Workspace::new(&m), Workspace::new(&m));
         general.mass.disable_chain_assembly();
         assert!(chain.mass.is_clamped_chain() && !general.mass.is_clamped_chain());
-        let q0 = Run::new(&m).state.q;
+        let (q0, _) = m.initial_state();
         for pass in 0..2 {
             let amp = 0.05 * (1 + pass) as f64;
             let q: Vec<f64> = (0..n)
@@ -216,7 +215,7 @@ fn expand_state_equals_the_reduction_map_on_every_topology() {
     for (name, text, _) in topologies() {
         let m = Model::build(&Scenario::from_toml_str(&text, "test").unwrap(), "test").unwrap();
         let (n, nf) = (m.n_red(), m.mesh.n_full());
-        let q0 = Run::new(&m).state.q;
+        let (q0, _) = m.initial_state();
         let q: Vec<f64> = (0..n)
             .map(|i| q0[i] + 0.03 * (1.0 + i as f64).sin())
             .collect();

@@ -4,7 +4,7 @@
 
 use crate::common::{cantilever_toml, model};
 use faer::linalg::solvers::Solve;
-use flexlink_solver::simulate::Run;
+use flexlink_solver::simulate::run_model;
 use flexlink_solver::stability::{jacobian, predict, rk4_amplification, rk4_step_limit};
 use flexlink_solver::statics::{mass_matrix, tangent_stiffness_matrix};
 use flexlink_solver::{Model, Outcome};
@@ -53,7 +53,7 @@ fn completes(m: &Model, dt: f64) -> bool {
     m2.settings.n_steps = (m.scenario.simulation.end_time / dt).ceil() as u64;
     let steps = m2.settings.n_steps;
     matches!(
-        Run::new(&m2).run_with(steps, u64::MAX, |_, _| {}),
+        run_model(&m2, steps, u64::MAX, |_, _| {}).0,
         Outcome::Completed { .. }
     )
 }

@@ -60,4 +60,13 @@ pub enum SolverError {
     /// A static or modal solve failed.
     #[error("{0}")]
     Numerical(String),
+    /// An implicit step's Newton iteration did not converge, even with a new
+    /// iteration matrix (or that matrix was singular).
+    #[error("not converged at t = {t:.6e} s: {detail}")]
+    NotConverged {
+        /// End time of the step that failed (s).
+        t: f64,
+        /// What was seen.
+        detail: String,
+    },
 }

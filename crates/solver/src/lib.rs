@@ -20,9 +20,13 @@
 //! 4. [`linalg`] — reduced mass matrix storage and factorizations (faer
 //!    dense LLᵀ, band Cholesky, block-tridiagonal LDLᵀ);
 //! 5. [`dynamics`] — the right-hand side `M_r(q)·q̈ = F_r` (eq. 1);
-//! 6. [`integrator`] — fixed-step RK4;
-//! 7. [`simulate`](mod@simulate) and [`observe`] — the run loop, blow-up detection, the
-//!    sampled history and the [`simulate::Outcome`].
+//! 6. [`system`] — the physics side of time integration: the second-order
+//!    system trait and the two formulations as types;
+//! 7. [`integrate`] — the method side: the integrator trait, RK4 and
+//!    generalized-α with modified Newton;
+//! 8. [`simulate`](mod@simulate) and [`observe`] — the run (generic over
+//!    system and integrator), blow-up detection, the sampled history and the
+//!    [`simulate::Outcome`].
 //!
 //! [`statics`] holds linearized analyses (static solves, natural
 //! frequencies) used for validation; [`stability`] predicts the largest stable
@@ -38,7 +42,7 @@ pub mod dae;
 pub mod dynamics;
 pub mod element;
 pub mod error;
-pub mod integrator;
+pub mod integrate;
 pub mod lanes;
 pub mod linalg;
 pub mod model;
@@ -47,6 +51,7 @@ pub mod scenario;
 pub mod simulate;
 pub mod stability;
 pub mod statics;
+pub mod system;
 
 pub use error::{ScenarioError, SolverError};
 pub use model::Model;

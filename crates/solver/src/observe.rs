@@ -20,7 +20,11 @@
 //! `strain_energy`, `external_work`, `dissipated_energy` and
 //! `neglected_inertia_work` (J): the energy balance
 //! `kinetic + strain − external_work + dissipated − neglected_inertia_work = 0`
-//! holds to integration accuracy (`external_work` counts loads and every
+//! holds to integration accuracy, and `numerical_dissipation` (J) is what
+//! is left of it, `external_work − dissipated_energy + neglected_inertia_work
+//! − (kinetic + strain − their value at t = 0)`: the energy the integrator
+//! itself removed (≥ 0 for generalized-α with ρ∞ < 1 on damped linear
+//! motion; rounding and truncation error for RK4) (`external_work` counts loads and every
 //! actuator, prescribed motions included: `τ·φ̇` with the recovered `τ`). The last term is the work of the
 //! velocity-dependent inertia that the paper's mass matrix neglects
 //! (`∫½·ẋᵀ·Ṁ·ẋ dt`); it measures the approximation. In the conventional
@@ -31,8 +35,9 @@
 //! constraints, e.g. a clamped single link).
 
 use crate::dynamics::{energies, Workspace};
-use crate::integrator::State;
+use crate::integrate::State;
 use crate::model::Model;
+use crate::system::RIGID_ANGLE;
 
 /// Name and unit of one sampled signal.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -81,6 +86,7 @@ pub fn signals(model: &Model) -> Vec<Signal> {
         "external_work",
         "dissipated_energy",
         "neglected_inertia_work",
+        "numerical_dissipation",
     ] {
         v.push(s(e.to_string(), "J"));
     }
@@ -127,7 +133,9 @@ pub fn tip_deflection(model: &Model, k: usize, x: &[f64]) -> f64 {
     -s * (tx - rx) + c * (ty - ry)
 }
 
-/// Appends the values of [`signals`] for state `s` to `out`.
+/// Appends the values of [`signals`] for state `s` to `out`. `ws` is
+/// scratch; its `dae.max_violation` is read as the constraint violation
+/// since the previous sample ([`crate::simulate::Run`] puts it there).
 pub fn sample(model: &Model, ws: &mut Workspace, s: &State, out: &mut Vec<f64>) {
     let torques = crate::dynamics::motion_torques(model, ws, s.t, &s.q, &s.qd)
         .unwrap_or_else(|_| vec![f64::NAN; model.actuators.len()]);
@@ -158,18 +166,18 @@ pub fn sample(model: &Model, ws: &mut Workspace, s: &State, out: &mut Vec<f64>) 
     }
     if let Some(re) = &model.rigid_equivalent {
         let b = &model.scenario.base;
-        let th = b.angle + s.rigid[0];
+        let th = b.angle + s.aux[RIGID_ANGLE];
         out.extend_from_slice(&[th, b.x + re.length * th.cos(), b.y + re.length * th.sin()]);
     }
-    out.extend_from_slice(&[
-        ke,
-        u,
-        s.external_work,
-        s.dissipated,
-        s.neglected_inertia_work,
-    ]);
+    let (w, d, wm) = (
+        s.external_work(),
+        s.dissipated(),
+        s.neglected_inertia_work(),
+    );
+    // what went in minus what is stored: the balance's residual
+    let numerical = w - d + wm - (ke + u - s.initial_energy);
+    out.extend_from_slice(&[ke, u, w, d, wm, numerical]);
     if model.formulation == crate::scenario::Formulation::Conventional {
         out.push(ws.dae.max_violation);
-        ws.dae.max_violation = 0.0;
     }
 }

@@ -297,7 +297,7 @@ impl Formulation {
 pub struct Simulation {
     /// Simulated time (s), > 0.
     pub end_time: f64,
-    /// Fixed RK4 step (s), 0 < time_step ≤ end_time.
+    /// Fixed step (s), 0 < time_step ≤ end_time.
     pub time_step: f64,
     /// Output sampling interval (s); rounded to a whole number of steps (≥ 1).
     /// Default: end_time / 500.
@@ -311,10 +311,92 @@ pub struct Simulation {
     /// "block_tridiagonal", "banded" or "dense".
     #[serde(default)]
     pub mass_solver: MassSolverChoice,
+    /// Time integrator: "rk4" (the default, the paper's method) or
+    /// "generalized_alpha" (implicit, second order; see
+    /// [`crate::integrate::GeneralizedAlpha`]).
+    #[serde(default, skip_serializing_if = "IntegratorChoice::is_default")]
+    pub integrator: IntegratorChoice,
+    /// Generalized-α: spectral radius ρ∞ at infinite frequency, in [0, 1]
+    /// (1 = no numerical damping). Default 0.9. Unused by RK4.
+    #[serde(
+        default = "default_spectral_radius",
+        skip_serializing_if = "is_default_spectral_radius"
+    )]
+    pub spectral_radius: f64,
+    /// Generalized-α: a step's Newton iteration has converged when the
+    /// error it leaves in the accelerations is below this fraction of them
+    /// (estimated from the contraction of the corrections; see
+    /// [`crate::integrate::newton::Policy`]). Default 1e-6, in (0, 1e-2].
+    /// Unused by RK4.
+    #[serde(
+        default = "default_newton_tolerance",
+        skip_serializing_if = "is_default_newton_tolerance"
+    )]
+    pub newton_tolerance: f64,
+    /// Generalized-α: Newton iterations per attempt at a step, 1 to 100
+    /// (a step that does not converge is tried once more with a new
+    /// iteration matrix, then the run ends as "not converged"). Default 8.
+    #[serde(
+        default = "default_max_iterations",
+        skip_serializing_if = "is_default_max_iterations"
+    )]
+    pub max_iterations: u32,
 }
 
 fn default_blowup() -> f64 {
     10.0
+}
+
+// The integrator's fields are written only when they differ from their
+// defaults, so that an RK4 scenario serializes (and its case id hashes) as it
+// did before they existed.
+fn default_spectral_radius() -> f64 {
+    0.9
+}
+
+fn is_default_spectral_radius(v: &f64) -> bool {
+    v.to_bits() == default_spectral_radius().to_bits()
+}
+
+fn is_default_newton_tolerance(v: &f64) -> bool {
+    v.to_bits() == default_newton_tolerance().to_bits()
+}
+
+fn is_default_max_iterations(v: &u32) -> bool {
+    *v == default_max_iterations()
+}
+
+fn default_newton_tolerance() -> f64 {
+    1e-6
+}
+
+fn default_max_iterations() -> u32 {
+    8
+}
+
+/// Choice of time integrator.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum IntegratorChoice {
+    /// Classic fourth-order Runge–Kutta.
+    #[default]
+    Rk4,
+    /// Generalized-α (Chung & Hulbert), solved by modified Newton.
+    GeneralizedAlpha,
+}
+
+impl IntegratorChoice {
+    fn is_default(&self) -> bool {
+        *self == IntegratorChoice::default()
+    }
+
+    /// The name used in scenario files.
+    pub fn name(self) -> &'static str {
+        match self {
+            IntegratorChoice::Rk4 => "rk4",
+            IntegratorChoice::GeneralizedAlpha => "generalized_alpha",
+        }
+    }
 }
 
 /// Choice of factorization for the reduced mass matrix.
@@ -635,6 +717,21 @@ impl Scenario {
             }
         }
         positive(&mut rule, "simulation.blowup_factor", s.blowup_factor);
+        if !(0.0..=1.0).contains(&s.spectral_radius) {
+            rule(
+                "simulation.spectral_radius".into(),
+                "must be a number from 0 to 1",
+            );
+        }
+        if !(s.newton_tolerance > 0.0 && s.newton_tolerance <= 1e-2) {
+            rule(
+                "simulation.newton_tolerance".into(),
+                "must be > 0 and at most 1e-2",
+            );
+        }
+        if !(1..=100).contains(&s.max_iterations) {
+            rule("simulation.max_iterations".into(), "must be from 1 to 100");
+        }
         finite(&mut rule, "base.x", self.base.x);
         finite(&mut rule, "base.y", self.base.y);
         finite(&mut rule, "base.angle", self.base.angle);

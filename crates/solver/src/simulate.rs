@@ -1,20 +1,30 @@
-//! Simulation driver: runs a model from its initial state to the end time
-//! with fixed-step RK4, samples the observables, watches for blow-up and
-//! returns an [`Outcome`] with the sampled [`History`].
+//! The run: a [`Run`] advances a [`SecondOrderSystem`] with an
+//! [`Integrator`] from the model's initial state to its end time, samples the
+//! observables, watches for blow-up and returns an [`Outcome`] with the
+//! sampled [`History`]. A run is generic over the system and the integrator;
+//! [`with_run`] picks the pair a model's scenario asks for once, so every
+//! step is monomorphic.
 //!
-//! In the conventional formulation each step is followed by the projection
-//! onto the constraints ([`crate::dae::project`]).
+//! After each step the system's after-step hook runs (the conventional
+//! formulation's projection onto its constraints, [`crate::dae::project`]).
 //!
 //! A run is *unstable* at the first step whose state holds a NaN or infinity,
 //! whose reduced mass matrix cannot be factored, or where a nodal translation
-//! component leaves the blow-up bound around its reference value; it is then
-//! stopped and the history up to the last good sample is kept. That is a
-//! recorded outcome, never a panic.
+//! component leaves the blow-up bound around its reference value; it is
+//! *not converged* when an implicit step's Newton iteration fails. Either
+//! way it is stopped and the history up to the last good sample is kept. That
+//! is a recorded outcome, never a panic.
+//!
+//! Observation reads the state and never writes it: it has its own scratch
+//! ([`Run::observe_ws`]), not the system's.
 
-use crate::dynamics::Workspace;
-use crate::integrator::{Rk4, State};
+use crate::dynamics::{energies, Workspace};
+use crate::error::SolverError;
+use crate::integrate::{GeneralizedAlpha, Integrator, Method, Rk4, State, Stats};
 use crate::model::Model;
 use crate::observe::{sample, signals, Signal};
+use crate::scenario::Formulation;
+use crate::system::{Conventional, ModelSystem, Proposed, N_AUX, RIGID_RATE};
 
 /// How a run ended.
 #[derive(Clone, Debug, PartialEq)]
@@ -33,13 +43,24 @@ pub enum Outcome {
         /// What was seen.
         reason: String,
     },
+    /// An implicit step's Newton iteration did not converge.
+    NotConverged {
+        /// End time of the step that failed (s).
+        t: f64,
+        /// Steps completed.
+        steps: u64,
+        /// What was seen.
+        reason: String,
+    },
 }
 
 impl Outcome {
     /// Steps taken.
     pub fn steps(&self) -> u64 {
         match self {
-            Outcome::Completed { steps } | Outcome::Unstable { steps, .. } => *steps,
+            Outcome::Completed { steps }
+            | Outcome::Unstable { steps, .. }
+            | Outcome::NotConverged { steps, .. } => *steps,
         }
     }
 
@@ -48,6 +69,19 @@ impl Outcome {
         match self {
             Outcome::Completed { steps } => format!("completed ({steps} steps)"),
             Outcome::Unstable { t, reason, .. } => format!("unstable at t = {t:.6e} s: {reason}"),
+            Outcome::NotConverged { t, reason, .. } => {
+                format!("not converged at t = {t:.6e} s: {reason}")
+            }
+        }
+    }
+
+    /// The outcome's name in results: "completed", "unstable" or
+    /// "not_converged".
+    pub fn name(&self) -> &'static str {
+        match self {
+            Outcome::Completed { .. } => "completed",
+            Outcome::Unstable { .. } => "unstable",
+            Outcome::NotConverged { .. } => "not_converged",
         }
     }
 }
@@ -61,6 +95,9 @@ pub struct History {
     pub t: Vec<f64>,
     /// `columns[c][k]`: signal `c` at sample `k`.
     pub columns: Vec<Vec<f64>>,
+    /// What the integrator did: steps, evaluations, Newton iterations,
+    /// factorizations.
+    pub stats: Stats,
 }
 
 impl History {
@@ -73,23 +110,29 @@ impl History {
     }
 }
 
-/// A run: owns its state and scratch; borrows the immutable model.
-pub struct Run<'m> {
+/// A run: owns its state, its system (with the system's scratch) and its
+/// integrator; borrows the immutable model.
+pub struct Run<'m, S, I> {
     /// The model.
     pub model: &'m Model,
     /// Current state.
     pub state: State,
-    /// Scratch of the right-hand side.
-    pub ws: Workspace,
-    rk4: Rk4,
+    /// The physics.
+    pub system: S,
+    /// The method.
+    pub integrator: I,
+    /// Scratch of the observation, handed to the sampling callback.
+    pub observe_ws: Workspace,
+    started: bool,
     reference: Vec<f64>,
     /// 1 for a translational reduced coordinate (x or y), 0 for an angle.
     translational: Vec<f64>,
 }
 
-impl<'m> Run<'m> {
-    /// A run from the model's initial state.
-    pub fn new(model: &'m Model) -> Run<'m> {
+impl<'m, S: ModelSystem, I: Integrator> Run<'m, S, I> {
+    /// A run of `system` (built on `model`) by `integrator` from the model's
+    /// initial state.
+    pub fn new(model: &'m Model, system: S, integrator: I) -> Run<'m, S, I> {
         let (q, qd) = model.initial_state();
         let reference = q.clone();
         let translational = model
@@ -98,19 +141,23 @@ impl<'m> Run<'m> {
             .iter()
             .map(|d| if d % 3 != 2 { 1.0 } else { 0.0 })
             .collect();
+        let mut observe_ws = Workspace::new(model);
+        let (ke, u) = energies(model, &mut observe_ws, 0.0, &q, &qd);
+        let mut aux = [0.0; N_AUX];
+        aux[RIGID_RATE] = model.scenario.initial.angular_velocity;
         Run {
             model,
             state: State {
                 t: 0.0,
                 q,
                 qd,
-                external_work: 0.0,
-                dissipated: 0.0,
-                neglected_inertia_work: 0.0,
-                rigid: [0.0, model.scenario.initial.angular_velocity],
+                aux,
+                initial_energy: ke + u,
             },
-            ws: Workspace::new(model),
-            rk4: Rk4::new(model.n_red()),
+            system,
+            integrator,
+            observe_ws,
+            started: false,
             reference,
             translational,
         }
@@ -158,8 +205,8 @@ impl<'m> Run<'m> {
         None
     }
 
-    /// Runs `n_steps` steps, calling `on_sample(state, ws)` at t = 0 and every
-    /// `sample_every` steps (and at the last step).
+    /// Runs `n_steps` steps, calling `on_sample(state, scratch)` at the start
+    /// and every `sample_every` steps (and at the last step).
     pub fn run_with(
         &mut self,
         n_steps: u64,
@@ -167,27 +214,23 @@ impl<'m> Run<'m> {
         mut on_sample: impl FnMut(&State, &mut Workspace),
     ) -> Outcome {
         let dt = self.model.settings.dt;
-        on_sample(&self.state, &mut self.ws);
-        for k in 0..n_steps {
-            if let Err(e) = self.rk4.step(self.model, &mut self.ws, &mut self.state, dt) {
-                return Outcome::Unstable {
-                    t: k as f64 * dt,
-                    steps: k,
-                    reason: e.to_string(),
-                };
+        let k0 = self.integrator.stats().steps;
+        let t0 = self.state.t;
+        self.observe(&mut on_sample);
+        if !self.started {
+            if let Err(e) = self.integrator.start(&mut self.system, &self.state) {
+                return failed(e, t0, 0);
             }
-            self.state.t = (k + 1) as f64 * dt;
-            if self.model.constrained() {
-                let s = &mut self.state;
-                if let Err(e) =
-                    crate::dae::project(self.model, &mut self.ws, s.t, &mut s.q, &mut s.qd)
-                {
-                    return Outcome::Unstable {
-                        t: s.t,
-                        steps: k + 1,
-                        reason: e.to_string(),
-                    };
-                }
+            self.started = true;
+        }
+        for k in 0..n_steps {
+            let s = &mut self.state;
+            if let Err(e) = self.integrator.step(&mut self.system, s, dt) {
+                return failed(e, (k0 + k) as f64 * dt, k);
+            }
+            s.t = (k0 + k + 1) as f64 * dt;
+            if let Err(e) = self.system.after_step(s.t, &mut s.q, &mut s.qd) {
+                return failed(e, s.t, k + 1);
             }
             if let Some(reason) = self.blown_up() {
                 return Outcome::Unstable {
@@ -197,11 +240,106 @@ impl<'m> Run<'m> {
                 };
             }
             if (k + 1) % sample_every == 0 || k + 1 == n_steps {
-                on_sample(&self.state, &mut self.ws);
+                self.observe(&mut on_sample);
             }
         }
         Outcome::Completed { steps: n_steps }
     }
+
+    /// Hands the state to `on_sample` with the observation's scratch, which
+    /// carries the constraint violation since the last sample. The scratch
+    /// takes the system's sine/cosine bases ([`crate::dynamics::sin_cos_near`]),
+    /// so observed values are those the system's own evaluation would give,
+    /// bit for bit (otherwise they could differ by an ulp).
+    fn observe(&mut self, on_sample: &mut impl FnMut(&State, &mut Workspace)) {
+        let ws = &mut self.observe_ws;
+        ws.cs_base.copy_from_slice(&self.system.workspace().cs_base);
+        ws.dae.max_violation = self.system.take_constraint_violation();
+        on_sample(&self.state, &mut self.observe_ws);
+    }
+}
+
+/// The outcome of a step that returned `e`: not converged, or unstable at
+/// `t` (the last good time) after `steps` steps.
+fn failed(e: SolverError, t: f64, steps: u64) -> Outcome {
+    match e {
+        SolverError::NotConverged { t, detail } => Outcome::NotConverged {
+            t,
+            steps,
+            reason: detail,
+        },
+        e => Outcome::Unstable {
+            t,
+            steps,
+            reason: e.to_string(),
+        },
+    }
+}
+
+/// Something to do with a run, whatever its system and integrator types.
+pub trait RunVisitor<'m> {
+    /// What it returns.
+    type Output;
+    /// Does it.
+    fn visit<S: ModelSystem, I: Integrator>(self, run: Run<'m, S, I>) -> Self::Output;
+}
+
+/// Builds the run `model`'s scenario asks for (its formulation and
+/// integrator) and hands it to `v`: the one place where either is looked up.
+pub fn with_run<'m, V: RunVisitor<'m>>(model: &'m Model, v: V) -> V::Output {
+    let n = model.n_red();
+    let alpha = |rho: f64, policy| GeneralizedAlpha::new(n, rho, policy);
+    match (model.formulation, model.settings.method) {
+        (Formulation::Proposed, Method::Rk4) => {
+            v.visit(Run::new(model, Proposed::new(model), Rk4::new(n)))
+        }
+        (Formulation::Conventional, Method::Rk4) => {
+            v.visit(Run::new(model, Conventional::new(model), Rk4::new(n)))
+        }
+        (
+            Formulation::Proposed,
+            Method::GeneralizedAlpha {
+                spectral_radius,
+                policy,
+            },
+        ) => v.visit(Run::new(
+            model,
+            Proposed::new(model),
+            alpha(spectral_radius, policy),
+        )),
+        (
+            Formulation::Conventional,
+            Method::GeneralizedAlpha {
+                spectral_radius,
+                policy,
+            },
+        ) => v.visit(Run::new(
+            model,
+            Conventional::new(model),
+            alpha(spectral_radius, policy),
+        )),
+    }
+}
+
+/// Runs `model` for `n_steps` steps with its formulation and integrator,
+/// calling `on_sample` as [`Run::run_with`] does; returns the outcome, the
+/// final state and the integrator's counts.
+pub fn run_model(
+    model: &Model,
+    n_steps: u64,
+    sample_every: u64,
+    on_sample: impl FnMut(&State, &mut Workspace),
+) -> (Outcome, State, Stats) {
+    struct Steps<F>(u64, u64, F);
+    impl<'m, F: FnMut(&State, &mut Workspace)> RunVisitor<'m> for Steps<F> {
+        type Output = (Outcome, State, Stats);
+        fn visit<S: ModelSystem, I: Integrator>(self, mut run: Run<'m, S, I>) -> Self::Output {
+            let Steps(n, every, f) = self;
+            let outcome = run.run_with(n, every, f);
+            (outcome, run.state, run.integrator.stats())
+        }
+    }
+    with_run(model, Steps(n_steps, sample_every, on_sample))
 }
 
 /// Runs `model` to its end time and returns the outcome and sampled history.
@@ -209,9 +347,8 @@ pub fn simulate(model: &Model) -> (Outcome, History) {
     let sigs = signals(model);
     let mut t = Vec::new();
     let mut flat = Vec::new();
-    let mut run = Run::new(model);
     let st = &model.settings;
-    let outcome = run.run_with(st.n_steps, st.sample_every, |s, ws| {
+    let (outcome, _, stats) = run_model(model, st.n_steps, st.sample_every, |s, ws| {
         t.push(s.t);
         sample(model, ws, s, &mut flat);
     });
@@ -231,6 +368,7 @@ pub fn simulate(model: &Model) -> (Outcome, History) {
             signals: sigs,
             t,
             columns,
+            stats,
         },
     )
 }

@@ -11,7 +11,8 @@
 //!
 //! Exit codes: 0 completed; 1 an output could not be written; 2 the input was
 //! refused (nothing is computed or written); 3 the run blew up (the history up
-//! to the blow-up is written and its metadata says so); for `run`, 0 when
+//! to the blow-up is written and its metadata says so); 5 an implicit step did
+//! not converge (the history up to there is written likewise); for `run`, 0 when
 //! every case of the shard has a row (unstable cases are results), 4 when
 //! stopped by Ctrl-C before finishing (rerun with `--resume`).
 
@@ -175,7 +176,7 @@ fn run_cmd(
     let wall = start.elapsed().as_secs_f64();
     if !quiet {
         eprintln!(
-            "{}: {} cases in shard {}/{} ({} already done): {} completed, {} unstable, {} failed in {wall:.1} s; {} part(s) -> {}",
+            "{}: {} cases in shard {}/{} ({} already done): {} completed, {} unstable, {} not converged, {} failed in {wall:.1} s; {} part(s) -> {}",
             path.display(),
             s.in_shard,
             shard.index,
@@ -183,6 +184,7 @@ fn run_cmd(
             s.skipped,
             s.completed,
             s.unstable,
+            s.not_converged,
             s.failed,
             s.parts,
             out.display()
@@ -246,8 +248,18 @@ fn simulate_cmd(path: &Path, out: Option<PathBuf>, quiet: bool) -> Result<i32, S
         } else {
             0.0
         };
+        let st = &history.stats;
+        let newton = if st.factorizations > 0 {
+            format!(
+                ", {:.2} Newton iterations/step, {} factorizations",
+                st.newton_iterations as f64 / st.steps.max(1) as f64,
+                st.factorizations
+            )
+        } else {
+            String::new()
+        };
         eprintln!(
-            "{origin}: {} in {wall:.3} s ({per_step:.3} µs/step, {} reduced DOF); {} samples -> {}",
+            "{origin}: {} in {wall:.3} s ({per_step:.3} µs/step, {} reduced DOF{newton}); {} samples -> {}",
             outcome.describe(),
             model.n_red(),
             history.t.len(),
@@ -257,5 +269,6 @@ fn simulate_cmd(path: &Path, out: Option<PathBuf>, quiet: bool) -> Result<i32, S
     Ok(match outcome {
         Outcome::Completed { .. } => 0,
         Outcome::Unstable { .. } => 3,
+        Outcome::NotConverged { .. } => 5,
     })
 }

@@ -75,6 +75,8 @@ pub struct Summary {
     pub completed: usize,
     /// Unstable.
     pub unstable: usize,
+    /// Not converged (an implicit step's Newton iteration failed).
+    pub not_converged: usize,
     /// Failed.
     pub failed: usize,
     /// Stopped by Ctrl-C before finishing.
@@ -427,12 +429,13 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
                 match status {
                     Status::Completed => summary.completed += 1,
                     Status::Unstable => summary.unstable += 1,
+                    Status::NotConverged => summary.not_converged += 1,
                     Status::Failed => summary.failed += 1,
                 }
                 bar.inc(1);
                 bar.set_message(format!(
-                    "{} unstable, {} failed",
-                    summary.unstable, summary.failed
+                    "{} unstable, {} not converged, {} failed",
+                    summary.unstable, summary.not_converged, summary.failed
                 ));
             }
             // flush full buffers, and what is finished every 10 s even while a long case runs

@@ -7,7 +7,7 @@ use crate::grid::{Plan, Resolved, StabilitySection};
 use crate::output::table::{Cell, Column, Kind};
 use crate::paper;
 use flexlink_solver::scenario::{Profile, Support};
-use flexlink_solver::simulate::Run;
+use flexlink_solver::simulate::run_model;
 use flexlink_solver::{simulate, History, Model, Outcome};
 use std::time::Instant;
 use toml::Value;
@@ -19,6 +19,8 @@ pub enum Status {
     Completed,
     /// Blew up.
     Unstable,
+    /// An implicit step's Newton iteration failed.
+    NotConverged,
     /// Failed (solver error or panic).
     Failed,
 }
@@ -77,10 +79,10 @@ impl Reference {
 pub fn metric_columns() -> Vec<Column> {
     use Kind::*;
     vec![
-        Column::new("outcome", Str, "", "completed | unstable | failed"),
-        Column::new("blowup_time", F64, "s", "time at which an unstable run was stopped"),
-        Column::new("message", Str, "", "why a run blew up or failed"),
-        Column::new("steps", I64, "", "RK4 steps taken"),
+        Column::new("outcome", Str, "", "completed | unstable | not_converged | failed"),
+        Column::new("blowup_time", F64, "s", "time at which an unstable run was stopped (the end of the failed step for not_converged)"),
+        Column::new("message", Str, "", "why a run blew up, did not converge or failed"),
+        Column::new("steps", I64, "", "time steps taken"),
         Column::new("wall_time", F64, "s", "wall-clock time of the case"),
         Column::new("tip_deflection_max", F64, "m", "largest |tip deflection| of the last link"),
         Column::new("tip_deflection_final", F64, "m", "tip deflection of the last link at the end"),
@@ -91,6 +93,9 @@ pub fn metric_columns() -> Vec<Column> {
         Column::new("neglected_inertia_work", F64, "J", "final work of the inertia terms the mass approximation neglects"),
         Column::new("reference_diff_max", F64, "", "max |signal − reference signal| over the history (unit of the compared signal)"),
         Column::new("reference_diff_rms", F64, "", "RMS of signal − reference signal over the history"),
+        Column::new("numerical_dissipation", F64, "J", "final energy removed by the integrator itself (the energy balance's residual)"),
+        Column::new("newton_iterations", I64, "", "Newton iterations of all steps (0 for RK4)"),
+        Column::new("factorizations", I64, "", "iteration matrices built and factored (0 for RK4)"),
     ]
 }
 
@@ -317,6 +322,12 @@ pub fn run_case(
         Outcome::Unstable { t, reason, .. } => {
             (Status::Unstable, "unstable", Some(*t), Some(reason.clone()))
         }
+        Outcome::NotConverged { t, reason, .. } => (
+            Status::NotConverged,
+            "not_converged",
+            Some(*t),
+            Some(reason.clone()),
+        ),
     };
     let (rmax, rrms) = match (reference, h.column(compare)) {
         (Some(r), Some(sig)) if !sig.is_empty() => {
@@ -349,6 +360,9 @@ pub fn run_case(
         Cell::F64(wm.last().copied()),
         Cell::F64(rmax),
         Cell::F64(rrms),
+        Cell::F64(col("numerical_dissipation").last().copied()),
+        Cell::I64(Some(h.stats.newton_iterations as i64)),
+        Cell::I64(Some(h.stats.factorizations as i64)),
     ];
     let mut hist = Vec::new();
     if keep_history {
@@ -372,7 +386,7 @@ pub fn bounded(model: &Model, dt: f64) -> bool {
         .max(1.0) as u64;
     let n = m.settings.n_steps;
     matches!(
-        Run::new(&m).run_with(n, u64::MAX, |_, _| {}),
+        run_model(&m, n, u64::MAX, |_, _| {}).0,
         Outcome::Completed { .. }
     )
 }

@@ -148,6 +148,8 @@ pub struct RunSettings {
     pub blowup_bound: f64,
     /// Factorization of the reduced mass matrix.
     pub mass_solver: MassSolverKind,
+    /// The time integrator.
+    pub method: crate::integrate::Method,
 }
 
 /// An immutable model.
@@ -319,6 +321,7 @@ impl Model {
                 sample_every,
                 blowup_bound: s.blowup_factor * sc.total_length(),
                 mass_solver,
+                method: crate::integrate::Method::of(s),
             },
             local_mass,
             pairs,

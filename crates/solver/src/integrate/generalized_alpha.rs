@@ -1,0 +1,333 @@
+//! The generalized-α method (Chung & Hulbert 1993) in the form of Arnold &
+//! Brüls (2007) for `M(q)·q̈ = F(q, q̇, t)`:
+//!
+//! ```text
+//! q_{n+1} = q_n + h·q̇_n + h²·(½ − β)·a_n + h²·β·a_{n+1}
+//! q̇_{n+1} = q̇_n + h·(1 − γ)·a_n + h·γ·a_{n+1}
+//! (1 − α_m)·a_{n+1} + α_m·a_n = (1 − α_f)·q̈_{n+1} + α_f·q̈_n
+//! M(q_{n+1})·q̈_{n+1} = F(q_{n+1}, q̇_{n+1}, t_{n+1})
+//! ```
+//!
+//! with `α_m = (2ρ∞ − 1)/(ρ∞ + 1)`, `α_f = ρ∞/(ρ∞ + 1)`,
+//! `γ = ½ + α_f − α_m`, `β = ¼·(γ + ½)²`: second order for every ρ∞ in
+//! [0, 1], unconditionally stable on linear systems, and the spectral radius
+//! of a step tends to ρ∞ as `ω·h → ∞` (ρ∞ = 1 is the trapezoidal rule,
+//! no numerical damping). `a` is an acceleration-like variable that
+//! starts as `q̈_0`. The equation of motion at `t_{n+1}` is solved for
+//! `q̈_{n+1}` by modified Newton ([`super::newton`]).
+//!
+//! The auxiliary states (work integrals, eq. (15)'s rigid system) are
+//! integrated by the midpoint rule, `y_{n+1} = y_n + h·g(t_n + h/2, q̄, q̇̄, ȳ)`
+//! at the means of the step's end states (ȳ from the trapezoidal rule), one
+//! evaluation per step after Newton has converged, also second order. For a
+//! linear system the work of a force is then its mean times the step's
+//! displacement `h·q̇̄`, and the damping's work `h·q̇̄ᵀ·C·q̇̄`: with ρ∞ = 1,
+//! which conserves energy exactly on linear systems, the energy balance then
+//! closes to rounding, so its residual (`numerical_dissipation`) is what the
+//! method itself removes. (The trapezoidal rule on the powers would add
+//! `h/4·Δq̇ᵀ·C·Δq̇` per step, which makes the residual negative on stiff
+//! damped modes.)
+
+use super::newton::{iteration_matrix, DenseLu, FdScratch, Policy, ROUNDING};
+use super::{Integrator, State, Stats};
+use crate::error::SolverError;
+use crate::system::{Aux, SecondOrderSystem, N_AUX};
+
+/// The method's coefficients for one spectral radius.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coefficients {
+    /// Spectral radius at infinite frequency, ρ∞ ∈ [0, 1].
+    pub rho_inf: f64,
+    /// α_m.
+    pub alpha_m: f64,
+    /// α_f.
+    pub alpha_f: f64,
+    /// γ.
+    pub gamma: f64,
+    /// β.
+    pub beta: f64,
+}
+
+impl Coefficients {
+    /// Chung & Hulbert's optimal coefficients for ρ∞.
+    pub fn new(rho_inf: f64) -> Coefficients {
+        let alpha_m = (2.0 * rho_inf - 1.0) / (rho_inf + 1.0);
+        let alpha_f = rho_inf / (rho_inf + 1.0);
+        let gamma = 0.5 + alpha_f - alpha_m;
+        Coefficients {
+            rho_inf,
+            alpha_m,
+            alpha_f,
+            gamma,
+            beta: 0.25 * (gamma + 0.5) * (gamma + 0.5),
+        }
+    }
+
+    /// `(c_q, c_v) = (∂q_{n+1}/∂q̈_{n+1}, ∂q̇_{n+1}/∂q̈_{n+1})` for step `h`.
+    pub fn sensitivities(&self, h: f64) -> (f64, f64) {
+        let r = (1.0 - self.alpha_f) / (1.0 - self.alpha_m);
+        (h * h * self.beta * r, h * self.gamma * r)
+    }
+}
+
+/// Generalized-α: coefficients, Newton policy, and the method's own state
+/// (`q̈_n`, `a_n`) and buffers, allocated once.
+#[derive(Clone, Debug)]
+pub struct GeneralizedAlpha {
+    coef: Coefficients,
+    policy: Policy,
+    /// `q̈_n`.
+    qdd: Vec<f64>,
+    /// `a_n`.
+    acc: Vec<f64>,
+    /// The unknown `q̈_{n+1}`.
+    x: Vec<f64>,
+    /// `A(q, q̇, t)` at the current iterate.
+    eval: Vec<f64>,
+    /// Residual, then the correction.
+    r: Vec<f64>,
+    tmp: Vec<f64>,
+    q0: Vec<f64>,
+    qd0: Vec<f64>,
+    /// Aux rates at `t_n` (the trapezoidal estimate during Newton).
+    rate0: Aux,
+    lu: DenseLu,
+    fd: FdScratch,
+    /// The step `h` the factored matrix was built for; NaN when none is.
+    matrix_h: f64,
+    /// Build the matrix before the next iteration.
+    refresh: bool,
+    /// Build the matrix before the next step (this one contracted slowly).
+    refresh_next: bool,
+    stats: Stats,
+}
+
+/// How one attempt at a step ended.
+enum Attempt {
+    Converged,
+    Failed(String),
+}
+
+impl GeneralizedAlpha {
+    /// The method for `n` coordinates, spectral radius `rho_inf` and Newton
+    /// policy `policy`.
+    pub fn new(n: usize, rho_inf: f64, policy: Policy) -> GeneralizedAlpha {
+        let z = || vec![0.0; n];
+        GeneralizedAlpha {
+            coef: Coefficients::new(rho_inf),
+            policy,
+            qdd: z(),
+            acc: z(),
+            x: z(),
+            eval: z(),
+            r: z(),
+            tmp: z(),
+            q0: z(),
+            qd0: z(),
+            rate0: [0.0; N_AUX],
+            lu: DenseLu::new(n),
+            fd: FdScratch::new(n),
+            matrix_h: f64::NAN,
+            refresh: true,
+            refresh_next: false,
+            stats: Stats::default(),
+        }
+    }
+
+    /// The coefficients.
+    pub fn coefficients(&self) -> Coefficients {
+        self.coef
+    }
+
+    /// `a_{n+1}` from `q̈_{n+1}` = `x` (component `i`).
+    #[inline]
+    fn next_acc(&self, i: usize, x: f64) -> f64 {
+        let c = &self.coef;
+        (c.alpha_f * self.qdd[i] - c.alpha_m * self.acc[i] + (1.0 - c.alpha_f) * x)
+            / (1.0 - c.alpha_m)
+    }
+
+    /// One attempt at the step from `(q0, qd0)`: predictor `q̈_{n+1} = q̈_n`,
+    /// then modified Newton. The iterate is left in `s.q`, `s.qd`, `self.x`.
+    fn attempt<S: SecondOrderSystem>(
+        &mut self,
+        sys: &mut S,
+        s: &mut State,
+        t1: f64,
+        h: f64,
+    ) -> Attempt {
+        let n = self.x.len();
+        let c = self.coef;
+        let (c_q, c_v) = c.sensitivities(h);
+        for i in 0..n {
+            let x = self.qdd[i];
+            self.x[i] = x;
+            let a1 = self.next_acc(i, x);
+            s.q[i] =
+                self.q0[i] + h * self.qd0[i] + h * h * ((0.5 - c.beta) * self.acc[i] + c.beta * a1);
+            s.qd[i] = self.qd0[i] + h * ((1.0 - c.gamma) * self.acc[i] + c.gamma * a1);
+        }
+        let aux0 = s.aux;
+        let mut rate = self.rate0;
+        let mut previous = f64::INFINITY;
+        for _ in 0..self.policy.max_iterations {
+            for i in 0..N_AUX {
+                s.aux[i] = aux0[i] + 0.5 * h * (self.rate0[i] + rate[i]);
+            }
+            rate = match sys.accelerations(t1, &s.q, &s.qd, &s.aux, &mut self.eval) {
+                Ok(r) => r,
+                Err(e) => return Attempt::Failed(e.to_string()),
+            };
+            self.stats.evaluations += 1;
+            if self.refresh || self.matrix_h != h {
+                if let Err(e) = self.build_matrix(sys, t1, s, h) {
+                    return Attempt::Failed(e.to_string());
+                }
+            }
+            for i in 0..n {
+                self.r[i] = self.eval[i] - self.x[i];
+            }
+            self.lu.solve(&mut self.r, &mut self.tmp);
+            self.stats.newton_iterations += 1;
+            // the correction relative to the accelerations, each coordinate
+            // by its scale: |Δq̈_i|/scale_i over max_j |q̈_j|/scale_j
+            let (mut dmax, mut amax) = (0.0f64, f64::MIN_POSITIVE);
+            for i in 0..n {
+                let d = self.r[i];
+                self.x[i] += d;
+                s.q[i] += c_q * d;
+                s.qd[i] += c_v * d;
+                let sc = sys.scale(i);
+                dmax = dmax.max(d.abs() / sc);
+                amax = amax.max(self.x[i].abs() / sc);
+            }
+            let norm = dmax / amax;
+            // a correction that moves no coordinate beyond its rounding
+            // cannot be improved on (accelerations that are a small
+            // difference of large forces have a rounding floor of their own)
+            let at_rounding = c_q.max(h * c_v) * dmax <= ROUNDING;
+            for i in 0..N_AUX {
+                s.aux[i] = aux0[i] + 0.5 * h * (self.rate0[i] + rate[i]);
+            }
+            if !norm.is_finite() {
+                return Attempt::Failed("non-finite Newton correction".into());
+            }
+            if at_rounding || self.policy.converged(norm, previous) {
+                self.rate0 = rate;
+                return Attempt::Converged;
+            }
+            let theta = norm / previous;
+            if theta > self.policy.diverging {
+                return Attempt::Failed(format!(
+                    "Newton corrections stopped contracting (relative correction {norm:.3e} after {previous:.3e})"
+                ));
+            }
+            if theta > self.policy.slow {
+                self.refresh_next = true;
+            }
+            previous = norm;
+        }
+        Attempt::Failed(format!(
+            "no convergence in {} Newton iterations",
+            self.policy.max_iterations
+        ))
+    }
+
+    /// `s.aux = aux0 + h·g` at the step's mean state (`q0`, `qd0` and the
+    /// end state in `s`; `s.aux` holds the trapezoidal estimate on entry).
+    fn midpoint_aux<S: SecondOrderSystem>(
+        &mut self,
+        sys: &mut S,
+        s: &mut State,
+        aux0: &Aux,
+        t_mid: f64,
+        h: f64,
+    ) -> Result<(), SolverError> {
+        for i in 0..self.x.len() {
+            self.qd0[i] = (s.q[i] - self.q0[i]) / h;
+            self.q0[i] = 0.5 * (self.q0[i] + s.q[i]);
+        }
+        let mut mid = [0.0; N_AUX];
+        for i in 0..N_AUX {
+            mid[i] = 0.5 * (aux0[i] + s.aux[i]);
+        }
+        let g = sys.accelerations(t_mid, &self.q0, &self.qd0, &mid, &mut self.eval)?;
+        self.stats.evaluations += 1;
+        for i in 0..N_AUX {
+            s.aux[i] = aux0[i] + h * g[i];
+        }
+        Ok(())
+    }
+
+    /// Builds and factors the iteration matrix at the current iterate
+    /// (`self.eval` holds `A` there).
+    fn build_matrix<S: SecondOrderSystem>(
+        &mut self,
+        sys: &mut S,
+        t1: f64,
+        s: &State,
+        h: f64,
+    ) -> Result<(), SolverError> {
+        let cs = self.coef.sensitivities(h);
+        let (lu, fd) = (&mut self.lu, &mut self.fd);
+        self.stats.evaluations +=
+            iteration_matrix(sys, t1, &s.q, &s.qd, &s.aux, &self.eval, cs, lu, fd)?;
+        self.lu.factor()?;
+        self.stats.factorizations += 1;
+        self.matrix_h = h;
+        self.refresh = false;
+        Ok(())
+    }
+}
+
+impl Integrator for GeneralizedAlpha {
+    fn start<S: SecondOrderSystem>(&mut self, sys: &mut S, s: &State) -> Result<(), SolverError> {
+        self.rate0 = sys.accelerations(s.t, &s.q, &s.qd, &s.aux, &mut self.qdd)?;
+        self.acc.copy_from_slice(&self.qdd);
+        self.stats.evaluations += 1;
+        self.refresh = true;
+        Ok(())
+    }
+
+    fn step<S: SecondOrderSystem>(
+        &mut self,
+        sys: &mut S,
+        s: &mut State,
+        h: f64,
+    ) -> Result<(), SolverError> {
+        let t1 = s.t + h;
+        self.q0.copy_from_slice(&s.q);
+        self.qd0.copy_from_slice(&s.qd);
+        let aux0 = s.aux;
+        let rate0 = self.rate0;
+        let built = self.stats.factorizations;
+        let mut outcome = self.attempt(sys, s, t1, h);
+        if matches!(outcome, Attempt::Failed(_)) && self.stats.factorizations == built {
+            // the matrix was an old one, which may be why: once more with a
+            // new one
+            s.aux = aux0;
+            self.rate0 = rate0;
+            self.refresh = true;
+            outcome = self.attempt(sys, s, t1, h);
+        }
+        if let Attempt::Failed(detail) = outcome {
+            return Err(SolverError::NotConverged { t: t1, detail });
+        }
+        for i in 0..self.x.len() {
+            let x = self.x[i];
+            self.acc[i] = self.next_acc(i, x);
+            self.qdd[i] = x;
+        }
+        self.midpoint_aux(sys, s, &aux0, t1 - 0.5 * h, h)?;
+        if std::mem::take(&mut self.refresh_next) {
+            self.refresh = true;
+        }
+        s.t = t1;
+        self.stats.steps += 1;
+        Ok(())
+    }
+
+    fn stats(&self) -> Stats {
+        self.stats
+    }
+}

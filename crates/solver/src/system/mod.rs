@@ -1,0 +1,131 @@
+//! The physics side of time integration: a second-order system
+//! `M_r(q)·q̈ = F_r(q, q̇, t)` in reduced coordinates, with auxiliary
+//! first-order states integrated beside it (after diffsol's split of the
+//! equations from the solver and Chrono's `ChIntegrableIIorder`).
+//!
+//! A system owns its scratch and borrows the immutable [`Model`]; an
+//! integrator ([`crate::integrate`]) advances any type implementing
+//! [`SecondOrderSystem`], and a run ([`crate::simulate::Run`]) is generic over
+//! both, so the hot path is monomorphic. The two formulations are two types:
+//! [`Proposed`] (section 2: rigid zones inside the elements, joints by the
+//! reduction) and [`Conventional`] (section 3, Fig. 5b: rigid bodies and
+//! joint equations, with the projection after each step).
+
+mod conventional;
+mod proposed;
+
+pub use conventional::Conventional;
+pub use proposed::Proposed;
+
+use crate::dynamics::Workspace;
+use crate::error::SolverError;
+use crate::model::Model;
+
+/// Number of auxiliary states.
+pub const N_AUX: usize = 5;
+
+/// Auxiliary states `(W_ext, W_diss, W_M, θ_rigid, ω_rigid)`, or their rates.
+pub type Aux = [f64; N_AUX];
+
+/// Index of the work of external loads and actuators, `∫P_ext dt` (J).
+pub const EXTERNAL_WORK: usize = 0;
+/// Index of the energy dissipated by damping, `∫P_diss dt` (J).
+pub const DISSIPATED: usize = 1;
+/// Index of the work of the neglected velocity-dependent inertia,
+/// `∫½·ẋᵀ·Ṁ·ẋ dt` (J).
+pub const NEGLECTED_INERTIA_WORK: usize = 2;
+/// Index of eq. (15)'s rigid angle, relative to the base angle (rad).
+pub const RIGID_ANGLE: usize = 3;
+/// Index of eq. (15)'s rigid rate (rad/s).
+pub const RIGID_RATE: usize = 4;
+
+/// A second-order system in reduced coordinates, seen by the integrators.
+pub trait SecondOrderSystem {
+    /// Number of reduced coordinates.
+    fn dofs(&self) -> usize;
+
+    /// The accelerations `q̈ = M_r⁻¹·F_r(q, q̇, t)` into `qdd`, and the rates
+    /// of the auxiliary states `aux` (returned).
+    fn accelerations(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        aux: &Aux,
+        qdd: &mut [f64],
+    ) -> Result<Aux, SolverError>;
+
+    /// Called after every accepted step at its end time `t`; may move the
+    /// state (the conventional formulation projects it onto its constraints).
+    fn after_step(&mut self, _t: f64, _q: &mut [f64], _qd: &mut [f64]) -> Result<(), SolverError> {
+        Ok(())
+    }
+
+    /// Scale of coordinate `i` for convergence tests and finite-difference
+    /// increments: a length (m) for translations, 1 for angles (rad).
+    fn scale(&self, i: usize) -> f64;
+
+    /// The largest constraint residual seen by [`SecondOrderSystem::after_step`]
+    /// since the last call (m), which resets it; 0 without constraints.
+    fn take_constraint_violation(&mut self) -> f64 {
+        0.0
+    }
+}
+
+/// A system built on a [`Model`], whose scratch a run's observation may read.
+pub trait ModelSystem: SecondOrderSystem {
+    /// The system's scratch, read-only.
+    fn workspace(&self) -> &Workspace;
+}
+
+/// The parts both formulations share: the model, the run's scratch, and the
+/// per-coordinate scales.
+#[derive(Debug)]
+struct Core<'m> {
+    model: &'m Model,
+    ws: Workspace,
+    scale: Vec<f64>,
+}
+
+impl<'m> Core<'m> {
+    fn new(model: &'m Model) -> Core<'m> {
+        let b = &model.scenario.base;
+        let length = model.scenario.total_length() + b.x.abs() + b.y.abs();
+        let scale = model
+            .reduction
+            .red_to_full
+            .iter()
+            .map(|d| if d % 3 == 2 { 1.0 } else { length })
+            .collect();
+        Core {
+            model,
+            ws: Workspace::new(model),
+            scale,
+        }
+    }
+
+    /// Eq. (1) through [`crate::dynamics::accelerations`], and eq. (15)'s
+    /// rigid system `J·θ̈ = T_hub(t) − α·J·θ̇` beside it.
+    #[inline]
+    fn accelerations(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        aux: &Aux,
+        qdd: &mut [f64],
+    ) -> Result<Aux, SolverError> {
+        let model = self.model;
+        let p = crate::dynamics::accelerations(model, &mut self.ws, t, q, qd, qdd)?;
+        let mut rates = [p.external, p.dissipated, p.neglected_inertia, 0.0, 0.0];
+        if let Some(re) = &model.rigid_equivalent {
+            let w = aux[RIGID_RATE];
+            let torque = re
+                .actuator
+                .map_or(0.0, |a| model.actuators[a].prescribed_torque(t));
+            rates[RIGID_ANGLE] = w;
+            rates[RIGID_RATE] = torque / re.j - re.alpha * w;
+        }
+        Ok(rates)
+    }
+}
