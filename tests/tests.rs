@@ -10,6 +10,7 @@ mod conventional;
 mod dynamics;
 mod element;
 mod grid;
+mod implicit;
 mod integrate;
 mod linalg;
 mod loads;

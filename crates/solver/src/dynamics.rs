@@ -313,6 +313,86 @@ pub fn accelerations(
     })
 }
 
+/// The force residual of eq. (1) at reduced accelerations `x`, for implicit
+/// methods: `out = Tᵀ·(F(x, ẋ, t) − M(x)·(T·x + g̈))`, the mass acting element
+/// by element (nothing is assembled or factored); returns the powers, as
+/// [`accelerations`] does, the power of the prescribed motions included (their
+/// torques, the reactions `M·ẍ − F` at the rotors, go to `ws.motion_tau`).
+/// The proposed formulation only (no rigid bodies, no constraint equations).
+pub fn force_residual(
+    model: &Model,
+    ws: &mut Workspace,
+    t: f64,
+    q: &[f64],
+    qd: &[f64],
+    x: &[f64],
+    out: &mut [f64],
+) -> Powers {
+    debug_assert!(model.conventional.bodies.is_empty() && !model.constrained());
+    expand_state(model, ws, t, q, qd);
+    model.reduction.expand_rate(x, &mut ws.xdd);
+    if !model.reduction.driven.is_empty() {
+        fill_gdd(model, ws, t);
+        for &(d, _) in &model.reduction.driven {
+            ws.xdd[d] += ws.gdd[d];
+        }
+    }
+    out.iter_mut().for_each(|v| *v = 0.0);
+    let driven = &model.reduction.driven;
+    for &(_, i) in driven {
+        ws.motion_tau[i] = 0.0;
+    }
+    let (mut dissipated, mut neglected_inertia) = (0.0, 0.0);
+    let (xn, vn) = (ws.x.as_chunks::<3>().0, ws.xd.as_chunks::<3>().0);
+    for pair in &model.pairs {
+        let terms = pair_stage_terms(pair, xn, vn, &ws.cs);
+        for l in 0..pair.count {
+            let e = pair.element[l] as usize;
+            let el = &model.mesh.elements[e];
+            let (c, s) = ws.cs[el.node_i];
+            let me = global_mass(&model.local_mass[e], c, s);
+            let ae = element_coords(el.node_i, el.node_j, &ws.xdd);
+            dissipated += terms.dissipated.0[l];
+            neglected_inertia += terms.neglected.0[l];
+            let inertia = |a: usize| (0..6).map(|b| me[a][b] * ae[b]).sum::<f64>();
+            for (a, &r) in model.reduction.element_dofs[e].iter().enumerate() {
+                if r != FIXED {
+                    out[r as usize] += terms.force[a].0[l] - inertia(a);
+                }
+            }
+            for &(d, i) in driven {
+                let a = match d / 3 {
+                    n if n == el.node_i => d % 3,
+                    n if n == el.node_j => 3 + d % 3,
+                    _ => continue,
+                };
+                ws.motion_tau[i] += inertia(a) - terms.force[a].0[l];
+            }
+        }
+    }
+    let (x, xd, tau) = (&ws.x, &ws.xd, &mut ws.motion_tau);
+    let (mut pe, pd) = external_forces(model, x, xd, t, |d, v| {
+        add_full(model, out, d, v);
+        for &(dd, i) in driven {
+            if dd == d {
+                tau[i] -= v;
+            }
+        }
+    });
+    for &(_, i) in driven {
+        let dphi = model.actuators[i]
+            .motion
+            .as_ref()
+            .map_or(0.0, |m| m.eval(t).1);
+        pe += tau[i] * dphi;
+    }
+    Powers {
+        external: pe,
+        dissipated: dissipated + pd,
+        neglected_inertia,
+    }
+}
+
 /// General assembly of eqs. (2)–(4): each element's global mass scattered
 /// into the cleared storage (kept in `ws.elem` with prescribed motions).
 #[inline(always)]

@@ -207,6 +207,18 @@ pub enum Motion {
 }
 
 impl Motion {
+    /// Times (s) where `φ̈` (parabolic, cubic) or `φ̇` (table) jumps.
+    pub fn jumps(&self) -> Vec<f64> {
+        match self {
+            Motion::Parabolic { rise_time, t0, .. } => {
+                vec![*t0, t0 + 0.5 * rise_time, t0 + rise_time]
+            }
+            Motion::Cubic { rise_time, t0, .. } => vec![*t0, t0 + rise_time],
+            Motion::Quintic { .. } => Vec::new(),
+            Motion::Table { t, .. } => t.clone(),
+        }
+    }
+
     /// `(φ, φ̇, φ̈)` at time `t` (rad, rad/s, rad/s²).
     pub fn eval(&self, t: f64) -> (f64, f64, f64) {
         let rise = |angle: f64, rt: f64, t0: f64, f: &dyn Fn(f64) -> (f64, f64, f64)| {
@@ -593,6 +605,15 @@ pub enum Profile {
 }
 
 impl Profile {
+    /// Times (s) where the profile's value jumps.
+    pub fn jumps(&self) -> Vec<f64> {
+        match self {
+            Profile::Step { t0 } => vec![*t0],
+            Profile::Pulse { t0, t1, t2 } => vec![*t0, *t1, *t2],
+            _ => Vec::new(),
+        }
+    }
+
     /// Value at time `t`.
     pub fn eval(&self, t: f64) -> f64 {
         match self {

@@ -288,7 +288,8 @@ pub trait RunVisitor<'m> {
 /// integrator) and hands it to `v`: the one place where either is looked up.
 pub fn with_run<'m, V: RunVisitor<'m>>(model: &'m Model, v: V) -> V::Output {
     let n = model.n_red();
-    let alpha = |rho: f64, policy| GeneralizedAlpha::new(n, rho, policy);
+    let alpha =
+        |rho: f64, policy| GeneralizedAlpha::new(n, rho, policy).with_jumps(model.jumps.clone());
     match (model.formulation, model.settings.method) {
         (Formulation::Proposed, Method::Rk4) => {
             v.visit(Run::new(model, Proposed::new(model), Rk4::new(n)))

@@ -19,6 +19,7 @@
 use crate::error::SweepError;
 use crate::output::history::{utc_now, write_history};
 use clap::{Parser, Subcommand};
+use flexlink_solver::integrate::Method;
 use flexlink_solver::{simulate, Model, Outcome, Scenario};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -111,13 +112,22 @@ pub fn run(cli: Cli) -> Result<i32, SweepError> {
                     model.conventional.n_equations()
                 );
             }
-            match flexlink_solver::stability::predict(&model) {
-                Ok(p) => println!(
-                    "predicted RK4 stability limit at the initial state: {:.4e} s (time_step is {:.3} of it)",
-                    p.dt,
-                    model.settings.dt / p.dt
+            match model.settings.method {
+                Method::Rk4 => match flexlink_solver::stability::predict(&model) {
+                    Ok(p) => println!(
+                        "integrator rk4; predicted stability limit at the initial state: {:.4e} s (time_step is {:.3} of it)",
+                        p.dt,
+                        model.settings.dt / p.dt
+                    ),
+                    Err(e) => println!("integrator rk4; no stability prediction: {e}"),
+                },
+                Method::GeneralizedAlpha {
+                    spectral_radius,
+                    policy,
+                } => println!(
+                    "integrator generalized_alpha (implicit, no stability limit on the step): spectral radius {spectral_radius}, Newton tolerance {:e}, at most {} iterations per attempt",
+                    policy.tolerance, policy.max_iterations
                 ),
-                Err(e) => println!("no stability prediction: {e}"),
             }
             Ok(0)
         }

@@ -97,10 +97,21 @@ pub struct GeneralizedAlpha {
     matrix_h: f64,
     /// Build the matrix before the next iteration.
     refresh: bool,
+    /// Times where the forcing jumps (see [`crate::model::Model::jumps`]) and
+    /// the first not yet passed.
+    jumps: Vec<f64>,
+    next_jump: usize,
     /// Build the matrix before the next step (this one contracted slowly).
     refresh_next: bool,
+    /// Build the exact matrix (not the system's cheaper approximation).
+    exact: bool,
+    /// Whether the factored matrix is the system's own.
+    own_matrix: bool,
     stats: Stats,
 }
+
+/// Halvings of a step whose Newton iteration fails, at most.
+pub const MAX_SPLITS: u32 = 4;
 
 /// How one attempt at a step ended.
 enum Attempt {
@@ -129,9 +140,20 @@ impl GeneralizedAlpha {
             fd: FdScratch::new(n),
             matrix_h: f64::NAN,
             refresh: true,
+            jumps: Vec::new(),
+            next_jump: 0,
             refresh_next: false,
+            exact: false,
+            own_matrix: false,
             stats: Stats::default(),
         }
+    }
+
+    /// The method that also ends a step at each of `jumps` (s, increasing),
+    /// where the forcing is discontinuous, and restarts from there.
+    pub fn with_jumps(mut self, jumps: Vec<f64>) -> GeneralizedAlpha {
+        self.jumps = jumps;
+        self
     }
 
     /// The coefficients.
@@ -174,7 +196,7 @@ impl GeneralizedAlpha {
             for i in 0..N_AUX {
                 s.aux[i] = aux0[i] + 0.5 * h * (self.rate0[i] + rate[i]);
             }
-            rate = match sys.accelerations(t1, &s.q, &s.qd, &s.aux, &mut self.eval) {
+            rate = match sys.residual(t1, &s.q, &s.qd, &s.aux, &self.x, &mut self.r) {
                 Ok(r) => r,
                 Err(e) => return Attempt::Failed(e.to_string()),
             };
@@ -184,10 +206,11 @@ impl GeneralizedAlpha {
                     return Attempt::Failed(e.to_string());
                 }
             }
-            for i in 0..n {
-                self.r[i] = self.eval[i] - self.x[i];
+            if self.own_matrix {
+                sys.solve_iteration(&mut self.r);
+            } else {
+                self.lu.solve(&mut self.r, &mut self.tmp);
             }
-            self.lu.solve(&mut self.r, &mut self.tmp);
             self.stats.newton_iterations += 1;
             // the correction relative to the accelerations, each coordinate
             // by its scale: |Δq̈_i|/scale_i over max_j |q̈_j|/scale_j
@@ -233,8 +256,76 @@ impl GeneralizedAlpha {
         ))
     }
 
+    /// One step `h` from `s`: attempts with the current matrix, a new one and
+    /// the exact one; when all fail, two steps of `h/2` (at most
+    /// [`MAX_SPLITS`] halvings), which a load that jumps at the start of a
+    /// large step may need; then the step has not converged. With `left`
+    /// the forces at the step's end are their limits from the left (the step
+    /// ends at a jump).
+    fn advance<S: SecondOrderSystem>(
+        &mut self,
+        sys: &mut S,
+        s: &mut State,
+        h: f64,
+        splits: u32,
+        left: bool,
+    ) -> Result<(), SolverError> {
+        let t1 = s.t + h;
+        let t_eval = if left {
+            t1 - 4.0 * f64::EPSILON * t1.abs()
+        } else {
+            t1
+        };
+        self.q0.copy_from_slice(&s.q);
+        self.qd0.copy_from_slice(&s.qd);
+        let aux0 = s.aux;
+        let rate0 = self.rate0;
+        let built = self.stats.factorizations;
+        let mut outcome = self.attempt(sys, s, t_eval, h);
+        // a failure with an old matrix: once more with a new one; then with
+        // the exact matrix rather than the system's approximation
+        for exact in [false, true] {
+            if matches!(outcome, Attempt::Converged) {
+                break;
+            }
+            if !exact && self.stats.factorizations != built {
+                continue;
+            }
+            s.aux = aux0;
+            self.rate0 = rate0;
+            self.refresh = true;
+            self.exact = exact;
+            outcome = self.attempt(sys, s, t_eval, h);
+        }
+        if let Attempt::Failed(detail) = outcome {
+            if splits == MAX_SPLITS {
+                return Err(SolverError::NotConverged { t: t1, detail });
+            }
+            s.q.copy_from_slice(&self.q0);
+            s.qd.copy_from_slice(&self.qd0);
+            s.aux = aux0;
+            self.rate0 = rate0;
+            self.refresh = true;
+            self.stats.split_steps += 1;
+            self.advance(sys, s, 0.5 * h, splits + 1, false)?;
+            return self.advance(sys, s, 0.5 * h, splits + 1, left);
+        }
+        self.midpoint_aux(sys, s, &aux0, s.t + 0.5 * h, h)?;
+        for i in 0..self.x.len() {
+            let x = self.x[i];
+            self.acc[i] = self.next_acc(i, x);
+            self.qdd[i] = x;
+        }
+        if std::mem::take(&mut self.refresh_next) {
+            self.refresh = true;
+        }
+        s.t = t1;
+        Ok(())
+    }
+
     /// `s.aux = aux0 + h·g` at the step's mean state (`q0`, `qd0` and the
-    /// end state in `s`; `s.aux` holds the trapezoidal estimate on entry).
+    /// end state in `s`, the accelerations `q̈_n` and `q̈_{n+1}` in `qdd` and
+    /// `x`; `s.aux` holds the trapezoidal estimate on entry).
     fn midpoint_aux<S: SecondOrderSystem>(
         &mut self,
         sys: &mut S,
@@ -246,12 +337,14 @@ impl GeneralizedAlpha {
         for i in 0..self.x.len() {
             self.qd0[i] = (s.q[i] - self.q0[i]) / h;
             self.q0[i] = 0.5 * (self.q0[i] + s.q[i]);
+            self.r[i] = 0.5 * (self.qdd[i] + self.x[i]);
         }
         let mut mid = [0.0; N_AUX];
         for i in 0..N_AUX {
             mid[i] = 0.5 * (aux0[i] + s.aux[i]);
         }
-        let g = sys.accelerations(t_mid, &self.q0, &self.qd0, &mid, &mut self.eval)?;
+        let (q, v, x) = (&self.q0, &self.qd0, &self.r);
+        let g = sys.residual(t_mid, q, v, &mid, x, &mut self.eval)?;
         self.stats.evaluations += 1;
         for i in 0..N_AUX {
             s.aux[i] = aux0[i] + h * g[i];
@@ -260,7 +353,8 @@ impl GeneralizedAlpha {
     }
 
     /// Builds and factors the iteration matrix at the current iterate
-    /// (`self.eval` holds `A` there).
+    /// (`self.r` holds the residual there): the system's own, or else the
+    /// accelerations' form by differences (the residual is then `A − x`).
     fn build_matrix<S: SecondOrderSystem>(
         &mut self,
         sys: &mut S,
@@ -269,10 +363,23 @@ impl GeneralizedAlpha {
         h: f64,
     ) -> Result<(), SolverError> {
         let cs = self.coef.sensitivities(h);
-        let (lu, fd) = (&mut self.lu, &mut self.fd);
-        self.stats.evaluations +=
-            iteration_matrix(sys, t1, &s.q, &s.qd, &s.aux, &self.eval, cs, lu, fd)?;
-        self.lu.factor()?;
+        let exact = std::mem::take(&mut self.exact);
+        match sys.iteration_matrix(t1, &s.q, &s.qd, &s.aux, &self.x, cs, exact) {
+            Some(evaluations) => {
+                self.stats.evaluations += evaluations?;
+                self.own_matrix = true;
+            }
+            None => {
+                for i in 0..self.x.len() {
+                    self.eval[i] = self.r[i] + self.x[i];
+                }
+                let (lu, fd) = (&mut self.lu, &mut self.fd);
+                self.stats.evaluations +=
+                    iteration_matrix(sys, t1, &s.q, &s.qd, &s.aux, &self.eval, cs, lu, fd)?;
+                self.lu.factor()?;
+                self.own_matrix = false;
+            }
+        }
         self.stats.factorizations += 1;
         self.matrix_h = h;
         self.refresh = false;
@@ -295,34 +402,36 @@ impl Integrator for GeneralizedAlpha {
         s: &mut State,
         h: f64,
     ) -> Result<(), SolverError> {
-        let t1 = s.t + h;
-        self.q0.copy_from_slice(&s.q);
-        self.qd0.copy_from_slice(&s.qd);
-        let aux0 = s.aux;
-        let rate0 = self.rate0;
-        let built = self.stats.factorizations;
-        let mut outcome = self.attempt(sys, s, t1, h);
-        if matches!(outcome, Attempt::Failed(_)) && self.stats.factorizations == built {
-            // the matrix was an old one, which may be why: once more with a
-            // new one
-            s.aux = aux0;
-            self.rate0 = rate0;
-            self.refresh = true;
-            outcome = self.attempt(sys, s, t1, h);
+        // end a part of the step at each jump of the forcing inside it (or at
+        // its end), and start the next part from the accelerations after it
+        let (t0, t1) = (s.t, s.t + h);
+        let close = 1e-9 * h;
+        while self
+            .jumps
+            .get(self.next_jump)
+            .is_some_and(|&tb| tb <= t0 + close)
+        {
+            self.next_jump += 1;
         }
-        if let Attempt::Failed(detail) = outcome {
-            return Err(SolverError::NotConverged { t: t1, detail });
+        let mut t = t0;
+        loop {
+            match self.jumps.get(self.next_jump).copied() {
+                Some(tb) if tb < t1 + close => {
+                    self.advance(sys, s, tb - t, 0, true)?;
+                    s.t = tb;
+                    self.start(sys, s)?;
+                    self.next_jump += 1;
+                    t = tb;
+                    if tb >= t1 - close {
+                        break;
+                    }
+                }
+                _ => {
+                    self.advance(sys, s, t1 - t, 0, false)?;
+                    break;
+                }
+            }
         }
-        for i in 0..self.x.len() {
-            let x = self.x[i];
-            self.acc[i] = self.next_acc(i, x);
-            self.qdd[i] = x;
-        }
-        self.midpoint_aux(sys, s, &aux0, t1 - 0.5 * h, h)?;
-        if std::mem::take(&mut self.refresh_next) {
-            self.refresh = true;
-        }
-        s.t = t1;
         self.stats.steps += 1;
         Ok(())
     }

@@ -68,6 +68,9 @@ pub struct Stats {
     pub newton_iterations: u64,
     /// Iteration matrices built and factored (implicit methods).
     pub factorizations: u64,
+    /// Steps (or parts of steps) that were halved because their Newton
+    /// iteration failed (implicit methods).
+    pub split_steps: u64,
 }
 
 /// The integrator a model runs with, resolved from its scenario.

@@ -168,6 +168,12 @@ impl<const B: usize> BlockTri<B> {
         self.a.copy_from_slice(&self.template);
     }
 
+    /// Whether entry (i, j) is inside the block-tridiagonal structure.
+    pub fn holds(&self, i: usize, j: usize) -> bool {
+        let (ki, kj) = (self.pos[i] as usize / B, self.pos[j] as usize / B);
+        ki.abs_diff(kj) <= 1
+    }
+
     /// Flat storage offsets of entry (i, j), i ≥ j: one, or two for an
     /// off-diagonal entry of a diagonal block (both triangles are stored).
     pub fn offsets(&self, i: usize, j: usize) -> (usize, Option<usize>) {

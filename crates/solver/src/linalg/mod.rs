@@ -208,6 +208,17 @@ impl MassMatrix {
         }
     }
 
+    /// Whether the storage holds entry (i, j) (`add` refuses the others).
+    pub fn holds(&self, i: usize, j: usize) -> bool {
+        match self {
+            MassMatrix::Dense(_) => true,
+            MassMatrix::Banded(b, _) => i.abs_diff(j) <= b.bandwidth(),
+            MassMatrix::Block3(b, _) => b.holds(i, j),
+            MassMatrix::Block4(b, _) => b.holds(i, j),
+            MassMatrix::Block6(b, _) => b.holds(i, j),
+        }
+    }
+
     /// Adds `v` at (i, j), i ≥ j.
     pub fn add(&mut self, i: usize, j: usize, v: f64) {
         match self {

@@ -184,6 +184,10 @@ pub struct Model {
     /// Rigid bodies and constraints of the conventional formulation (empty
     /// in the proposed one).
     pub conventional: Conventional,
+    /// Times in (0, end_time] where a load or torque jumps or a motion's
+    /// acceleration does, increasing: implicit methods end a step there and
+    /// start the next from the accelerations after the jump.
+    pub jumps: Vec<f64>,
 }
 
 impl Model {
@@ -307,7 +311,20 @@ impl Model {
         } else {
             Conventional::default()
         };
+        let mut jumps: Vec<f64> = sc
+            .load
+            .iter()
+            .flat_map(|l| l.profile.jumps())
+            .chain(sc.actuator.iter().flat_map(|a| {
+                let motion = a.motion.as_ref().map(|m| m.jumps()).unwrap_or_default();
+                a.profile.jumps().into_iter().chain(motion)
+            }))
+            .filter(|&t| t > 0.0 && t <= s.end_time)
+            .collect();
+        jumps.sort_by(f64::total_cmp);
+        jumps.dedup();
         Ok(Model {
+            jumps,
             formulation: sc.formulation,
             link_ends,
             conventional,

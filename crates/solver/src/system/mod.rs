@@ -12,6 +12,7 @@
 //! joint equations, with the projection after each step).
 
 mod conventional;
+mod mass_form;
 mod proposed;
 
 pub use conventional::Conventional;
@@ -65,6 +66,53 @@ pub trait SecondOrderSystem {
     /// increments: a length (m) for translations, 1 for angles (rad).
     fn scale(&self, i: usize) -> f64;
 
+    /// Implicit methods: the residual of the equations of motion at the
+    /// accelerations `x` into `out` (its zero is the solution), and the aux
+    /// rates. The default is the accelerations' form `A(q, q̇, t) − x`; a
+    /// system with its own iteration matrix
+    /// ([`SecondOrderSystem::iteration_matrix`]) may use another form with
+    /// the same zero (the proposed formulation: forces, `F − M·ẍ`).
+    fn residual(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        aux: &Aux,
+        x: &[f64],
+        out: &mut [f64],
+    ) -> Result<Aux, SolverError> {
+        let rates = self.accelerations(t, q, qd, aux, out)?;
+        for (o, x) in out.iter_mut().zip(x) {
+            *o -= x;
+        }
+        Ok(rates)
+    }
+
+    /// Implicit methods: builds and factors the iteration matrix of
+    /// [`SecondOrderSystem::residual`], `S = −d residual/d x` when `x` moves
+    /// `q` by `c_q·Δx` and `q̇` by `c_v·Δx`, at `(t, q, q̇, x)`; `exact` asks
+    /// for `S` itself rather than a cheaper approximation. Returns the
+    /// evaluations it took, or `None` for a system without a matrix of its
+    /// own (the integrator then builds the accelerations' form by
+    /// differences).
+    #[allow(clippy::too_many_arguments)]
+    fn iteration_matrix(
+        &mut self,
+        _t: f64,
+        _q: &[f64],
+        _qd: &[f64],
+        _aux: &Aux,
+        _x: &[f64],
+        _c: (f64, f64),
+        _exact: bool,
+    ) -> Option<Result<u64, SolverError>> {
+        None
+    }
+
+    /// Solves `S·Δ = r` in place with the matrix of the last
+    /// [`SecondOrderSystem::iteration_matrix`] that returned `Some`.
+    fn solve_iteration(&mut self, _r: &mut [f64]) {}
+
     /// The largest constraint residual seen by [`SecondOrderSystem::after_step`]
     /// since the last call (m), which resets it; 0 without constraints.
     fn take_constraint_violation(&mut self) -> f64 {
@@ -115,8 +163,14 @@ impl<'m> Core<'m> {
         aux: &Aux,
         qdd: &mut [f64],
     ) -> Result<Aux, SolverError> {
+        let p = crate::dynamics::accelerations(self.model, &mut self.ws, t, q, qd, qdd)?;
+        Ok(self.aux_rates(t, aux, p))
+    }
+
+    /// The aux rates from the powers of an evaluation at `t`.
+    #[inline]
+    fn aux_rates(&self, t: f64, aux: &Aux, p: crate::dynamics::Powers) -> Aux {
         let model = self.model;
-        let p = crate::dynamics::accelerations(model, &mut self.ws, t, q, qd, qdd)?;
         let mut rates = [p.external, p.dissipated, p.neglected_inertia, 0.0, 0.0];
         if let Some(re) = &model.rigid_equivalent {
             let w = aux[RIGID_RATE];
@@ -126,6 +180,6 @@ impl<'m> Core<'m> {
             rates[RIGID_ANGLE] = w;
             rates[RIGID_RATE] = torque / re.j - re.alpha * w;
         }
-        Ok(rates)
+        rates
     }
 }

@@ -8,7 +8,7 @@
 //! | `rigid_ratio` | `rigid_left = rigid_right = value × length` on every link (fraction of link length) |
 //! | `elements_per_link` | `elements` on every link |
 //! | `ea`, `ei`, `mass_per_length`, `alpha`, `beta`, `length`, `rigid_left`, `rigid_right`, `elements` | that field on every link |
-//! | `time_step`, `end_time`, `sample_interval`, `blowup_factor`, `mass_solver` | `simulation.<name>` |
+//! | `time_step`, `end_time`, `sample_interval`, `blowup_factor`, `mass_solver`, `integrator`, `spectral_radius`, `newton_tolerance`, `max_iterations` | `simulation.<name>` |
 //! | `support` | `base.support` |
 //! | `formulation` | the scenario's `formulation` (`"proposed"` or `"conventional"`) |
 //! | `section.field` | a field of a section (`simulation.time_step`, `base.x`, `initial.angular_velocity`) |
@@ -36,6 +36,10 @@ pub const SIMULATION_FIELDS: &[&str] = &[
     "sample_interval",
     "blowup_factor",
     "mass_solver",
+    "integrator",
+    "spectral_radius",
+    "newton_tolerance",
+    "max_iterations",
 ];
 
 /// Why a parameter could not be applied.
