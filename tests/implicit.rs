@@ -146,9 +146,10 @@ fn mass_form_iteration_matrix_solves_as_the_accelerations_form() {
     let m = model(text);
     let n = m.n_red();
     let mut rng = crate::common::Rng::new(5);
-    let (q0, _) = m.initial_state();
-    let q: Vec<f64> = q0.iter().map(|v| v + rng.range(-0.01, 0.01)).collect();
-    let qd: Vec<f64> = (0..n).map(|_| rng.range(-0.5, 0.5)).collect();
+    // a state of the motion itself: 0.4 s into it
+    let (out, state, _) = flexlink_solver::simulate::run_model(&m, 400, u64::MAX, |_, _| {});
+    assert!(matches!(out, Outcome::Completed { .. }), "{out:?}");
+    let (q, qd) = (state.q, state.qd);
     let (t, aux) = (0.4, [0.0; N_AUX]);
     let c = Coefficients::new(0.8).sensitivities(1e-3);
     let mut sys = Proposed::new(&m);
@@ -182,18 +183,24 @@ fn mass_form_iteration_matrix_solves_as_the_accelerations_form() {
     eprintln!("{n} coordinates, {evaluations} evaluations (colours + 1): max |Δ| {diff:.3e} of {scale:.3e}");
     assert!(diff < 1e-5 * scale, "{diff} of {scale}");
     assert!(
-        evaluations <= 10,
+        (evaluations as usize) < n,
         "{evaluations} evaluations for {n} columns"
     );
-    // the symmetrized approximation is close to it
-    sys.iteration_matrix(t, &q, &qd, &aux, &a, c, false)
+    // the approximation assembled from the elements, joints and actuators is
+    // close to it
+    let evaluations = sys
+        .iteration_matrix(t, &q, &qd, &aux, &a, c, false)
         .unwrap()
         .unwrap();
+    assert_eq!(
+        evaluations, 0,
+        "assembled from its parts, not by differences"
+    );
     let mut approx = m_times(&mut sys, &r);
     sys.solve_iteration(&mut approx);
     let d2 = crate::common::max_abs_diff(&approx, &want);
-    eprintln!("symmetrized: max |Δ| {d2:.3e}");
-    assert!(d2 < 0.05 * scale, "{d2} of {scale}");
+    eprintln!("assembled: max |Δ| {d2:.3e}");
+    assert!(d2 < 0.01 * scale, "{d2} of {scale}");
 }
 
 #[test]

@@ -250,25 +250,9 @@ pub fn stiffness_and_damping_forces(
     (strain_energy(p, &k.d), pdiss)
 }
 
-/// Tangent stiffness `K_t = ∂(Jᵀ·g)/∂q = Jᵀ·K·J + g_u·∂²du/∂q² + g_v·∂²dv/∂q²`
-/// (symmetric, 6×6): the negative Jacobian of [`elastic_forces`].
-pub fn tangent_stiffness(p: &ElementProps, q: &[f64; 6]) -> [[f64; 6]; 6] {
-    let k = kinematics(p, q);
-    let g = p.local_forces(&k.d);
-    let kl = [[p.ka, 0.0, 0.0], [0.0, p.kb1, -p.kb2], [0.0, -p.kb2, p.kb3]];
-    let mut kt = [[0.0; 6]; 6];
-    for a in 0..6 {
-        for b in 0..6 {
-            let mut s = 0.0;
-            for r in 0..3 {
-                for c in 0..3 {
-                    s += k.jac[r][a] * kl[r][c] * k.jac[c][b];
-                }
-            }
-            kt[a][b] = s;
-        }
-    }
-    // Second derivatives of (du, dv); dθ is linear in q.
+/// Second derivatives `∂²du/∂q²`, `∂²dv/∂q²` (6×6 each) of the deformation
+/// (eq. 6); `dθ` is linear in q.
+pub fn deformation_hessian(p: &ElementProps, k: &Kinematics) -> [[[f64; 6]; 6]; 2] {
     let (ci, si) = (k.ci, k.si);
     let lrr = p.lrr;
     let mut h = [[[0.0; 6]; 6]; 2];
@@ -295,12 +279,98 @@ pub fn tangent_stiffness(p: &ElementProps, q: &[f64; 6]) -> [[f64; 6]; 6] {
         h[m][5][2] = hij[m];
         h[m][5][5] = -hij[m];
     }
+    h
+}
+
+/// Tangent stiffness `K_t = ∂(Jᵀ·g)/∂q = Jᵀ·K·J + g_u·∂²du/∂q² + g_v·∂²dv/∂q²`
+/// (symmetric, 6×6): the negative Jacobian of [`elastic_forces`].
+pub fn tangent_stiffness(p: &ElementProps, q: &[f64; 6]) -> [[f64; 6]; 6] {
+    let k = kinematics(p, q);
+    let g = p.local_forces(&k.d);
+    let kl = [[p.ka, 0.0, 0.0], [0.0, p.kb1, -p.kb2], [0.0, -p.kb2, p.kb3]];
+    let mut kt = [[0.0; 6]; 6];
+    for a in 0..6 {
+        for b in 0..6 {
+            let mut s = 0.0;
+            for r in 0..3 {
+                for c in 0..3 {
+                    s += k.jac[r][a] * kl[r][c] * k.jac[c][b];
+                }
+            }
+            kt[a][b] = s;
+        }
+    }
+    let h = deformation_hessian(p, &k);
     for a in 0..6 {
         for b in 0..6 {
             kt[a][b] += g[0] * h[0][a][b] + g[1] * h[1][a][b];
         }
     }
     kt
+}
+
+/// One element's block of the implicit iteration matrix,
+/// `m + c_q·K + c_v·C` (6×6, symmetrized) at coordinates `q` and velocities
+/// `v`: the global mass `m` (eqs. 2–4, from the local `me`); the
+/// Rayleigh damping matrix `C = α·m + β·Jᵀ·K_l·J` (eqs. 10–14); and
+/// `K = −∂f/∂q` of the elastic and β-damping forces `f = −Jᵀ·K_l·(d + β·ḋ)`,
+///
+/// ```text
+/// K = Jᵀ·K_l·J + Σ_r (g + β·K_l·ḋ)_r·∂²d_r/∂q² + β·Jᵀ·K_l·D,
+/// D_rb = Σ_c ∂²d_r/∂q_b∂q_c·v_c
+/// ```
+///
+/// (the last term is the change of the deformation rate `J·v` with the
+/// coordinates: with the huge axial stiffness of the paper's links, the one
+/// that matters when an element rotates). The derivatives of `α·m·v` and
+/// `m·ẍ` with respect to the angle are left out, and the block is
+/// symmetrized: an approximation for modified Newton, which the exact matrix
+/// backs up.
+pub fn iteration_block(
+    p: &ElementProps,
+    me: &[[f64; 6]; 6],
+    q: &[f64; 6],
+    v: &[f64; 6],
+    (c_q, c_v): (f64, f64),
+) -> [[f64; 6]; 6] {
+    let k = kinematics(p, q);
+    let m = global_mass(me, k.ci, k.si);
+    let h = deformation_hessian(p, &k);
+    let kl = [[p.ka, 0.0, 0.0], [0.0, p.kb1, -p.kb2], [0.0, -p.kb2, p.kb3]];
+    let rate = deformation_rate(&k, v);
+    let g = p.local_forces(&k.d);
+    let gd = p.local_forces(&rate);
+    let gs = [g[0] + p.beta * gd[0], g[1] + p.beta * gd[1]];
+    // D = ∂(J·v)/∂q, rows du and dv (dθ is linear)
+    let mut d = [[0.0; 6]; 3];
+    for r in 0..2 {
+        for b in 0..6 {
+            d[r][b] = (0..6).map(|c| h[r][b][c] * v[c]).sum();
+        }
+    }
+    let mut out = [[0.0; 6]; 6];
+    for a in 0..6 {
+        for b in 0..6 {
+            let (mut jkj, mut jkd) = (0.0, 0.0);
+            for r in 0..3 {
+                for c in 0..3 {
+                    jkj += k.jac[r][a] * kl[r][c] * k.jac[c][b];
+                    jkd += k.jac[r][a] * kl[r][c] * d[c][b];
+                }
+            }
+            let stiffness = jkj + gs[0] * h[0][a][b] + gs[1] * h[1][a][b] + p.beta * jkd;
+            let damping = p.alpha * m[a][b] + p.beta * jkj;
+            out[a][b] = m[a][b] + c_q * stiffness + c_v * damping;
+        }
+    }
+    for a in 0..6 {
+        for b in 0..a {
+            let s = 0.5 * (out[a][b] + out[b][a]);
+            out[a][b] = s;
+            out[b][a] = s;
+        }
+    }
+    out
 }
 
 /// The consistent mass matrix `[m]_e` of eq. (3) in element axes (kg, kg·m, kg·m²).

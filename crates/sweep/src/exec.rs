@@ -262,14 +262,6 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
     let cols = main_columns(plan);
     let hist_cols = runner::history_columns(plan);
     let keep_hist = plan.grid.grid.histories && !plan.is_stability();
-    // the reference signal (recomputed in every shard: deterministic)
-    let reference: Option<Reference> = match plan.reference {
-        Some(r) if !plan.is_stability() && !todo.is_empty() => {
-            let (_, h) = flexlink_solver::simulate(&plan.resolve(&plan.cases[r]).model);
-            Reference::from_history(&h, &plan.compare)
-        }
-        _ => None,
-    };
     let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
     STOP.store(false, Ordering::SeqCst);
 
@@ -333,6 +325,27 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
         .num_threads(threads)
         .build()
         .map_err(|e| SweepError::Usage(format!("cannot start {threads} threads: {e}")))?;
+    // the reference signals of the cases to do (recomputed in every shard:
+    // deterministic), in parallel
+    let mut wanted: Vec<u32> = if plan.is_stability() {
+        Vec::new()
+    } else {
+        todo.iter()
+            .filter_map(|c| plan.reference_of.get(c.index).copied())
+            .collect()
+    };
+    wanted.sort_unstable();
+    wanted.dedup();
+    let references: std::collections::HashMap<u32, Reference> = pool.install(|| {
+        use rayon::prelude::*;
+        wanted
+            .par_iter()
+            .filter_map(|&r| {
+                let (_, h) = flexlink_solver::simulate(&plan.resolve(&plan.cases[r as usize]).model);
+                Reference::from_history(&h, &plan.compare).map(|rf| (r, rf))
+            })
+            .collect()
+    });
     // a worker sends the case's whole row (built beside the run, off the
     // writing thread), its history rows and its status. The channel is
     // bounded: when cases finish faster than their rows are written (many
@@ -348,7 +361,7 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
         // a worker blocked on a full channel then sees it closed
         let rx = rx;
         let todo = &todo;
-        let reference = reference.as_ref();
+        let references = &references;
         let hist_cols = &hist_cols;
         let cols = &cols;
         s.spawn(move || {
@@ -385,7 +398,9 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
                                 runner::run_case(
                                     resolved,
                                     &plan.compare,
-                                    reference,
+                                    plan.reference_of
+                                        .get(case.index)
+                                        .and_then(|r| references.get(r)),
                                     keep_hist,
                                     hist_cols,
                                 )

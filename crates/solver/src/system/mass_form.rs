@@ -19,11 +19,13 @@
 //! the unsymmetrized matrix, factored by a dense LU: the fallback when the
 //! approximation does not converge or is not positive definite.
 
-use crate::dynamics::{force_residual, Workspace};
+use crate::dynamics::{element_coords, expand_state, force_residual, Workspace};
+use crate::element::iteration_block;
 use crate::error::SolverError;
 use crate::integrate::newton::{DenseLu, FD_INCREMENT};
 use crate::linalg::MassMatrix;
 use crate::model::{Model, FIXED};
+use crate::scenario::ActuatorKind;
 
 /// Storage and the colouring of the mass-form iteration matrix, sized once.
 #[derive(Debug)]
@@ -32,9 +34,7 @@ pub(super) struct MassForm {
     rows: Vec<Vec<u32>>,
     /// Groups of columns evaluated together.
     colours: Vec<Vec<u32>>,
-    /// Whether the mass matrix's storage holds every structural non-zero.
-    fits: bool,
-    /// The symmetrized matrix and its factor.
+    /// The matrix assembled from its parts, and its factor.
     s: MassMatrix,
     /// The matrix, dense row-major, and its LU (the exact fallback).
     dense: Vec<f64>,
@@ -54,16 +54,17 @@ impl MassForm {
         let rows = coupling(model);
         let colours = colour(&rows);
         let red = &model.reduction;
-        let s = MassMatrix::new(model.settings.mass_solver, n, red.bandwidth, &red.blocks);
-        let fits = rows
-            .iter()
-            .enumerate()
-            .all(|(j, r)| r.iter().all(|&i| s.holds(i as usize, j)));
+        let s = MassMatrix::for_elements(
+            model.settings.mass_solver,
+            n,
+            red.bandwidth,
+            &red.blocks,
+            &red.element_dofs,
+        );
         let z = || vec![0.0; n];
         MassForm {
             rows,
             colours,
-            fits,
             s,
             dense: vec![0.0; n * n],
             lu: DenseLu::new(n),
@@ -77,7 +78,10 @@ impl MassForm {
         }
     }
 
-    /// Builds and factors `S` at `(t, q, q̇, x)`; returns the evaluations.
+    /// Builds and factors `S` at `(t, q, q̇, x)`: assembled from its parts
+    /// ([`MassForm::factor_parts`]), or with `exact` (or when those are not
+    /// positive definite) by differences and a dense LU. Returns the
+    /// evaluations of the residual it took.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn build(
         &mut self,
@@ -89,6 +93,13 @@ impl MassForm {
         (c_q, c_v): (f64, f64),
         exact: bool,
     ) -> Result<u64, SolverError> {
+        self.use_lu = exact
+            || self
+                .factor_parts(model, ws, t, (q, qd), (c_q, c_v))
+                .is_err();
+        if !self.use_lu {
+            return Ok(0);
+        }
         let n = q.len();
         force_residual(model, ws, t, q, qd, x, &mut self.g0);
         self.dense.iter_mut().for_each(|v| *v = 0.0);
@@ -113,30 +124,53 @@ impl MassForm {
                 }
             }
         }
-        let evaluations = 1 + self.colours.len() as u64;
-        self.use_lu = exact || !self.fits || self.factor_symmetric(n).is_err();
-        if self.use_lu {
-            for i in 0..n {
-                for j in 0..n {
-                    *self.lu.at(i, j) = self.dense[i * n + j];
-                }
+        for i in 0..n {
+            for j in 0..n {
+                *self.lu.at(i, j) = self.dense[i * n + j];
             }
-            self.lu.factor()?;
         }
-        Ok(evaluations)
+        self.lu.factor()?;
+        Ok(1 + self.colours.len() as u64)
     }
 
-    /// `(S + Sᵀ)/2` into the mass matrix's storage, factored.
-    fn factor_symmetric(&mut self, n: usize) -> Result<(), SolverError> {
+    /// The approximation of `S` assembled from its parts at `(t, q)`: each
+    /// element's [`crate::element::iteration_block`], the flexible joints'
+    /// spring and damper, the PD actuators' gains; factored by the mass
+    /// matrix's solver.
+    fn factor_parts(
+        &mut self,
+        model: &Model,
+        ws: &mut Workspace,
+        t: f64,
+        (q, qd): (&[f64], &[f64]),
+        (c_q, c_v): (f64, f64),
+    ) -> Result<(), SolverError> {
+        expand_state(model, ws, t, q, qd);
         self.s.clear();
-        for (j, rows) in self.rows.iter().enumerate() {
-            for &i in rows {
-                let i = i as usize;
-                if i >= j {
-                    let v = 0.5 * (self.dense[i * n + j] + self.dense[j * n + i]);
-                    self.s.add(i, j, v);
-                }
+        for (e, el) in model.mesh.elements.iter().enumerate() {
+            let qe = element_coords(el.node_i, el.node_j, &ws.x);
+            let ve = element_coords(el.node_i, el.node_j, &ws.xd);
+            let (me, c) = (&model.local_mass[e], (c_q, c_v));
+            let block = iteration_block(&el.props, me, &qe, &ve, c);
+            self.s
+                .add_element(e, &model.reduction.element_dofs[e], &block);
+        }
+        let red = &model.reduction.full_to_red;
+        let s = &mut self.s;
+        for fj in &model.flexible_joints {
+            let v = c_q * fj.stiffness + c_v * fj.damping;
+            for c in 0..2 {
+                add_pair(s, red[3 * fj.node_a + c], red[3 * fj.node_b + c], v);
             }
+        }
+        for act in model
+            .actuators
+            .iter()
+            .filter(|a| a.kind == ActuatorKind::Pd)
+        {
+            let v = c_q * act.kp + c_v * act.kd;
+            let stator = act.stator.map_or(FIXED, |st| red[3 * st + 2]);
+            add_pair(s, stator, red[3 * act.rotor + 2], v);
         }
         self.s.factor()
     }
@@ -148,6 +182,17 @@ impl MassForm {
         } else {
             self.s.solve_in_place(r);
         }
+    }
+}
+
+/// Adds the stiffness `v` of a spring between reduced coordinates `a` and
+/// `b` (`+v` on the diagonal, `−v` between them; a fixed end adds nothing).
+fn add_pair(s: &mut MassMatrix, a: u32, b: u32, v: f64) {
+    for r in [a, b].into_iter().filter(|&r| r != FIXED) {
+        s.add(r as usize, r as usize, v);
+    }
+    if a != FIXED && b != FIXED && a != b {
+        s.add(a.max(b) as usize, a.min(b) as usize, -v);
     }
 }
 

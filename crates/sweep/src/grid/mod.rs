@@ -251,8 +251,11 @@ pub struct Plan {
     assignments: Assignments,
     /// Every output signal of the cases (name, unit), in first-seen order.
     pub signals: Vec<(String, &'static str)>,
-    /// Index of the reference case.
-    pub reference: Option<usize>,
+    /// For each case, the index of its reference case: the case whose
+    /// parameters named in `grid.reference` have the values given there and
+    /// whose other parameters are the case's own (empty without a
+    /// reference).
+    pub reference_of: Vec<u32>,
     /// Compared signal.
     pub compare: String,
 }
@@ -581,28 +584,9 @@ impl Plan {
                 i + 1
             )]));
         }
-        let reference = match &grid.grid.reference {
-            None => None,
-            Some(sel) => {
-                let matches: Vec<usize> = cases
-                    .iter()
-                    .filter(|c| {
-                        sel.iter().all(|(k, v)| {
-                            assignments
-                                .value(c.index, k)
-                                .is_some_and(|pv| values_equal(pv, v))
-                        })
-                    })
-                    .map(|c| c.index)
-                    .collect();
-                if matches.len() != 1 {
-                    return Err(err(vec![format!(
-                        "grid.reference selects {} cases; it must select exactly one",
-                        matches.len()
-                    )]));
-                }
-                Some(matches[0])
-            }
+        let reference_of = match &grid.grid.reference {
+            None => Vec::new(),
+            Some(sel) => references(&cases, &assignments, sel).map_err(|m| err(vec![m]))?,
         };
         // the fingerprint covers the cases and the table layout (parameter
         // names and kinds), so parts of one folder always share a schema:
@@ -640,7 +624,7 @@ impl Plan {
             param_names,
             cases,
             assignments,
-            reference,
+            reference_of,
             compare,
         })
     }
@@ -701,6 +685,59 @@ fn describe(assignment: &[(String, Value)]) -> String {
         .map(|(k, v)| format!("{k} = {v}"))
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+/// The reference case of every case (see [`Plan::reference_of`]): the cases
+/// that `sel` selects, keyed by their other parameters' values; every case
+/// must find exactly one.
+fn references(
+    cases: &[Case],
+    assignments: &Assignments,
+    sel: &toml::Table,
+) -> Result<Vec<u32>, String> {
+    let selected = |c: &Case| {
+        sel.iter().all(|(k, v)| {
+            assignments
+                .value(c.index, k)
+                .is_some_and(|pv| values_equal(pv, v))
+        })
+    };
+    // the other parameters' values, numbers as f64 (1 and 1.0 are equal)
+    let key = |c: &Case| {
+        assignments
+            .get(c.index)
+            .into_iter()
+            .filter(|(n, _)| !sel.contains_key(n))
+            .map(|(n, v)| match v.as_float().or(v.as_integer().map(|i| i as f64)) {
+                Some(x) => format!("{n}={:?}", x.to_bits()),
+                None => format!("{n}={v}"),
+            })
+            .collect::<Vec<_>>()
+            .join("\u{1f}")
+    };
+    let mut by_key = std::collections::HashMap::new();
+    for c in cases.iter().filter(|c| selected(c)) {
+        if by_key.insert(key(c), c.index as u32).is_some() {
+            return Err(format!(
+                "grid.reference selects two cases with the same other parameters (case {} is one)",
+                c.index + 1
+            ));
+        }
+    }
+    if by_key.is_empty() {
+        return Err("grid.reference selects no case".into());
+    }
+    cases
+        .iter()
+        .map(|c| {
+            by_key.get(&key(c)).copied().ok_or_else(|| {
+                format!(
+                    "grid.reference: case {} has no reference case (none of the selected cases has its other parameters)",
+                    c.index + 1
+                )
+            })
+        })
+        .collect()
 }
 
 /// Numeric-tolerant equality of parameter values (1 == 1.0).
