@@ -89,3 +89,23 @@ fn rk4_steps_do_not_allocate() {
         );
     }
 }
+
+#[test]
+fn generalized_alpha_steps_do_not_allocate() {
+    // the proposed formulation (mass-form matrix, made at the first step of
+    // the warm-up) and the conventional one (accelerations' form)
+    for formulation in ["proposed", "conventional"] {
+        let text = cantilever_toml(0.05, 4, 1.8e9, 0.1, 1.6e-4, 1e-4, 1.0).replace(
+            "[simulation]",
+            &format!(
+                "formulation = \"{formulation}\"\n[simulation]\nintegrator = \"generalized_alpha\""
+            ),
+        );
+        let m = model(&text);
+        let n = allocations_in_steps(&m);
+        assert_eq!(
+            n, 0,
+            "{formulation}: {n} allocations in 1000 generalized-α steps"
+        );
+    }
+}

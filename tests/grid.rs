@@ -749,3 +749,67 @@ fn a_write_error_with_a_full_row_queue_ends_the_run() {
     );
     assert!(out.is_file(), "nothing is written after the error");
 }
+
+#[test]
+fn a_reference_per_group_compares_each_case_with_its_own_group() {
+    // the small grid's reference fixes the mesh only: each rigid ratio's
+    // 2-element case is compared with the 4-element case of that ratio;
+    // a reference case's own difference is 0, the others' are not, and
+    // they match the difference of the two runs' histories
+    let d = tmpdir("refgroups");
+    let text = small_grid("").replace(
+        "reference = { rigid_ratio = 0.0, elements_per_link = 4 }",
+        "reference = { elements_per_link = 4 }",
+    );
+    let plan = flexlink_sweep::grid::Plan::from_str(&text, "g.toml", Path::new(".")).unwrap();
+    let of: Vec<u32> = plan.reference_of.clone();
+    // cases in order (ratio slowest): (0, 2) (0, 4) (r, 2) (r, 4) ...
+    assert_eq!(of, vec![1, 1, 3, 3, 5, 5]);
+    let g = write(&d, "g.toml", &text);
+    let out = d.join("out");
+    sweep(&[
+        "run",
+        g.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ])
+    .unwrap();
+    let rows = read_rows(&out);
+    for r in &rows {
+        let diff: f64 = r["reference_diff_max"].parse().unwrap();
+        let elements: i64 = r["elements_per_link"].parse().unwrap();
+        if elements == 4 {
+            assert_eq!(diff, 0.0, "{r:?}");
+        } else {
+            assert!(diff > 1e-9, "{r:?}");
+        }
+    }
+    // one group checked against the histories themselves
+    let idx = |i: usize| plan.resolve(&plan.cases[i]).model;
+    let (_, a) = flexlink_solver::simulate(&idx(2));
+    let (_, b) = flexlink_solver::simulate(&idx(3));
+    let want = crate::common::max_abs_diff(
+        a.column("link1_tip_deflection").unwrap(),
+        b.column("link1_tip_deflection").unwrap(),
+    );
+    let got: f64 = rows.iter().find(|r| r["case_index"] == "2").unwrap()["reference_diff_max"]
+        .parse()
+        .unwrap();
+    assert!((got - want).abs() <= 1e-12 * want.abs(), "{got} vs {want}");
+    // a selection that leaves a case without a reference is refused
+    let bad = small_grid("").replace(
+        "reference = { rigid_ratio = 0.0, elements_per_link = 4 }",
+        "reference = { rigid_ratio = 0.0 }",
+    );
+    let bad = bad.replace(
+        "values = [2, 4]",
+        "values = [2, 4]\n\n[[case]]\nrigid_ratio = 0.01\nelements_per_link = 3",
+    );
+    let e = flexlink_sweep::grid::Plan::from_str(&bad, "bad.toml", Path::new(".")).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("grid.reference: case 7 has no reference case"),
+        "{e}"
+    );
+}

@@ -483,3 +483,22 @@ fn conventional_node_loads_on_links_with_rigid_zones() {
         ],
     );
 }
+
+#[test]
+fn integrator_fields_out_of_range_are_refused() {
+    let with = |lines: &str| valid().replace("[simulation]", &format!("[simulation]\n{lines}"));
+    refused(
+        "integrator_fields",
+        &with("integrator = \"generalized_alpha\"\nspectral_radius = 1.5\nnewton_tolerance = 0.0\nmax_iterations = 0"),
+        &[
+            "simulation.spectral_radius: must be a number from 0 to 1",
+            "simulation.newton_tolerance: must be > 0 and at most 1e-2",
+            "simulation.max_iterations: must be from 1 to 100",
+        ],
+    );
+    refused(
+        "integrator_name",
+        &with("integrator = \"euler\""),
+        &["integrator", "euler"],
+    );
+}

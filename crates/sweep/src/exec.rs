@@ -341,7 +341,8 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
         wanted
             .par_iter()
             .filter_map(|&r| {
-                let (_, h) = flexlink_solver::simulate(&plan.resolve(&plan.cases[r as usize]).model);
+                let (_, h) =
+                    flexlink_solver::simulate(&plan.resolve(&plan.cases[r as usize]).model);
                 Reference::from_history(&h, &plan.compare).map(|rf| (r, rf))
             })
             .collect()

@@ -116,7 +116,30 @@ pub const MAX_SPLITS: u32 = 4;
 /// How one attempt at a step ended.
 enum Attempt {
     Converged,
-    Failed(String),
+    Failed(Failure),
+}
+
+/// Why an attempt failed; made into text only when the step fails for good
+/// (an attempt that fails and is retried allocates nothing).
+enum Failure {
+    Evaluation(SolverError),
+    NonFinite,
+    NotContracting { norm: f64, previous: f64 },
+    Iterations(usize),
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Failure::Evaluation(e) => write!(f, "{e}"),
+            Failure::NonFinite => write!(f, "non-finite Newton correction"),
+            Failure::NotContracting { norm, previous } => write!(
+                f,
+                "Newton corrections stopped contracting (relative correction {norm:.3e} after {previous:.3e})"
+            ),
+            Failure::Iterations(n) => write!(f, "no convergence in {n} Newton iterations"),
+        }
+    }
 }
 
 impl GeneralizedAlpha {
@@ -198,12 +221,12 @@ impl GeneralizedAlpha {
             }
             rate = match sys.residual(t1, &s.q, &s.qd, &s.aux, &self.x, &mut self.r) {
                 Ok(r) => r,
-                Err(e) => return Attempt::Failed(e.to_string()),
+                Err(e) => return Attempt::Failed(Failure::Evaluation(e)),
             };
             self.stats.evaluations += 1;
             if self.refresh || self.matrix_h != h {
                 if let Err(e) = self.build_matrix(sys, t1, s, h) {
-                    return Attempt::Failed(e.to_string());
+                    return Attempt::Failed(Failure::Evaluation(e));
                 }
             }
             if self.own_matrix {
@@ -233,7 +256,7 @@ impl GeneralizedAlpha {
                 s.aux[i] = aux0[i] + 0.5 * h * (self.rate0[i] + rate[i]);
             }
             if !norm.is_finite() {
-                return Attempt::Failed("non-finite Newton correction".into());
+                return Attempt::Failed(Failure::NonFinite);
             }
             if at_rounding || self.policy.converged(norm, previous) {
                 self.rate0 = rate;
@@ -241,19 +264,14 @@ impl GeneralizedAlpha {
             }
             let theta = norm / previous;
             if theta > self.policy.diverging {
-                return Attempt::Failed(format!(
-                    "Newton corrections stopped contracting (relative correction {norm:.3e} after {previous:.3e})"
-                ));
+                return Attempt::Failed(Failure::NotContracting { norm, previous });
             }
             if theta > self.policy.slow {
                 self.refresh_next = true;
             }
             previous = norm;
         }
-        Attempt::Failed(format!(
-            "no convergence in {} Newton iterations",
-            self.policy.max_iterations
-        ))
+        Attempt::Failed(Failure::Iterations(self.policy.max_iterations))
     }
 
     /// One step `h` from `s`: attempts with the current matrix, a new one and
@@ -297,8 +315,9 @@ impl GeneralizedAlpha {
             self.exact = exact;
             outcome = self.attempt(sys, s, t_eval, h);
         }
-        if let Attempt::Failed(detail) = outcome {
+        if let Attempt::Failed(failure) = outcome {
             if splits == MAX_SPLITS {
+                let detail = failure.to_string();
                 return Err(SolverError::NotConverged { t: t1, detail });
             }
             s.q.copy_from_slice(&self.q0);

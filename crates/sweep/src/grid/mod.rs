@@ -708,10 +708,12 @@ fn references(
             .get(c.index)
             .into_iter()
             .filter(|(n, _)| !sel.contains_key(n))
-            .map(|(n, v)| match v.as_float().or(v.as_integer().map(|i| i as f64)) {
-                Some(x) => format!("{n}={:?}", x.to_bits()),
-                None => format!("{n}={v}"),
-            })
+            .map(
+                |(n, v)| match v.as_float().or(v.as_integer().map(|i| i as f64)) {
+                    Some(x) => format!("{n}={:?}", x.to_bits()),
+                    None => format!("{n}={v}"),
+                },
+            )
             .collect::<Vec<_>>()
             .join("\u{1f}")
     };

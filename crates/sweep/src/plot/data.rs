@@ -278,10 +278,15 @@ pub struct Run {
     pub resolved: BTreeMap<String, Val>,
     /// Its sampled history (None until read).
     pub history: Option<History>,
+    /// The cases table's other columns (outcome, wall_time,
+    /// reference_diff_max, …); empty for a history file.
+    pub metrics: BTreeMap<String, Val>,
 }
 
 impl Run {
-    fn field(&self, resolved: &str, params: &[&str]) -> Option<&Val> {
+    /// Resolved field `resolved`, else the first of the grid parameters
+    /// `params` (non-null).
+    pub fn field(&self, resolved: &str, params: &[&str]) -> Option<&Val> {
         self.resolved
             .get(resolved)
             .filter(|v| **v != Val::Null)
@@ -462,6 +467,12 @@ fn read_folder(dir: &Path, histories: bool, out: &mut Inputs) -> Result<(), Plot
                 .collect()
         };
         let resolved = pick(&resolved_cols);
+        let metrics = table
+            .names
+            .iter()
+            .filter(|n| !param_cols.contains(n) && !resolved_cols.contains(n))
+            .map(|c| (c.clone(), table.columns[c][i].clone()))
+            .collect();
         // without parameter columns (a grid of explicit cases only), the
         // resolved fields identify a case
         let params = if param_cols.is_empty() {
@@ -477,6 +488,7 @@ fn read_folder(dir: &Path, histories: bool, out: &mut Inputs) -> Result<(), Plot
             params,
             resolved,
             history: None,
+            metrics,
         });
     }
     if histories {
@@ -630,5 +642,6 @@ pub fn read_history_file(path: &Path) -> Result<Run, PlotError> {
         params: resolved.clone(),
         resolved,
         history: Some(h),
+        metrics: BTreeMap::new(),
     })
 }

@@ -15,7 +15,7 @@
 //!   interpolated linearly onto the proposed case's sample times (exact when
 //!   they share them).
 
-use super::data::{Inputs, Run, Table, Val};
+use super::data::{Inputs, Run, Source, Table, Val};
 use super::PlotError;
 use std::collections::BTreeMap;
 
@@ -33,6 +33,7 @@ pub const FIGURES: &[&str] = &[
     "ex3-ee",
     "ex3-frames",
     "table3",
+    "work-precision",
 ];
 
 /// How a line is drawn.
@@ -1223,6 +1224,80 @@ fn table3(inputs: &Inputs) -> Result<Figure, PlotError> {
     ))
 }
 
+/// Work–precision: each completed case's error against the reference
+/// (`reference_diff_max`) over its wall time, log–log (the x axis carries
+/// log10 of the time), one line per results folder, EA and integrator, by
+/// increasing wall time; the reference cases themselves (error 0) and runs
+/// that blew up or did not converge are left out.
+fn work_precision(inputs: &Inputs) -> Result<Figure, PlotError> {
+    let name = "work-precision";
+    let mut groups: BTreeMap<(String, String, String), Vec<(f64, f64)>> = BTreeMap::new();
+    for r in &inputs.runs {
+        let m = |k: &str| r.metrics.get(k);
+        let (Some(wall), Some(err)) = (
+            m("wall_time").and_then(Val::num),
+            m("reference_diff_max").and_then(Val::num),
+        ) else {
+            continue;
+        };
+        if m("outcome").and_then(Val::text) != Some("completed") || !(err > 0.0 && wall > 0.0) {
+            continue;
+        }
+        let folder = match &r.source {
+            Source::Case { dir, .. } => dir
+                .file_name()
+                .map(|f| f.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+            _ => continue,
+        };
+        let ea = r
+            .field("link1_ea", &["ea"])
+            .and_then(Val::num)
+            .map_or(String::new(), |v| format!("EA {v:.1e} N"));
+        let integrator = r
+            .field("simulation_integrator", &["integrator"])
+            .and_then(Val::text)
+            .unwrap_or("rk4")
+            .to_string();
+        groups
+            .entry((folder, ea, integrator))
+            .or_default()
+            .push((wall.log10(), err));
+    }
+    if groups.is_empty() {
+        return Err(PlotError::NoMatch {
+            figure: name.into(),
+            message: "needs grid folders whose cases have wall_time and reference_diff_max (a grid with a reference, e.g. sweeps/work-precision.toml)".into(),
+        });
+    }
+    let lines = groups
+        .into_iter()
+        .enumerate()
+        .map(|(i, ((folder, ea, integrator), mut pts))| {
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            Line {
+                label: Some(format!("{folder}, {ea}, {integrator}")),
+                points: pts,
+                color: color(i),
+                style: if integrator == "rk4" {
+                    Style::Dashed
+                } else {
+                    Style::Solid
+                },
+            }
+        })
+        .collect();
+    let mut p = time_panel(None, "max |signal − reference|", lines);
+    p.x_label = "log10 of the wall time (s)".into();
+    p.log_y = true;
+    p.legend = Legend::UpperRight;
+    Ok(figure(
+        name,
+        "Work–precision: error against the reference vs wall time".into(),
+        vec![p],
+    ))
+}
+
 type Cells = BTreeMap<i64, Vec<(f64, Option<f64>, bool, Option<f64>)>>;
 
 fn read_stability(name: &str, t: &Table, cells: &mut Cells) -> Result<(), PlotError> {
@@ -1267,6 +1342,7 @@ pub fn build(name: &str, inputs: &Inputs) -> Result<Figure, PlotError> {
         "ex3-ee" => ex3_ee(inputs),
         "ex3-frames" => ex3_frames(inputs),
         "table3" => table3(inputs),
+        "work-precision" => work_precision(inputs),
         other => Err(PlotError::UnknownFigure { name: other.into() }),
     }
 }
