@@ -1,10 +1,14 @@
-//! Modified Newton for the implicit integrators: the iteration matrix, its
-//! LU factorization, and the policy that decides when to build it again.
+//! Modified Newton for the implicit integrators: the default iteration
+//! matrix, its LU factorization, and the policy that decides when to build it
+//! again.
 //!
 //! The unknowns are the accelerations `q̈_{n+1}`; the coordinates and
 //! velocities follow from them linearly, `q = q* + c_q·q̈`, `q̇ = q̇* + c_v·q̈`.
-//! The residual is `r(q̈) = q̈ − A(q, q̇, t)`, `A` the system's accelerations
-//! (`M_r⁻¹·F_r`, constraints included), and the iteration matrix
+//! A system may bring its own residual and matrix (the proposed formulation's
+//! force balance, [`crate::system::Proposed`]); the default here is the
+//! accelerations' form: the residual is `r(q̈) = q̈ − A(q, q̇, t)`, `A` the
+//! system's accelerations (`M_r⁻¹·F_r`, constraints included), and the
+//! iteration matrix
 //!
 //! ```text
 //! J = I − c_q·∂A/∂q − c_v·∂A/∂q̇
