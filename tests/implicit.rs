@@ -243,3 +243,57 @@ fn a_newton_failure_is_an_outcome_with_its_exit_code() {
     assert_eq!(code.unwrap(), 5);
     assert!(o.exists(), "the history up to the failure is written");
 }
+
+#[test]
+fn a_work_precision_grid_runs_and_plots() {
+    // integrator × step against RK4 at 1e-6 s: generalized-α's error falls
+    // at second order with the step, and the figure is drawn
+    let d = tmpdir("implicit", "wp");
+    let text = format!(
+        "[grid]\nname = \"wp\"\ncompare = \"link1_tip_deflection\"\nreference = {{ integrator = \"rk4\", time_step = 1e-6 }}\n{}\n\
+         [[axis]]\nparameters = [\"integrator\", \"time_step\"]\nvalues = [[\"rk4\", 1e-6], [\"rk4\", 2e-6], [\"generalized_alpha\", 2e-4], [\"generalized_alpha\", 1e-4]]\n",
+        crate::common::grid_scenario(0.05, 1e-3)
+    );
+    let g = write(&d, "wp.toml", &text);
+    let out = d.join("wp");
+    assert_eq!(
+        sweep(&[
+            "run",
+            g.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "-q"
+        ])
+        .unwrap(),
+        0
+    );
+    let figs = d.join("figs");
+    let code = sweep(&[
+        "plot",
+        "work-precision",
+        out.to_str().unwrap(),
+        "--out",
+        figs.to_str().unwrap(),
+    ]);
+    assert_eq!(code.unwrap(), 0);
+    assert!(figs.join("work-precision.png").exists() && figs.join("work-precision.svg").exists());
+    // the errors themselves: second order in the step for generalized-α
+    let plan = flexlink_sweep::grid::Plan::from_file(&g).unwrap();
+    assert_eq!(plan.reference_of, vec![0, 0, 0, 0]);
+    let model_of = |i: usize| plan.resolve(&plan.cases[i]).model;
+    let (_, reference) = simulate(&model_of(0));
+    let errors: Vec<f64> = [2, 3]
+        .iter()
+        .map(|&i| {
+            compare(
+                &reference,
+                &simulate(&model_of(i)).1,
+                "link1_tip_deflection",
+            )
+            .0
+        })
+        .collect();
+    let order = (errors[0] / errors[1]).log2();
+    eprintln!("generalized-α errors {errors:?}, order {order:.2}");
+    assert!((order - 2.0).abs() < 0.3, "{order}");
+}

@@ -1227,8 +1227,8 @@ fn table3(inputs: &Inputs) -> Result<Figure, PlotError> {
 /// Work–precision: each completed case's error against the reference
 /// (`reference_diff_max`) over its wall time, log–log (the x axis carries
 /// log10 of the time), one line per results folder, EA and integrator, by
-/// increasing wall time; the reference cases themselves (error 0) and runs
-/// that blew up or did not converge are left out.
+/// increasing wall time (RK4 as crosses); the reference cases themselves
+/// (error 0) and runs that blew up or did not converge are left out.
 fn work_precision(inputs: &Inputs) -> Result<Figure, PlotError> {
     let name = "work-precision";
     let mut groups: BTreeMap<(String, String, String), Vec<(f64, f64)>> = BTreeMap::new();
@@ -1279,8 +1279,9 @@ fn work_precision(inputs: &Inputs) -> Result<Figure, PlotError> {
                 label: Some(format!("{folder}, {ea}, {integrator}")),
                 points: pts,
                 color: color(i),
+                // RK4 is often one stable point beside its reference
                 style: if integrator == "rk4" {
-                    Style::Dashed
+                    Style::Markers(Marker::Cross)
                 } else {
                     Style::Solid
                 },

@@ -121,7 +121,7 @@ pub fn plot(figure: &str, inputs: &[PathBuf], out: &Path) -> Result<Report, Plot
             name: figure.to_string(),
         });
     }
-    let data = data::read_inputs(inputs, figure != "table3")?;
+    let data = data::read_inputs(inputs, !matches!(figure, "table3" | "work-precision"))?;
     let fig = figures::build(figure, &data)?;
     let files = render::write(&fig, out)?;
     Ok(Report {
