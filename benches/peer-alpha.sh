@@ -9,6 +9,12 @@
 #
 #   bash benches/peer-alpha.sh [PEER_DIR]   # PEER_DIR defaults to ../shared/peers/exudyn
 #   REPS=7 bash benches/peer-alpha.sh
+#   PEER_TOL=1e-7 bash benches/peer-alpha.sh
+#
+# PEER_TOL is Exudyn's Newton absoluteTolerance (N), default 1e-5. With the
+# peer's own 1e-7 its Newton iteration stalls at the rounding of the residual
+# with EA = 1.8e9 N and the solve takes about 100 times longer (measured 26 s
+# against 0.25 s); its tip position at 0.5 s moves by 1.6 % between the two.
 #
 # The peer's model (model.py in PEER_DIR, not part of this repository) is
 # built with ObjectANCFCable2D elements (17 DOF); flexlink has 12 reduced DOF.
@@ -17,6 +23,7 @@ cd "$(dirname "$0")/.."
 peer=${1:-../shared/peers/exudyn}
 [ -f "$peer/model.py" ] || { echo "no peer model in $peer" >&2; exit 2; }
 python3 -c 'import exudyn' 2>/dev/null || python3 -m pip install -q exudyn numpy
+tol=${PEER_TOL:-1e-5}
 cargo bench --bench implicit --no-run -q 2>/dev/null || cargo bench --bench implicit --no-run
 peer_py=$(mktemp --suffix=.py)
 trap 'rm -f "$peer_py"' EXIT
@@ -32,19 +39,20 @@ for rep in range(3):
     ti = s.timeIntegration
     ti.generalizedAlpha.spectralRadius = 0.9
     ti.newton.useModifiedNewton = True
+    ti.newton.absoluteTolerance = float(sys.argv[2])
     t0 = time.perf_counter()
     ok = m['mbs'].SolveDynamic(s, solverType=exu.DynamicSolverType.GeneralizedAlpha)
     walls.append(time.perf_counter() - t0)
     assert ok
 t, x, y = tip_history(m)
-print(f"exudyn {exu.__version__} GeneralizedAlpha ancf elements=4 dof={m['nDOF']} dt=1e-4 steps=5000: "
+print(f"exudyn {exu.__version__} GeneralizedAlpha ancf elements=4 dof={m['nDOF']} dt=1e-4 steps=5000 tol={sys.argv[2]}: "
       f"median {statistics.median(walls) * 1e3:.3f} ms, tip y at t={t[-1]:.4g} s: {y[-1]:.6e} m")
 PY
 ours=() theirs=()
 reps=${REPS:-3}
 for rep in $(seq "$reps"); do
   o=$(cargo bench -q --bench implicit -- --peer | tail -1)
-  t=$(python3 "$peer_py" "$peer" | tail -1)
+  t=$(python3 "$peer_py" "$peer" "$tol" | tail -1)
   echo "$o"; echo "$t"
   ours+=("$(sed -E 's/.*median ([0-9.]+) ms.*/\1/' <<<"$o")")
   theirs+=("$(sed -E 's/.*median ([0-9.]+) ms.*/\1/' <<<"$t")")
