@@ -187,12 +187,15 @@ impl MassForm {
 
 /// Adds the stiffness `v` of a spring between reduced coordinates `a` and
 /// `b` (`+v` on the diagonal, `−v` between them; a fixed end adds nothing).
+/// A coupling the storage does not hold (none in a serial chain: the two
+/// are neighbouring nodes) is left out of the approximation.
 fn add_pair(s: &mut MassMatrix, a: u32, b: u32, v: f64) {
     for r in [a, b].into_iter().filter(|&r| r != FIXED) {
         s.add(r as usize, r as usize, v);
     }
-    if a != FIXED && b != FIXED && a != b {
-        s.add(a.max(b) as usize, a.min(b) as usize, -v);
+    let (i, j) = (a.max(b) as usize, a.min(b) as usize);
+    if a != FIXED && b != FIXED && a != b && s.holds(i, j) {
+        s.add(i, j, -v);
     }
 }
 
