@@ -26,6 +26,7 @@ fn run(plan: &Plan, threads: usize, name: &str) -> f64 {
         shard: Shard { index: 1, count: 1 },
         resume: false,
         quiet: true,
+        cancel: flexlink_solver::Cancel::never(),
     };
     let t = Instant::now();
     let s = run_grid(plan, &opts).expect("grid runs");

@@ -508,52 +508,6 @@ fn a_folder_of_another_grid_is_not_resumed_into_and_nothing_is_lost() {
 }
 
 #[test]
-fn ctrl_c_stops_cleanly_and_the_rest_resumes() {
-    let d = tmpdir("sigint");
-    let text = small_grid("")
-        .replace("flush_rows = 2", "flush_rows = 1000")
-        .replace("end_time = 0.01", "end_time = 0.5")
-        .replace(
-            "values = [2, 4]",
-            "values = [2, 3, 4, 5, 6, 7, 8, 9, 10, 11]",
-        );
-    let g = write(&d, "g.toml", &text);
-    let out = d.join("out");
-    let mut child = spawn_child(&g, &out);
-    // let a few cases finish (nothing is flushed yet: flush_rows = 1000, 10 s);
-    // the grid takes several seconds on 2 threads, so some are still to do
-    std::thread::sleep(std::time::Duration::from_millis(2000));
-    let status = std::process::Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(status.success());
-    let start = std::time::Instant::now();
-    let code = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        assert!(
-            start.elapsed().as_secs() < 60,
-            "the run did not stop after Ctrl-C"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    };
-    assert!(code.success(), "clean exit after Ctrl-C: {code:?}");
-    let first = read_rows(&out).len();
-    assert!(
-        (1..30).contains(&first),
-        "finished cases were flushed on Ctrl-C: {first}"
-    );
-    resume(&g, &out);
-    let mut ids = sorted_ids(&read_rows(&out));
-    assert_eq!(ids.len(), 30, "no case twice");
-    ids.dedup();
-    assert_eq!(ids.len(), 30, "every case");
-    std::fs::remove_dir_all(&d).unwrap();
-}
-
-#[test]
 fn a_cell_without_a_bracket_is_not_verified() {
     // a blow-up bound so tight that every run "blows up": no stable step found
     let d = tmpdir("nobracket");

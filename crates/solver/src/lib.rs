@@ -56,4 +56,4 @@ pub mod system;
 pub use error::{ScenarioError, SolverError};
 pub use model::Model;
 pub use scenario::Scenario;
-pub use simulate::{simulate, History, Outcome};
+pub use simulate::{simulate, simulate_until, Cancel, History, Outcome};

@@ -52,6 +52,61 @@ pub enum Outcome {
         /// What was seen.
         reason: String,
     },
+    /// Abandoned because its [`Cancel`] token was set (a signal, in the
+    /// sweep): not a result.
+    Cancelled {
+        /// Time reached (s).
+        t: f64,
+        /// Steps completed.
+        steps: u64,
+    },
+}
+
+/// A cancel token: shared by the runs it may stop, set from anywhere (a
+/// signal handler only stores to an atomic). A run checks it every
+/// [`CANCEL_CHECK_STEPS`] steps, so it stops within a few milliseconds.
+#[derive(Clone, Debug, Default)]
+pub struct Cancel(Option<std::sync::Arc<std::sync::atomic::AtomicBool>>);
+
+/// Steps between two checks of a run's [`Cancel`] token.
+pub const CANCEL_CHECK_STEPS: u64 = 1024;
+
+impl Cancel {
+    /// A token that is never set.
+    pub fn never() -> Cancel {
+        Cancel(None)
+    }
+
+    /// A fresh token, not set.
+    pub fn new() -> Cancel {
+        Cancel(Some(Default::default()))
+    }
+
+    /// Sets the token: every run holding it stops at its next check.
+    pub fn cancel(&self) {
+        if let Some(f) = &self.0 {
+            f.store(true, std::sync::atomic::Ordering::SeqCst);
+        }
+    }
+
+    /// Whether the token is set.
+    pub fn is_cancelled(&self) -> bool {
+        self.0
+            .as_ref()
+            .is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed))
+    }
+
+    /// A token on `flag` (a signal handler may store `true` to it).
+    pub fn from_flag(flag: std::sync::Arc<std::sync::atomic::AtomicBool>) -> Cancel {
+        Cancel(Some(flag))
+    }
+
+    /// Clears the token.
+    pub fn reset(&self) {
+        if let Some(f) = &self.0 {
+            f.store(false, std::sync::atomic::Ordering::SeqCst);
+        }
+    }
 }
 
 impl Outcome {
@@ -60,7 +115,8 @@ impl Outcome {
         match self {
             Outcome::Completed { steps }
             | Outcome::Unstable { steps, .. }
-            | Outcome::NotConverged { steps, .. } => *steps,
+            | Outcome::NotConverged { steps, .. }
+            | Outcome::Cancelled { steps, .. } => *steps,
         }
     }
 
@@ -72,16 +128,18 @@ impl Outcome {
             Outcome::NotConverged { t, reason, .. } => {
                 format!("not converged at t = {t:.6e} s: {reason}")
             }
+            Outcome::Cancelled { t, .. } => format!("cancelled at t = {t:.6e} s"),
         }
     }
 
-    /// The outcome's name in results: "completed", "unstable" or
-    /// "not_converged".
+    /// The outcome's name in results: "completed", "unstable",
+    /// "not_converged" (or "cancelled", which is never a result row).
     pub fn name(&self) -> &'static str {
         match self {
             Outcome::Completed { .. } => "completed",
             Outcome::Unstable { .. } => "unstable",
             Outcome::NotConverged { .. } => "not_converged",
+            Outcome::Cancelled { .. } => "cancelled",
         }
     }
 }
@@ -124,6 +182,7 @@ pub struct Run<'m, S, I> {
     /// Scratch of the observation, handed to the sampling callback.
     pub observe_ws: Workspace,
     started: bool,
+    cancel: Cancel,
     reference: Vec<f64>,
     /// 1 for a translational reduced coordinate (x or y), 0 for an angle.
     translational: Vec<f64>,
@@ -158,9 +217,16 @@ impl<'m, S: ModelSystem, I: Integrator> Run<'m, S, I> {
             integrator,
             observe_ws,
             started: false,
+            cancel: Cancel::never(),
             reference,
             translational,
         }
+    }
+
+    /// Stops the run at its next check of `cancel` once it is set
+    /// ([`Outcome::Cancelled`]).
+    pub fn set_cancel(&mut self, cancel: Cancel) {
+        self.cancel = cancel;
     }
 
     /// Checks the current state; `Some(reason)` when it has blown up.
@@ -241,6 +307,12 @@ impl<'m, S: ModelSystem, I: Integrator> Run<'m, S, I> {
             }
             if (k + 1) % sample_every == 0 || k + 1 == n_steps {
                 self.observe(&mut on_sample);
+            }
+            if (k + 1) % CANCEL_CHECK_STEPS == 0 && self.cancel.is_cancelled() {
+                return Outcome::Cancelled {
+                    t: self.state.t,
+                    steps: k + 1,
+                };
             }
         }
         Outcome::Completed { steps: n_steps }
@@ -331,28 +403,47 @@ pub fn run_model(
     sample_every: u64,
     on_sample: impl FnMut(&State, &mut Workspace),
 ) -> (Outcome, State, Stats) {
-    struct Steps<F>(u64, u64, F);
-    impl<'m, F: FnMut(&State, &mut Workspace)> RunVisitor<'m> for Steps<F> {
+    run_model_until(model, n_steps, sample_every, &Cancel::never(), on_sample)
+}
+
+/// [`run_model`], stopped early ([`Outcome::Cancelled`]) once `cancel` is set.
+pub fn run_model_until(
+    model: &Model,
+    n_steps: u64,
+    sample_every: u64,
+    cancel: &Cancel,
+    on_sample: impl FnMut(&State, &mut Workspace),
+) -> (Outcome, State, Stats) {
+    struct Steps<'c, F>(u64, u64, &'c Cancel, F);
+    impl<'m, F: FnMut(&State, &mut Workspace)> RunVisitor<'m> for Steps<'_, F> {
         type Output = (Outcome, State, Stats);
         fn visit<S: ModelSystem, I: Integrator>(self, mut run: Run<'m, S, I>) -> Self::Output {
-            let Steps(n, every, f) = self;
+            let Steps(n, every, cancel, f) = self;
+            run.set_cancel(cancel.clone());
             let outcome = run.run_with(n, every, f);
             (outcome, run.state, run.integrator.stats())
         }
     }
-    with_run(model, Steps(n_steps, sample_every, on_sample))
+    with_run(model, Steps(n_steps, sample_every, cancel, on_sample))
 }
 
 /// Runs `model` to its end time and returns the outcome and sampled history.
 pub fn simulate(model: &Model) -> (Outcome, History) {
+    simulate_until(model, &Cancel::never())
+}
+
+/// [`simulate`], stopped early ([`Outcome::Cancelled`], with the history up
+/// to there) once `cancel` is set.
+pub fn simulate_until(model: &Model, cancel: &Cancel) -> (Outcome, History) {
     let sigs = signals(model);
     let mut t = Vec::new();
     let mut flat = Vec::new();
     let st = &model.settings;
-    let (outcome, _, stats) = run_model(model, st.n_steps, st.sample_every, |s, ws| {
-        t.push(s.t);
-        sample(model, ws, s, &mut flat);
-    });
+    let (outcome, _, stats) =
+        run_model_until(model, st.n_steps, st.sample_every, cancel, |s, ws| {
+            t.push(s.t);
+            sample(model, ws, s, &mut flat);
+        });
     let nc = sigs.len();
     let ns = t.len();
     assert_eq!(

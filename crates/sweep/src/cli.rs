@@ -9,18 +9,28 @@
 //!   figures from results folders or history files as `DIR/FIGURE.png` and
 //!   `.svg` (default `results/figures`; see [`crate::plot`]).
 //!
-//! Exit codes: 0 completed; 1 an output could not be written; 2 the input was
-//! refused (nothing is computed or written); 3 the run blew up (the history up
-//! to the blow-up is written and its metadata says so); 5 an implicit step did
-//! not converge (the history up to there is written likewise); for `run`, 0 when
-//! every case of the shard has a row (unstable cases are results), 4 when
-//! stopped by Ctrl-C before finishing (rerun with `--resume`).
+//! * `sweep verify DIR` — checks a results folder: every part's checksum,
+//!   duplicate case ids, parts of several grids, stale temporary files.
+//!
+//! Exit codes ([`crate::signals`] for the signals):
+//!
+//! | code | meaning |
+//! |---|---|
+//! | 0 | completed; for `run`, every case of the shard has a row (unstable cases are results) |
+//! | 1 | an output could not be written |
+//! | 2 | the input was refused, or the folder is locked by another run (nothing is computed or written) |
+//! | 3 | `simulate`: the run blew up (the history up to the blow-up is written and its metadata says so) |
+//! | 4 | stopped by SIGINT (Ctrl-C): finished rows are written; rerun with `--resume` |
+//! | 5 | `simulate`: an implicit step did not converge (the history up to there is written likewise) |
+//! | 6 | stopped by SIGTERM: as 4 |
+//! | 7 | `verify`: the folder has damaged parts, duplicate case ids, several grids or stale temporaries |
+//! | 128 + N | a second signal N: exited at once |
 
 use crate::error::SweepError;
 use crate::output::history::{utc_now, write_history};
 use clap::{Parser, Subcommand};
 use flexlink_solver::integrate::Method;
-use flexlink_solver::{simulate, Model, Outcome, Scenario};
+use flexlink_solver::{Model, Outcome, Scenario};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -75,6 +85,12 @@ pub enum Command {
         /// No progress bar and no summary.
         #[arg(long, short)]
         quiet: bool,
+    },
+    /// Check a results folder: checksums, duplicate case ids, mixed grids,
+    /// stale temporary files.
+    Verify {
+        /// Results folder of `sweep run`.
+        dir: PathBuf,
     },
     /// Draw one of the paper's figures (PNG and SVG) from Parquet results.
     Plot {
@@ -144,6 +160,7 @@ pub fn run(cli: Cli) -> Result<i32, SweepError> {
             resume,
             quiet,
         } => run_cmd(&grid, out, threads, &shard, resume, quiet),
+        Command::Verify { dir } => verify_cmd(&dir),
         Command::Plot {
             figure,
             inputs,
@@ -169,9 +186,13 @@ fn run_cmd(
     quiet: bool,
 ) -> Result<i32, SweepError> {
     let shard: crate::exec::Shard = shard.parse().map_err(SweepError::Usage)?;
-    if threads == Some(0) {
-        return Err(SweepError::Usage("--threads must be at least 1".into()));
+    let max = crate::exec::MAX_THREADS;
+    if let Some(t) = threads.filter(|t| *t == 0 || *t > max) {
+        return Err(SweepError::Usage(format!(
+            "--threads {t}: must be from 1 to {max}"
+        )));
     }
+    let cancel = crate::signals::install();
     let plan = crate::grid::Plan::from_file(path)?;
     let out = out.unwrap_or_else(|| PathBuf::from("results").join(&plan.grid.grid.name));
     let opts = crate::exec::RunOptions {
@@ -180,13 +201,14 @@ fn run_cmd(
         shard,
         resume,
         quiet,
+        cancel,
     };
     let start = Instant::now();
     let s = crate::exec::run_grid(&plan, &opts)?;
     let wall = start.elapsed().as_secs_f64();
     if !quiet {
         eprintln!(
-            "{}: {} cases in shard {}/{} ({} already done): {} completed, {} unstable, {} not converged, {} failed in {wall:.1} s; {} part(s) -> {}",
+            "{}: {} cases in shard {}/{} ({} already done): {} completed, {} unstable, {} not converged, {} failed, {} abandoned in {wall:.1} s; {} part(s) -> {}",
             path.display(),
             s.in_shard,
             shard.index,
@@ -196,6 +218,7 @@ fn run_cmd(
             s.unstable,
             s.not_converged,
             s.failed,
+            s.abandoned,
             s.parts,
             out.display()
         );
@@ -207,10 +230,53 @@ fn run_cmd(
         }
     }
     if s.interrupted {
-        eprintln!("stopped by Ctrl-C: finished cases are written; run again with --resume");
-        return Ok(4);
+        let stop = crate::signals::received().unwrap_or(crate::signals::Stop::Interrupt);
+        eprintln!(
+            "stopped by {}: finished cases are written, {} running case(s) abandoned; run again with --resume",
+            stop.name(),
+            s.abandoned
+        );
+        return Ok(stop.exit_code());
     }
     Ok(0)
+}
+
+/// Exit code of `sweep verify` when it finds a problem.
+pub const EXIT_VERIFY_FAILED: i32 = 7;
+
+fn verify_cmd(dir: &Path) -> Result<i32, SweepError> {
+    let r = crate::output::integrity::verify_folder(dir)?;
+    for (p, d) in &r.damaged {
+        println!("damaged: {}: {d}", p.display());
+    }
+    for (id, parts) in &r.duplicates {
+        let names: Vec<String> = parts.iter().map(|p| p.display().to_string()).collect();
+        println!("duplicate: case {id} in {}", names.join(", "));
+    }
+    if r.grids.len() > 1 {
+        println!(
+            "mixed: parts of {} grids (grid hashes {})",
+            r.grids.len(),
+            r.grids.join(", ")
+        );
+    }
+    for p in &r.temporaries {
+        println!("stale temporary: {}", p.display());
+    }
+    for p in &r.unchecked {
+        println!("unchecked (no content hash): {}", p.display());
+    }
+    let verdict = if r.clean() { "ok" } else { "PROBLEMS" };
+    println!(
+        "{}: {verdict}: {} part(s), {} row(s), {} damaged, {} duplicate case id(s), {} stale temporary file(s)",
+        dir.display(),
+        r.parts,
+        r.rows,
+        r.damaged.len(),
+        r.duplicates.len(),
+        r.temporaries.len()
+    );
+    Ok(if r.clean() { 0 } else { EXIT_VERIFY_FAILED })
 }
 
 fn simulate_cmd(path: &Path, out: Option<PathBuf>, quiet: bool) -> Result<i32, SweepError> {
@@ -228,12 +294,22 @@ fn simulate_cmd(path: &Path, out: Option<PathBuf>, quiet: bool) -> Result<i32, S
             .unwrap_or_else(|| "history".into());
         PathBuf::from("results").join(format!("{stem}.parquet"))
     });
+    probe_output(&out)?;
+    let cancel = crate::signals::install();
     let start = Instant::now();
-    let (outcome, history) = simulate(&model);
+    let (outcome, history) = flexlink_solver::simulate_until(&model, &cancel);
     let wall = start.elapsed().as_secs_f64();
     let steps = outcome.steps();
     let outcome_text = match &outcome {
         Outcome::Completed { .. } => "completed".to_string(),
+        Outcome::Cancelled { t, .. } => {
+            let stop = crate::signals::received().unwrap_or(crate::signals::Stop::Interrupt);
+            eprintln!(
+                "{origin}: stopped by {} at t = {t:.6e} s after {steps} steps; nothing written",
+                stop.name()
+            );
+            return Ok(stop.exit_code());
+        }
         other => other.describe(),
     };
     let meta = vec![
@@ -280,5 +356,36 @@ fn simulate_cmd(path: &Path, out: Option<PathBuf>, quiet: bool) -> Result<i32, S
         Outcome::Completed { .. } => 0,
         Outcome::Unstable { .. } => 3,
         Outcome::NotConverged { .. } => 5,
+        Outcome::Cancelled { .. } => crate::signals::EXIT_INTERRUPTED, // returned above
     })
+}
+
+/// Checks, before any computation, that `out` can be written: its folder is
+/// created and a probe file written and removed there; temporary files of
+/// earlier writes of `out` by dead processes of this host are removed.
+fn probe_output(out: &Path) -> Result<(), SweepError> {
+    let err = |e: std::io::Error| SweepError::Write {
+        path: out.display().to_string(),
+        message: e.to_string(),
+    };
+    if out.is_dir() {
+        return Err(SweepError::Usage(format!(
+            "--out {}: is a folder; give a file name ending in .parquet",
+            out.display()
+        )));
+    }
+    let dir = out
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).map_err(err)?;
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    crate::output::integrity::remove_stale_temporaries(dir, |_| false);
+    let probe = dir.join(format!(".{name}.probe-{}", std::process::id()));
+    std::fs::write(&probe, b"").map_err(err)?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
 }

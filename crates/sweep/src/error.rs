@@ -24,6 +24,10 @@ pub enum SweepError {
         /// Why.
         message: String,
     },
+    /// Another live run holds the folder's lock for this shard (or an
+    /// overlapping one); the message names it.
+    #[error("{0}")]
+    Locked(String),
     /// Bad command-line use.
     #[error("{0}")]
     Usage(String),
@@ -47,7 +51,8 @@ impl SweepError {
             SweepError::Scenario(_)
             | SweepError::Grid { .. }
             | SweepError::Usage(_)
-            | SweepError::Resume { .. } => 2,
+            | SweepError::Resume { .. }
+            | SweepError::Locked(_) => 2,
             SweepError::Write { .. } => 1,
             SweepError::Plot(e) => e.exit_code(),
         }

@@ -25,5 +25,6 @@ pub mod paper;
 pub mod plot;
 pub mod report;
 pub mod runner;
+pub mod signals;
 
 pub use error::SweepError;

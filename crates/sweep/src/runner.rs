@@ -7,8 +7,8 @@ use crate::grid::{Plan, Resolved, StabilitySection};
 use crate::output::table::{Cell, Column, Kind};
 use crate::paper;
 use flexlink_solver::scenario::{Profile, Support};
-use flexlink_solver::simulate::run_model;
-use flexlink_solver::{simulate, History, Model, Outcome};
+use flexlink_solver::simulate::run_model_until;
+use flexlink_solver::{simulate_until, Cancel, History, Model, Outcome};
 use std::time::Instant;
 use toml::Value;
 
@@ -288,17 +288,22 @@ fn static_tip(model: &Model) -> Option<f64> {
     ))
 }
 
+/// The metric cells of a finished case, its history rows and its status.
+pub type CaseResult = (Vec<Cell>, Vec<Vec<Cell>>, Status);
+
 /// Runs one case of a simulation grid: the metric cells (in
-/// [`metric_columns`] order) and the history rows if requested.
+/// [`metric_columns`] order) and the history rows if requested; `None` when
+/// `cancel` stopped it (the case has no result).
 pub fn run_case(
     case: &Resolved,
     compare: &str,
     reference: Option<&Reference>,
     keep_history: bool,
     hist_cols: &[Column],
-) -> (Vec<Cell>, Vec<Vec<Cell>>, Status) {
+    cancel: &Cancel,
+) -> Option<CaseResult> {
     let start = Instant::now();
-    let (outcome, h) = simulate(&case.model);
+    let (outcome, h) = simulate_until(&case.model, cancel);
     let wall = start.elapsed().as_secs_f64();
     let tip = h.column(&tip_signal(&case.model)).unwrap_or(&[]);
     let col = |n: &str| h.column(n).unwrap_or(&[]);
@@ -328,6 +333,7 @@ pub fn run_case(
             Some(*t),
             Some(reason.clone()),
         ),
+        Outcome::Cancelled { .. } => return None,
     };
     let (rmax, rrms) = match (reference, h.column(compare)) {
         (Some(r), Some(sig)) if !sig.is_empty() => {
@@ -374,25 +380,32 @@ pub fn run_case(
             hist.push(r);
         }
     }
-    (row, hist, status)
+    Some((row, hist, status))
 }
 
-/// Whether `model` run with step `dt` stays bounded over its end time.
-pub fn bounded(model: &Model, dt: f64) -> bool {
+/// Whether `model` run with step `dt` stays bounded over its end time
+/// (`None`: cancelled before the end).
+pub fn bounded(model: &Model, dt: f64, cancel: &Cancel) -> Option<bool> {
     let mut m = model.clone();
     m.settings.dt = dt;
     m.settings.n_steps = ((m.scenario.simulation.end_time / dt) - 1e-9)
         .ceil()
         .max(1.0) as u64;
     let n = m.settings.n_steps;
-    matches!(
-        run_model(&m, n, u64::MAX, |_, _| {}).0,
-        Outcome::Completed { .. }
-    )
+    match run_model_until(&m, n, u64::MAX, cancel, |_, _| {}).0 {
+        Outcome::Completed { .. } => Some(true),
+        Outcome::Cancelled { .. } => None,
+        Outcome::Unstable { .. } | Outcome::NotConverged { .. } => Some(false),
+    }
 }
 
-/// Searches one stability cell: cells in [`stability_columns`] order.
-pub fn run_stability(case: &Resolved, cfg: &StabilitySection) -> (Vec<Cell>, Status) {
+/// Searches one stability cell: cells in [`stability_columns`] order;
+/// `None` when `cancel` stopped it.
+pub fn run_stability(
+    case: &Resolved,
+    cfg: &StabilitySection,
+    cancel: &Cancel,
+) -> Option<(Vec<Cell>, Status)> {
     let start = Instant::now();
     let m = &case.model;
     let link = &case.scenario.link[0];
@@ -426,7 +439,7 @@ pub fn run_stability(case: &Resolved, cfg: &StabilitySection) -> (Vec<Cell>, Sta
                 Cell::F64(Some(start.elapsed().as_secs_f64())),
                 Cell::Str(Some("prediction failed".into())),
             ];
-            return (row, Status::Failed);
+            return Some((row, Status::Failed));
         }
     };
     let h = pred.dt;
@@ -441,14 +454,15 @@ pub fn run_stability(case: &Resolved, cfg: &StabilitySection) -> (Vec<Cell>, Sta
     if attempt {
         let test = |dt: f64, lo: &mut Option<f64>, hi: &mut Option<f64>, runs: &mut u32| {
             *runs += 1;
-            if bounded(m, dt) {
+            if bounded(m, dt, cancel)? {
                 *lo = Some(lo.map_or(dt, |l: f64| l.max(dt)));
             } else {
                 *hi = Some(hi.map_or(dt, |u: f64| u.min(dt)));
             }
+            Some(())
         };
-        test((1.0 - cfg.epsilon) * h, &mut lo, &mut hi, &mut runs);
-        test((1.0 + cfg.epsilon) * h, &mut lo, &mut hi, &mut runs);
+        test((1.0 - cfg.epsilon) * h, &mut lo, &mut hi, &mut runs)?;
+        test((1.0 + cfg.epsilon) * h, &mut lo, &mut hi, &mut runs)?;
         let both_as_predicted =
             lo == Some((1.0 - cfg.epsilon) * h) && hi == Some((1.0 + cfg.epsilon) * h);
         if !both_as_predicted {
@@ -472,7 +486,7 @@ pub fn run_stability(case: &Resolved, cfg: &StabilitySection) -> (Vec<Cell>, Sta
                 if end / cand > cfg.max_verify_steps {
                     break;
                 }
-                test(cand, &mut lo, &mut hi, &mut runs);
+                test(cand, &mut lo, &mut hi, &mut runs)?;
             }
         }
     }
@@ -517,5 +531,5 @@ pub fn run_stability(case: &Resolved, cfg: &StabilitySection) -> (Vec<Cell>, Sta
         Cell::F64(Some(start.elapsed().as_secs_f64())),
         Cell::Str(Some(note)),
     ];
-    (row, status)
+    Some((row, status))
 }

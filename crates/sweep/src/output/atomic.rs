@@ -13,6 +13,8 @@ pub fn write_atomically<E>(
     write: impl FnOnce(File) -> Result<File, E>,
 ) -> Result<(), E> {
     let tmp = temp_path(path);
+    // a second signal removes the temporary file before exiting
+    let _guard = crate::signals::TemporaryGuard::new(&tmp);
     let result = (|| {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(&io_err)?;
@@ -30,17 +32,19 @@ pub fn write_atomically<E>(
     result
 }
 
+/// `.NAME.tmp-PID@HOST` beside `path` ([`super::integrity::temp_name`]).
 fn temp_path(path: &Path) -> PathBuf {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+    path.with_file_name(super::integrity::temp_name(&name))
 }
 
 /// Writes one Arrow record batch to the Parquet file `path` atomically
 /// (Snappy, row groups of at most `row_group_rows` rows, key-value
-/// `metadata`): the one Parquet writer of the history and table outputs.
+/// `metadata` and its content hash, [`super::integrity`]): the one Parquet
+/// writer of the history and table outputs.
 pub fn write_batch(
     path: &Path,
     batch: &arrow_array::RecordBatch,
@@ -52,9 +56,15 @@ pub fn write_batch(
         path: path.display().to_string(),
         message: m,
     };
+    let mut hash = super::integrity::ContentHash::new(metadata);
+    hash.add(batch).map_err(err)?;
     let kv = metadata
         .iter()
         .map(|(k, v)| parquet::file::metadata::KeyValue::new(k.clone(), v.clone()))
+        .chain(std::iter::once(parquet::file::metadata::KeyValue::new(
+            super::integrity::CONTENT_HASH_KEY.to_string(),
+            hash.finish(),
+        )))
         .collect();
     let props = WriterProperties::builder()
         .set_compression(parquet::basic::Compression::SNAPPY)

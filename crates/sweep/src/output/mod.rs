@@ -2,8 +2,12 @@
 //!
 //! * [`history`] — one run's sampled history (`sweep simulate`);
 //! * [`table`] — generic column tables and part files (`sweep run`);
-//! * [`atomic`] — temporary file, then rename.
+//! * [`atomic`] — temporary file, then rename;
+//! * [`integrity`] — content hashes, `sweep verify`, stale temporaries;
+//! * [`lock`] — one writer per results folder and shard.
 
 pub mod atomic;
 pub mod history;
+pub mod integrity;
+pub mod lock;
 pub mod table;

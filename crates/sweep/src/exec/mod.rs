@@ -1,0 +1,259 @@
+//! Execution of a grid: shard → lock → resume → pool → sink.
+//!
+//! * [`shard`] — which cases `--shard i/n` takes;
+//! * the folder's lock ([`crate::output::lock`]): one run per folder and
+//!   shard; stale temporary files of this shard, and of dead processes of
+//!   this host, are removed once it is held;
+//! * [`resume`] — what the folder holds already, part by part checked;
+//! * [`pool`] — the workers and the [`pool::Event`]s they send;
+//! * [`sink`] — rows buffered into part files;
+//! * [`progress`] — the progress bar.
+//!
+//! Output folder layout (`--out DIR`, default `results/<grid name>`):
+//! `DIR/part-<i>of<n>-<run>-<seq>.parquet` — the grid's main table (cases, or
+//! stability cells for a `[stability]` grid), one row per case, so that
+//! `pl.read_parquet("DIR/*.parquet")` reads every shard and every resumed run
+//! as one table; `DIR/_histories/*.parquet` — optional long-form histories.
+//! Parts appear atomically; a killed run loses only rows not yet flushed,
+//! which `--resume` runs again. A cancelled run (a signal, see
+//! [`crate::signals`]) abandons its running cases and flushes the rest.
+
+pub mod pool;
+pub mod progress;
+pub mod resume;
+pub mod rows;
+pub mod shard;
+pub mod sink;
+
+pub use rows::main_columns;
+pub use shard::Shard;
+
+use crate::error::SweepError;
+use crate::grid::{Case, Plan};
+use crate::output::integrity::remove_stale_temporaries;
+use crate::output::lock::{FolderLock, LockError};
+use flexlink_solver::Cancel;
+use pool::Event;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
+use std::time::Duration;
+
+/// Most worker threads `--threads` accepts.
+pub const MAX_THREADS: usize = 1024;
+
+/// Options of `sweep run`.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Output folder.
+    pub out: std::path::PathBuf,
+    /// Worker threads (None: all cores); at most [`MAX_THREADS`], and never
+    /// more than the cases to run.
+    pub threads: Option<usize>,
+    /// Shard of the grid.
+    pub shard: Shard,
+    /// Skip cases already in the folder.
+    pub resume: bool,
+    /// No progress bar or summary.
+    pub quiet: bool,
+    /// Stops the run when set (the CLI's is set by SIGINT and SIGTERM).
+    pub cancel: Cancel,
+}
+
+/// What a run did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Summary {
+    /// Cases in this shard.
+    pub in_shard: usize,
+    /// Skipped because already written.
+    pub skipped: usize,
+    /// Completed.
+    pub completed: usize,
+    /// Unstable.
+    pub unstable: usize,
+    /// Not converged (an implicit step's Newton iteration failed).
+    pub not_converged: usize,
+    /// Failed.
+    pub failed: usize,
+    /// Abandoned when the run was cancelled (no row; `--resume` runs them).
+    pub abandoned: usize,
+    /// Stopped before finishing (cancelled).
+    pub interrupted: bool,
+    /// Part files written.
+    pub parts: usize,
+    /// Damaged parts set aside (their cases ran again).
+    pub set_aside: usize,
+    /// Stale temporary files removed.
+    pub temporaries_removed: usize,
+}
+
+fn write_err(p: &Path, e: impl std::fmt::Display) -> SweepError {
+    SweepError::Write {
+        path: p.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+/// Creates `out`, checks that it can be written, and takes its lock.
+fn prepare(out: &Path, shard: Shard) -> Result<FolderLock, SweepError> {
+    std::fs::create_dir_all(out).map_err(|e| write_err(out, e))?;
+    let probe = out.join(format!(".write-test-{}", std::process::id()));
+    std::fs::write(&probe, b"").map_err(|e| write_err(out, e))?;
+    let _ = std::fs::remove_file(&probe);
+    FolderLock::acquire(out, shard).map_err(|e| match e {
+        LockError::Held { .. } => SweepError::Locked(e.to_string()),
+        LockError::Io { .. } => write_err(out, e),
+    })
+}
+
+/// Runs the cases of `plan` selected by `opts`.
+pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
+    let out = &opts.out;
+    if opts.threads.is_some_and(|t| t == 0 || t > MAX_THREADS) {
+        return Err(SweepError::Usage(format!(
+            "--threads {}: must be from 1 to {MAX_THREADS}",
+            opts.threads.unwrap_or(0)
+        )));
+    }
+    let _lock = prepare(out, opts.shard)?;
+    let tag = format!("part-{}-", opts.shard.tag());
+    let mut summary = Summary::default();
+    for dir in [out.clone(), out.join("_histories")] {
+        summary.temporaries_removed +=
+            remove_stale_temporaries(&dir, |target| target.starts_with(&tag));
+    }
+    let written = resume::read(out, plan, opts.shard, opts.resume)?;
+    for (p, d) in &written.set_aside {
+        eprintln!(
+            "warning: {}: {d}; set aside as {}.damaged, its cases run again",
+            p.display(),
+            p.display()
+        );
+    }
+    for (p, d) in &written.damaged_elsewhere {
+        eprintln!(
+            "warning: {}: {d} (a part of another shard: left in place)",
+            p.display()
+        );
+    }
+    summary.set_aside = written.set_aside.len();
+    let shard_cases: Vec<&Case> = plan
+        .cases
+        .iter()
+        .filter(|c| opts.shard.contains(c.index))
+        .collect();
+    let already = shard_cases
+        .iter()
+        .filter(|c| written.done.contains(&c.id))
+        .count();
+    if already > 0 && !opts.resume {
+        return Err(SweepError::Resume {
+            path: out.display().to_string(),
+            message: format!(
+                "holds results for {already} case(s) of this shard already; pass --resume to continue \
+                 that run, or choose another --out"
+            ),
+        });
+    }
+    let todo: Vec<&Case> = shard_cases
+        .iter()
+        .copied()
+        .filter(|c| !written.done.contains(&c.id))
+        .collect();
+    summary.in_shard = shard_cases.len();
+    summary.skipped = shard_cases.len() - todo.len();
+    execute(plan, opts, &todo, &written.hist_done, &mut summary)?;
+    Ok(summary)
+}
+
+/// Runs `todo` on the pool and writes their rows.
+fn execute(
+    plan: &Plan,
+    opts: &RunOptions,
+    todo: &[&Case],
+    hist_done: &std::collections::HashSet<String>,
+    summary: &mut Summary,
+) -> Result<(), SweepError> {
+    let keep_hist = plan.grid.grid.histories && !plan.is_stability();
+    let cols = main_columns(plan);
+    let hist_cols = crate::runner::history_columns(plan);
+    let mut sink = sink::Sink::new(plan, opts, cols.clone(), hist_cols.clone(), keep_hist);
+    let threads = opts
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .clamp(1, todo.len().max(1));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| SweepError::Usage(format!("cannot start {threads} threads: {e}")))?;
+    let references = pool::references(&pool, plan, todo, &opts.cancel);
+    let halt = AtomicBool::new(false);
+    let work = pool::Work {
+        plan,
+        todo,
+        references: &references,
+        cols: &cols,
+        hist_cols: &hist_cols,
+        keep_hist,
+        cancel: &opts.cancel,
+        halt: &halt,
+    };
+    let flush_rows = plan.grid.grid.flush_rows;
+    let (tx, rx) = mpsc::sync_channel::<Event>((2 * flush_rows).max(4 * threads));
+    let mut progress = progress::Progress::new(todo.len(), opts.quiet);
+    let result: Result<(), SweepError> = std::thread::scope(|s| {
+        // dropped when this closure returns, before the workers are joined:
+        // a worker blocked on a full channel then sees it closed
+        let rx = rx;
+        let work = &work;
+        s.spawn(move || pool::run_all(&pool, work, tx));
+        loop {
+            match rx.recv_timeout(Duration::from_millis(200)) {
+                Ok(Event::Finished {
+                    index,
+                    row,
+                    history,
+                    status,
+                }) => {
+                    // a case re-run after its main-table part was lost may
+                    // have its history written already
+                    let h = if hist_done.contains(&plan.cases[index].id) {
+                        Vec::new()
+                    } else {
+                        history
+                    };
+                    sink.push(row, h);
+                    summary.count(status);
+                    progress.finished(status);
+                }
+                Ok(Event::Abandoned { .. }) => summary.abandoned += 1,
+                Err(mpsc::RecvTimeoutError::Timeout) => {}
+                Err(mpsc::RecvTimeoutError::Disconnected) => break,
+            }
+            if let Err(e) = sink.flush_if_due() {
+                halt.store(true, Ordering::SeqCst); // no new case starts
+                return Err(e);
+            }
+        }
+        Ok(())
+    });
+    result?;
+    sink.flush()?;
+    progress.finish();
+    summary.parts = sink.parts;
+    let ran = summary.completed + summary.unstable + summary.not_converged + summary.failed;
+    summary.interrupted = ran < todo.len();
+    Ok(())
+}
+
+impl Summary {
+    fn count(&mut self, status: crate::runner::Status) {
+        use crate::runner::Status::*;
+        match status {
+            Completed => self.completed += 1,
+            Unstable => self.unstable += 1,
+            NotConverged => self.not_converged += 1,
+            Failed => self.failed += 1,
+        }
+    }
+}

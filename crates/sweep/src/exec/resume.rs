@@ -1,0 +1,128 @@
+//! What a results folder already holds, for this run: the case ids written
+//! (skipped with `--resume`), checked part by part ([`check_part`]).
+//!
+//! * A part of another grid is refused, with or without `--resume`.
+//! * A case id in two rows is refused (`sweep verify` names the parts).
+//! * Without `--resume`, a folder already holding cases of this shard is
+//!   refused (other shards' parts are fine: shards of one grid share a
+//!   folder).
+//! * With `--resume`, a damaged part of this shard (it does not decode, or
+//!   its content does not match its checksum) is set aside as
+//!   `NAME.parquet.damaged`, with its twin in the other table, and its cases
+//!   run again: damaged rows are never trusted.
+
+use super::Shard;
+use crate::error::SweepError;
+use crate::grid::Plan;
+use crate::output::integrity::{check_part, Damage};
+use crate::output::table::part_files;
+use std::collections::{HashMap, HashSet};
+use std::path::{Path, PathBuf};
+
+/// The folder's state for one run.
+#[derive(Debug, Default)]
+pub struct Written {
+    /// Case ids with a main-table row.
+    pub done: HashSet<String>,
+    /// Case ids with history rows.
+    pub hist_done: HashSet<String>,
+    /// Parts set aside as damaged, with why.
+    pub set_aside: Vec<(PathBuf, Damage)>,
+    /// Damaged parts of other shards, left in place.
+    pub damaged_elsewhere: Vec<(PathBuf, Damage)>,
+}
+
+/// Whether part file `p` was written by a run of `shard`.
+fn of_shard(p: &Path, shard: Shard) -> bool {
+    p.file_name().is_some_and(|n| {
+        n.to_string_lossy()
+            .starts_with(&format!("part-{}-", shard.tag()))
+    })
+}
+
+/// Reads the parts of `out` (and `out/_histories`).
+pub fn read(out: &Path, plan: &Plan, shard: Shard, resume: bool) -> Result<Written, SweepError> {
+    let hist_dir = out.join("_histories");
+    let mut w = Written::default();
+    let mut damaged_names: HashSet<std::ffi::OsString> = HashSet::new();
+    let mut tables = Vec::new();
+    for dir in [&hist_dir, &out.to_path_buf()] {
+        let mut parts = Vec::new();
+        for p in part_files(dir)? {
+            match check_part(&p) {
+                Ok(c) => parts.push((p, c)),
+                Err(d) if resume && of_shard(&p, shard) => {
+                    damaged_names.extend(p.file_name().map(|n| n.to_owned()));
+                    w.set_aside.push((p, d));
+                }
+                Err(d) if of_shard(&p, shard) => {
+                    return Err(SweepError::Resume {
+                        path: p.display().to_string(),
+                        message: format!(
+                            "{d}; pass --resume to set it aside and run its cases again"
+                        ),
+                    })
+                }
+                Err(d) => w.damaged_elsewhere.push((p, d)),
+            }
+        }
+        tables.push(parts);
+    }
+    let main = tables.pop().unwrap_or_default();
+    let hist = tables.pop().unwrap_or_default();
+    let mut owner: HashMap<String, PathBuf> = HashMap::new();
+    for (p, c) in &main {
+        same_grid(p, &c.metadata, &plan.hash)?;
+        if damaged_names.contains(p.file_name().unwrap_or_default()) {
+            w.set_aside.push((p.clone(), Damage::Twin));
+            continue;
+        }
+        for id in &c.case_ids {
+            if let Some(first) = owner.insert(id.clone(), p.clone()) {
+                return Err(SweepError::Resume {
+                    path: out.display().to_string(),
+                    message: format!(
+                        "case {id} has rows in two parts, {} and {}; run `sweep verify {}` and remove one",
+                        first.display(),
+                        p.display(),
+                        out.display()
+                    ),
+                });
+            }
+        }
+        w.done.extend(c.case_ids.iter().cloned());
+    }
+    for (p, c) in &hist {
+        same_grid(p, &c.metadata, &plan.hash)?;
+        if damaged_names.contains(p.file_name().unwrap_or_default()) {
+            w.set_aside.push((p.clone(), Damage::Twin));
+            continue;
+        }
+        w.hist_done.extend(c.case_ids.iter().cloned());
+    }
+    for (p, _) in &w.set_aside {
+        let mut aside = p.clone().into_os_string();
+        aside.push(".damaged");
+        std::fs::rename(p, &aside).map_err(|e| SweepError::Write {
+            path: p.display().to_string(),
+            message: format!("cannot set the damaged part aside: {e}"),
+        })?;
+    }
+    Ok(w)
+}
+
+fn same_grid(p: &Path, meta: &HashMap<String, String>, hash: &str) -> Result<(), SweepError> {
+    let bad = |m: String| SweepError::Resume {
+        path: p.display().to_string(),
+        message: m,
+    };
+    match meta.get("flexlink.grid_hash") {
+        Some(h) if h == hash => Ok(()),
+        Some(h) => Err(bad(format!(
+            "holds results of a different grid (grid hash {h}, this grid {hash}); refusing to resume into it"
+        ))),
+        None => Err(bad(
+            "is not a flexlink grid part; refusing to resume into this folder".into(),
+        )),
+    }
+}

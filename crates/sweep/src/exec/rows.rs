@@ -1,0 +1,149 @@
+//! The rows of the main table: its columns for a plan (id, index, grid
+//! parameters, resolved scenario fields, then the runner's columns) and the
+//! full row of a case.
+
+use crate::grid::Plan;
+use crate::output::table::{Cell, Column, Kind};
+use crate::runner;
+
+/// Columns of the main table of `plan`.
+pub fn main_columns(plan: &Plan) -> Vec<Column> {
+    let mut cols = vec![
+        Column::new(
+            "case_id",
+            Kind::Str,
+            "",
+            "stable case id: FNV-1a of the resolved scenario",
+        ),
+        Column::new(
+            "case_index",
+            Kind::I64,
+            "",
+            "position of the case in the grid, from 0",
+        ),
+    ];
+    let computed: Vec<String> = if plan.is_stability() {
+        runner::stability_columns()
+            .into_iter()
+            .map(|c| c.name)
+            .collect()
+    } else {
+        Vec::new()
+    };
+    for name in plan.param_names.iter().filter(|n| !computed.contains(n)) {
+        let kind = runner::value_kind(plan.cases.iter().filter_map(|c| plan.param(c, name)));
+        cols.push(Column::new(name, kind, "", "grid parameter"));
+    }
+    if plan.is_stability() {
+        cols.extend(runner::stability_columns());
+        return cols;
+    }
+    let mut resolved: Vec<(String, Kind)> = Vec::new();
+    // the resolved scenarios' scalar leaves: names in first-seen order, each
+    // with the kind that holds all its values (one case at a time)
+    for case in &plan.cases {
+        for (n, v) in runner::flatten(&plan.scenario(case)) {
+            if cols.iter().any(|c| c.name == n) {
+                continue;
+            }
+            let k = runner::value_kind(std::iter::once(&v));
+            match resolved.iter_mut().find(|(r, _)| r == &n) {
+                Some((_, kind)) => *kind = runner::combine_kinds([*kind, k].into_iter()),
+                None => resolved.push((n, k)),
+            }
+        }
+    }
+    for (n, k) in resolved {
+        cols.push(Column::new(
+            &n,
+            k,
+            "",
+            "resolved scenario field (SI units, see the scenario format)",
+        ));
+    }
+    cols.extend(runner::metric_columns());
+    cols
+}
+
+/// Names of the runner's columns (in a stability grid, a grid parameter
+/// named like a computed column — `rigid_ratio`, `ea`, … — appears once, as
+/// the computed column).
+fn runner_column_names(plan: &Plan) -> Vec<String> {
+    if plan.is_stability() {
+        runner::stability_columns()
+            .into_iter()
+            .map(|c| c.name)
+            .collect()
+    } else {
+        runner::metric_columns()
+            .into_iter()
+            .map(|c| c.name)
+            .collect()
+    }
+}
+
+/// The full row of a case: id, index, parameters, resolved fields (null where
+/// this case lacks one), then the runner's cells.
+///
+/// `scenario` is the case's resolved scenario when the caller has it (the
+/// worker that ran the case), so that it is not resolved again.
+pub fn full_row(
+    plan: &Plan,
+    cols: &[Column],
+    case: &crate::grid::Case,
+    scenario: Option<&flexlink_solver::Scenario>,
+    metrics: Vec<Cell>,
+) -> Vec<Cell> {
+    let mut row = vec![
+        Cell::Str(Some(case.id.clone())),
+        Cell::I64(Some(case.index as i64)),
+    ];
+    let flat = match (plan.is_stability(), scenario) {
+        (true, _) => Vec::new(),
+        (false, Some(sc)) => runner::flatten(sc),
+        (false, None) => runner::flatten(&plan.scenario(case)),
+    };
+    let lead = cols.len() - runner_column_names(plan).len();
+    for c in &cols[2..lead] {
+        if plan.param_names.contains(&c.name) {
+            row.push(runner::cell(c.kind, plan.param(case, &c.name)));
+        } else {
+            row.push(runner::cell(
+                c.kind,
+                flat.iter().find(|(n, _)| n == &c.name).map(|p| &p.1),
+            ));
+        }
+    }
+    row.extend(metrics);
+    row
+}
+
+/// The runner cells of a case that panicked: `failed` with the message (null
+/// everywhere in a stability table).
+pub fn failed_cells(plan: &Plan, msg: &str) -> Vec<Cell> {
+    if plan.is_stability() {
+        let n = runner::stability_columns().len();
+        let mut v: Vec<Cell> = runner::stability_columns()
+            .iter()
+            .map(|c| match c.kind {
+                Kind::F64 => Cell::F64(None),
+                Kind::I64 => Cell::I64(None),
+                Kind::Bool => Cell::Bool(None),
+                Kind::Str => Cell::Str(None),
+            })
+            .collect();
+        v.truncate(n);
+        return v;
+    }
+    runner::metric_columns()
+        .iter()
+        .map(|c| match (c.name.as_str(), c.kind) {
+            ("outcome", _) => Cell::Str(Some("failed".into())),
+            ("message", _) => Cell::Str(Some(msg.to_string())),
+            (_, Kind::F64) => Cell::F64(None),
+            (_, Kind::I64) => Cell::I64(None),
+            (_, Kind::Bool) => Cell::Bool(None),
+            (_, Kind::Str) => Cell::Str(None),
+        })
+        .collect()
+}
