@@ -303,7 +303,12 @@ fn a_second_signal_exits_at_once() {
     signal(&child, libc::SIGINT);
     signal(&child, libc::SIGTERM);
     let (exit, err) = wait(child, Duration::from_secs(20));
-    assert_eq!(exit, 128 + libc::SIGTERM, "{err}");
+    // whichever is handled second sets the code (the kernel may deliver
+    // two pending signals in either order)
+    assert!(
+        exit == 128 + libc::SIGTERM || exit == 128 + libc::SIGINT,
+        "exit {exit}: {err}"
+    );
     assert!(temporaries(&out).is_empty());
     let _ = std::fs::remove_dir_all(&dir);
 }
