@@ -236,3 +236,44 @@ fn expand_state_equals_the_reduction_map_on_every_topology() {
         }
     }
 }
+
+#[test]
+fn a_cancel_token_stops_a_run_at_its_next_check_and_an_unset_one_changes_nothing() {
+    use flexlink_solver::simulate::{run_model_until, CANCEL_CHECK_STEPS};
+    use flexlink_solver::{simulate, simulate_until, Cancel, Outcome};
+    // 10 000 steps of 1e-6 s
+    let m = crate::common::model(&crate::common::cantilever_toml(
+        0.05, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 1e-2,
+    ));
+    // unset: the same outcome and history, bit for bit
+    let token = Cancel::new();
+    assert_eq!(simulate_until(&m, &token), simulate(&m));
+    // set before the run: stopped at the first check, after exactly
+    // CANCEL_CHECK_STEPS steps, with the history up to there
+    token.cancel();
+    let (o, h) = simulate_until(&m, &token);
+    assert_eq!(
+        o,
+        Outcome::Cancelled {
+            t: CANCEL_CHECK_STEPS as f64 * m.settings.dt,
+            steps: CANCEL_CHECK_STEPS
+        }
+    );
+    assert_eq!(o.name(), "cancelled");
+    assert!(h.t.last().copied().unwrap() <= CANCEL_CHECK_STEPS as f64 * m.settings.dt);
+    // set from another thread while the run goes: it stops within one check
+    let token = Cancel::new();
+    let remote = token.clone();
+    let setter = std::thread::spawn(move || {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        remote.cancel();
+    });
+    let (o, _, _) = run_model_until(&m, u64::MAX / 2, u64::MAX, &token, |_, _| {});
+    setter.join().unwrap();
+    match o {
+        Outcome::Cancelled { steps, .. } => assert_eq!(steps % CANCEL_CHECK_STEPS, 0),
+        other => panic!("{other:?}"),
+    }
+    token.reset();
+    assert!(!token.is_cancelled());
+}

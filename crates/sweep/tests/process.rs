@@ -97,7 +97,12 @@ fn wait(mut child: Child, limit: Duration) -> (i32, String) {
             use std::io::Read;
             use std::os::unix::process::ExitStatusExt;
             let mut err = String::new();
-            child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+            child
+                .stderr
+                .take()
+                .unwrap()
+                .read_to_string(&mut err)
+                .unwrap();
             let code = st.code().unwrap_or_else(|| 128 + st.signal().unwrap_or(0));
             return (code, err);
         }
@@ -151,7 +156,11 @@ fn table(dir: &Path) -> BTreeMap<String, Vec<String>> {
     let mut rows = BTreeMap::new();
     for p in parts(dir) {
         let f = std::fs::File::open(&p).unwrap();
-        for batch in ParquetRecordBatchReaderBuilder::try_new(f).unwrap().build().unwrap() {
+        for batch in ParquetRecordBatchReaderBuilder::try_new(f)
+            .unwrap()
+            .build()
+            .unwrap()
+        {
             let batch = batch.unwrap();
             let schema = batch.schema();
             for i in 0..batch.num_rows() {
@@ -202,10 +211,18 @@ fn s(p: &Path) -> &str {
 }
 
 /// A reference run of `grid` into `dir/reference`, uninterrupted.
-fn reference(grid: &Path, dir: &Path) -> (BTreeMap<String, Vec<String>>, BTreeMap<String, Vec<String>>) {
+fn reference(
+    grid: &Path,
+    dir: &Path,
+) -> (BTreeMap<String, Vec<String>>, BTreeMap<String, Vec<String>>) {
     let out = dir.join("reference");
     let o = sweep(&["run", s(grid), "--out", s(&out), "-q"]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     (table(&out), table(&out.join("_histories")))
 }
 
@@ -221,9 +238,20 @@ fn sigkill_at_random_points_then_resume_gives_every_case_exactly_once() {
     let mut x: u64 = 12345;
     let mut kills = 0;
     for _ in 0..30 {
-        x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        x = x
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         let delay = Duration::from_millis(120 + (x >> 33) % 300);
-        let child = spawn(&["run", s(&g), "--out", s(&out), "--resume", "-q", "--threads", "2"]);
+        let child = spawn(&[
+            "run",
+            s(&g),
+            "--out",
+            s(&out),
+            "--resume",
+            "-q",
+            "--threads",
+            "2",
+        ]);
         std::thread::sleep(delay);
         signal(&child, libc::SIGKILL);
         match wait(child, Duration::from_secs(30)) {
@@ -232,14 +260,31 @@ fn sigkill_at_random_points_then_resume_gives_every_case_exactly_once() {
             (code, err) => panic!("exit {code}: {err}"),
         }
     }
-    assert!(kills >= 3, "only {kills} runs were killed before they finished");
+    assert!(
+        kills >= 3,
+        "only {kills} runs were killed before they finished"
+    );
     let o = sweep(&["run", s(&g), "--out", s(&out), "--resume", "-q"]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     assert_eq!(table(&out), want, "cases differ from the uninterrupted run");
-    assert_eq!(table(&out.join("_histories")), want_hist, "histories differ");
+    assert_eq!(
+        table(&out.join("_histories")),
+        want_hist,
+        "histories differ"
+    );
     assert!(temporaries(&out).is_empty(), "{:?}", temporaries(&out));
     let v = sweep(&["verify", s(&out)]);
-    assert_eq!(v.status.code(), Some(0), "{}", String::from_utf8_lossy(&v.stdout));
+    assert_eq!(
+        v.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&v.stdout)
+    );
     eprintln!("{kills} SIGKILLs, then --resume: 40 cases exactly once, bit-identical");
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -272,7 +317,10 @@ fn stopped_by(sig: i32, code: i32) {
     let (exit, err) = wait(child, Duration::from_secs(20));
     let took = sent.elapsed();
     assert_eq!(exit, code, "{err}");
-    assert!(took < Duration::from_secs(3), "exit took {took:?} after the signal");
+    assert!(
+        took < Duration::from_secs(3),
+        "exit took {took:?} after the signal"
+    );
     let rows = table(&out);
     assert_eq!(rows.len(), 4, "the 4 short cases are flushed: {err}");
     assert!(err.contains("2 running case(s) abandoned"), "{err}");
@@ -338,8 +386,33 @@ fn simulate_stops_on_sigterm_and_leaves_nothing() {
     assert_eq!(exit, 6, "{err}");
     assert!(sent.elapsed() < Duration::from_secs(2));
     assert!(err.contains("stopped by SIGTERM"), "{err}");
-    let left: Vec<_> = std::fs::read_dir(&dir).unwrap().flatten().map(|e| e.file_name()).collect();
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name())
+        .collect();
     assert_eq!(left.len(), 2, "only the two inputs remain: {left:?}");
+    // the temporary file of a killed simulate (a dead pid of this host) is
+    // removed by the next simulate into that folder
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap();
+    let stale = dir.join(format!(".h.parquet.tmp-4194305@{}", host.trim()));
+    std::fs::write(&stale, vec![0u8; 4096]).unwrap();
+    let short = dir.join("short.toml");
+    std::fs::write(
+        &short,
+        std::fs::read_to_string(&sc)
+            .unwrap()
+            .replace("end_time = 300", "end_time = 0.001"),
+    )
+    .unwrap();
+    let o = sweep(&["simulate", s(&short), "--out", s(&out), "-q"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(!stale.exists() && out.exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -351,15 +424,46 @@ fn a_second_run_of_a_folder_or_an_overlapping_shard_is_refused() {
     let first = spawn(&["run", s(&g), "--out", s(&out), "-q", "--shard", "1/2"]);
     std::thread::sleep(Duration::from_millis(500));
     // the same shard, as a requeued task would run it
-    let o = sweep(&["run", s(&g), "--out", s(&out), "-q", "--shard", "1/2", "--resume"]);
+    let o = sweep(&[
+        "run",
+        s(&g),
+        "--out",
+        s(&out),
+        "-q",
+        "--shard",
+        "1/2",
+        "--resume",
+    ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains(&format!("pid {}", first.id())) && err.contains("shard 1/2"), "{err}");
+    assert!(
+        err.contains(&format!("pid {}", first.id())) && err.contains("shard 1/2"),
+        "{err}"
+    );
     // an overlapping shard of another split
-    let o = sweep(&["run", s(&g), "--out", s(&out), "-q", "--shard", "3/4", "--resume"]);
-    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = sweep(&[
+        "run",
+        s(&g),
+        "--out",
+        s(&out),
+        "-q",
+        "--shard",
+        "3/4",
+        "--resume",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let o = sweep(&["run", s(&g), "--out", s(&out), "-q", "--resume"]);
-    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     // the other shard of the same split runs beside it
     let other = spawn(&["run", s(&g), "--out", s(&out), "-q", "--shard", "2/2"]);
     std::thread::sleep(Duration::from_millis(500));
@@ -370,11 +474,29 @@ fn a_second_run_of_a_folder_or_an_overlapping_shard_is_refused() {
     let (code, err) = wait(first, Duration::from_secs(20));
     assert_eq!(code, 4, "{err}");
     // the lock of a dead run is taken over (the files stay, unlocked)
-    let killed = spawn(&["run", s(&g), "--out", s(&out), "-q", "--shard", "1/2", "--resume"]);
+    let killed = spawn(&[
+        "run",
+        s(&g),
+        "--out",
+        s(&out),
+        "-q",
+        "--shard",
+        "1/2",
+        "--resume",
+    ]);
     std::thread::sleep(Duration::from_millis(300));
     signal(&killed, libc::SIGKILL);
     wait(killed, Duration::from_secs(20));
-    let next = spawn(&["run", s(&g), "--out", s(&out), "-q", "--shard", "1/2", "--resume"]);
+    let next = spawn(&[
+        "run",
+        s(&g),
+        "--out",
+        s(&out),
+        "-q",
+        "--shard",
+        "1/2",
+        "--resume",
+    ]);
     std::thread::sleep(Duration::from_millis(300));
     signal(&next, libc::SIGINT);
     let (code, err) = wait(next, Duration::from_secs(20));
@@ -399,11 +521,27 @@ fn stale_temporaries_are_removed_by_the_next_run() {
         std::fs::write(p, vec![7u8; 1000]).unwrap();
     }
     let v = sweep(&["verify", s(&out)]);
-    assert_eq!(v.status.code(), Some(7), "{}", String::from_utf8_lossy(&v.stdout));
+    assert_eq!(
+        v.status.code(),
+        Some(7),
+        "{}",
+        String::from_utf8_lossy(&v.stdout)
+    );
     let o = sweep(&["run", s(&g), "--out", s(&out), "-q"]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(!dead.exists() && !ours.exists(), "stale temporaries removed");
-    assert!(theirs.exists(), "another host's write of another shard is left alone");
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        !dead.exists() && !ours.exists(),
+        "stale temporaries removed"
+    );
+    assert!(
+        theirs.exists(),
+        "another host's write of another shard is left alone"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -437,7 +575,10 @@ fn a_corrupted_part_is_detected_and_its_cases_run_again() {
         let v = sweep(&["verify", s(&out)]);
         let report = String::from_utf8_lossy(&v.stdout);
         assert_eq!(v.status.code(), Some(7), "{dirname}: {report}");
-        assert!(report.contains(&format!("damaged: {}", victim.display())), "{report}");
+        assert!(
+            report.contains(&format!("damaged: {}", victim.display())),
+            "{report}"
+        );
         let o = sweep(&["run", s(&g), "--out", s(&out), "--resume", "-q"]);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(0), "{err}");
@@ -445,7 +586,12 @@ fn a_corrupted_part_is_detected_and_its_cases_run_again() {
         assert_eq!(table(&out), want, "{dirname}: the damaged cases ran again");
         assert_eq!(table(&out.join("_histories")), want_hist, "{dirname}");
         let v = sweep(&["verify", s(&out)]);
-        assert_eq!(v.status.code(), Some(0), "{}", String::from_utf8_lossy(&v.stdout));
+        assert_eq!(
+            v.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&v.stdout)
+        );
     }
     // without --resume, a damaged part of this shard is refused
     corrupt(&parts(&out)[0]);
@@ -459,7 +605,10 @@ fn duplicate_case_ids_are_reported_and_refused() {
     let dir = tmp("duplicates");
     let g = grid(&dir, "dup", 4, 0.002, 64);
     let out = dir.join("out");
-    assert_eq!(sweep(&["run", s(&g), "--out", s(&out), "-q"]).status.code(), Some(0));
+    assert_eq!(
+        sweep(&["run", s(&g), "--out", s(&out), "-q"]).status.code(),
+        Some(0)
+    );
     let p = parts(&out)[0].clone();
     std::fs::copy(&p, out.join("part-1of1-copy-00000.parquet")).unwrap();
     let v = sweep(&["verify", s(&out)]);
@@ -484,9 +633,18 @@ fn threads_are_bounded_and_clamped_to_the_cases() {
     assert!(!out.exists(), "nothing written");
     let start = Instant::now();
     let o = sweep(&["run", s(&g), "--out", s(&out), "-q", "--threads", "1024"]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     // 2 threads started, not 1024 (1024 took about 30 ms each to start)
-    assert!(start.elapsed() < Duration::from_secs(5), "{:?}", start.elapsed());
+    assert!(
+        start.elapsed() < Duration::from_secs(5),
+        "{:?}",
+        start.elapsed()
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -519,11 +677,22 @@ fn a_read_only_folder_is_refused_before_any_computation() {
     }
     let start = Instant::now();
     let o = sweep(&["run", s(&g), "--out", s(&mnt.join("out")), "-q"]);
-    let run = (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned());
+    let run = (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    );
     let sc = dir.join("long.toml");
-    std::fs::write(&sc, include_str!("../../../tests/data/short_cantilever.toml").replace("end_time = 0.15", "end_time = 100.0")).unwrap();
+    std::fs::write(
+        &sc,
+        include_str!("../../../tests/data/short_cantilever.toml")
+            .replace("end_time = 0.15", "end_time = 100.0"),
+    )
+    .unwrap();
     let o = sweep(&["simulate", s(&sc), "--out", s(&mnt.join("h.parquet"))]);
-    let sim = (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned());
+    let sim = (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    );
     let took = start.elapsed();
     unmount(&mnt);
     assert_eq!(run.0, Some(1), "{}", run.1);
@@ -555,6 +724,9 @@ fn a_full_disk_loses_and_half_writes_nothing() {
     assert!(err.contains("No space left on device"), "{err}");
     assert!(temps.is_empty(), "{temps:?}");
     assert!(report.contains(": ok:"), "{report}");
-    eprintln!("full disk: exit 1, {} whole part(s) kept, no temporary left", written.len());
+    eprintln!(
+        "full disk: exit 1, {} whole part(s) kept, no temporary left",
+        written.len()
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
