@@ -619,6 +619,11 @@ fn duplicate_case_ids_are_reported_and_refused() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("has rows in two parts"), "{err}");
+    // and a figure drawn from the folder is refused, not drawn twice as dense
+    let o = sweep(&["plot", "fig10", s(&out), "--out", s(&dir.join("fig"))]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("has two rows"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

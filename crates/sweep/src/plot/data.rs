@@ -453,6 +453,7 @@ fn read_folder(dir: &Path, histories: bool, out: &mut Inputs) -> Result<(), Plot
         })
         .collect();
     let mut runs = Vec::with_capacity(table.rows);
+    let mut seen = std::collections::HashSet::with_capacity(table.rows);
     for (i, id) in ids.iter().enumerate() {
         let case_id = id
             .text()
@@ -461,6 +462,15 @@ fn read_folder(dir: &Path, histories: bool, out: &mut Inputs) -> Result<(), Plot
                 path: dir.display().to_string(),
                 message: format!("row {i} has no case_id"),
             })?;
+        if !seen.insert(case_id.clone()) {
+            return Err(PlotError::Unreadable {
+                path: dir.display().to_string(),
+                message: format!(
+                    "case {case_id} has two rows; run `sweep verify {}`",
+                    dir.display()
+                ),
+            });
+        }
         let pick = |cols: &[&String]| -> BTreeMap<String, Val> {
             cols.iter()
                 .map(|c| ((*c).clone(), table.columns[*c][i].clone()))
