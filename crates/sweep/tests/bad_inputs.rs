@@ -146,7 +146,8 @@ fn generate(name: &str, work: &Path, data: &Path) -> Result<PathBuf, String> {
         }
         "fifo" => {
             let p = work.join("fifo.toml");
-            let c = std::ffi::CString::new(p.as_os_str().as_encoded_bytes()).map_err(|e| e.to_string())?;
+            let c = std::ffi::CString::new(p.as_os_str().as_encoded_bytes())
+                .map_err(|e| e.to_string())?;
             // SAFETY: a valid NUL-terminated path.
             if unsafe { libc::mkfifo(c.as_ptr(), 0o600) } != 0 {
                 return Err(io(std::io::Error::last_os_error()));
@@ -181,6 +182,49 @@ fn generate(name: &str, work: &Path, data: &Path) -> Result<PathBuf, String> {
             write("nul_grid.toml", &b)
         }
         "garbage_parquet" => write("garbage.parquet", b"this is not a Parquet file\n"),
+        "garbage_results" => {
+            let p = work.join("results");
+            std::fs::create_dir(&p).map_err(io)?;
+            std::fs::write(
+                p.join("part-1of1-garbage-00000.parquet"),
+                b"this is not a Parquet file\n",
+            )
+            .map_err(io)?;
+            Ok(p)
+        }
+        "deep_array" => {
+            let mut t = base_text(data);
+            t.push_str("\n[x]\ny = ");
+            t.push_str(&"[\n".repeat(100_000));
+            t.push_str(&"]\n".repeat(100_000));
+            write("deep_array.toml", t.as_bytes())
+        }
+        "deep_table" => {
+            let t = format!(
+                "{}\nz = {}1{}\n",
+                base_text(data),
+                "{a=".repeat(1000),
+                "}".repeat(1000)
+            );
+            write("deep_table.toml", t.as_bytes())
+        }
+        "deep_dotted" => {
+            let t = format!("{}\n{} = 1\n", base_text(data), vec!["a"; 1000].join("."));
+            write("deep_dotted.toml", t.as_bytes())
+        }
+        "long_line" => {
+            let t = format!("title = \"{}\n{}", "x".repeat(200_000), base_text(data));
+            write("long_line.toml", t.as_bytes())
+        }
+        "long_line_grid" => {
+            let t = format!(
+                "# title = \"{}\"\n{}description = \"{}\n",
+                "x".repeat(10),
+                grid_head(data, "long"),
+                "x".repeat(200_000)
+            );
+            write("long_line_grid.toml", t.as_bytes())
+        }
         "ok_results" | "other_results" => {
             let grid = if name == "ok_results" {
                 "grid_ok.toml"
@@ -342,7 +386,9 @@ fn run(args: &[String], work: &Path) -> Result<Outcome, String> {
         .stderr(Stdio::piped());
     limit(&mut cmd);
     let start = Instant::now();
-    let mut child = cmd.spawn().map_err(|e| format!("cannot start sweep: {e}"))?;
+    let mut child = cmd
+        .spawn()
+        .map_err(|e| format!("cannot start sweep: {e}"))?;
     let pid = child.id() as libc::pid_t;
     let out = child.stdout.take().expect("piped stdout");
     let err = child.stderr.take().expect("piped stderr");
