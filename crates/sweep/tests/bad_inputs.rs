@@ -40,7 +40,7 @@ const CPU_LIMIT: Duration = Duration::from_secs(1);
 /// Wall time an input may take.
 const WALL_LIMIT: Duration = Duration::from_secs(5);
 /// A process still running after this is killed (and fails).
-const KILL_AFTER: Duration = Duration::from_secs(8);
+const KILL_AFTER: Duration = Duration::from_secs(6);
 /// Peak resident set, KiB (`ru_maxrss` on Linux).
 const RSS_LIMIT_KIB: i64 = 200 * 1000;
 /// Stderr size limit (bytes) and line limit.
@@ -161,6 +161,20 @@ fn generate(name: &str, work: &Path, data: &Path) -> Result<PathBuf, String> {
         }
         "big_scenario" => write("big.toml", padded(base_text(data)).as_bytes()),
         "big_grid" => write("big_grid.toml", padded(grid_head(data, "big")).as_bytes()),
+        "grid_big_base" => {
+            write("big.toml", padded(base_text(data)).as_bytes())?;
+            write(
+                "big_base_grid.toml",
+                b"[grid]\nname = \"big-base\"\nbase = \"big.toml\"\n",
+            )
+        }
+        "grid_fifo_base" => {
+            generate("fifo", work, data)?;
+            write(
+                "fifo_base_grid.toml",
+                b"[grid]\nname = \"fifo-base\"\nbase = \"fifo.toml\"\n",
+            )
+        }
         "non_utf8" => {
             let mut b = b"# caf\xe9 (Latin-1)\n".to_vec();
             b.extend_from_slice(base_text(data).as_bytes());
