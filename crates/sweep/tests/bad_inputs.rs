@@ -13,7 +13,14 @@
 //!   at most be left as an empty folder;
 //! * use under 1 s of CPU (user + sys, from `wait4`'s rusage), 5 s of wall
 //!   time, 200 MB of peak RSS, and write under 64 KiB and at most 20 lines
-//!   to stderr.
+//!   to stderr (each input holds one mistake, possibly repeated, and its
+//!   message must fit on a screen).
+//!
+//! A few inputs are valid but huge (`exit` 0, empty `fragment`): they must
+//! be handled within the same limits, without a panic or an abort. A child
+//! still running after 6 s is killed (and fails); every child runs with a
+//! 2 GiB address-space limit, so that an input that makes the binary
+//! allocate without bound fails fast instead of exhausting the machine.
 //!
 //! Every failure is collected and reported at the end, with the input's id,
 //! why, the expected and actual exit codes and the start of its stderr.
@@ -21,7 +28,10 @@
 //! The table's columns: `id`, `args` (the arguments of `sweep`, separated by
 //! spaces; `{data}` is the absolute path of `tests/data/bad`, `{work}` the
 //! working folder, `{gen:NAME}` a file that [`generate`] makes in the
-//! working folder before the run), `exit`, `fragment`, `why`.
+//! working folder before the run, e.g. a 5 MiB file, a NUL byte, a FIFO, a
+//! directory, a missing file, a results folder of another grid; the "before"
+//! listing is taken after), `exit`, `fragment`, `why`. Inputs run two at a
+//! time.
 //! `BAD_INPUTS_FILTER=text` runs only the inputs whose id contains `text`;
 //! `BAD_INPUTS_VERBOSE=1` prints every input's exit code and stderr.
 
@@ -41,8 +51,11 @@ const CPU_LIMIT: Duration = Duration::from_secs(1);
 const WALL_LIMIT: Duration = Duration::from_secs(5);
 /// A process still running after this is killed (and fails).
 const KILL_AFTER: Duration = Duration::from_secs(6);
-/// Peak resident set, KiB (`ru_maxrss` on Linux).
-const RSS_LIMIT_KIB: i64 = 200 * 1000;
+/// Peak resident set, KiB (`ru_maxrss` is in KiB on Linux): 200 MB. The
+/// child is forked from this test process before `exec`, and Linux carries
+/// the larger of the two high-water marks over `exec`, so the figure is at
+/// least this process's own resident set (about 10 MB): an overestimate.
+const RSS_LIMIT_KIB: i64 = 200_000_000 / 1024;
 /// Stderr size limit (bytes) and line limit.
 const STDERR_LIMIT: usize = 64 * 1024;
 const STDERR_LINES: usize = 20;
@@ -566,7 +579,7 @@ fn check_in(case: &Case, data: &Path, root: &Path, work: &Path) -> (Vec<String>,
         problems.push(format!("wall time {:.2} s", o.wall.as_secs_f64()));
     }
     if o.maxrss_kib > RSS_LIMIT_KIB {
-        problems.push(format!("peak RSS {} MB", o.maxrss_kib / 1000));
+        problems.push(format!("peak RSS {} MB", o.maxrss_kib * 1024 / 1_000_000));
     }
     if o.stderr_bytes > STDERR_LIMIT {
         problems.push(format!("stderr of {} bytes", o.stderr_bytes));
