@@ -219,6 +219,21 @@ fn generate(name: &str, work: &Path, data: &Path) -> Result<PathBuf, String> {
             .map_err(io)?;
             Ok(p)
         }
+        "results_hist_file" | "results_part_dir" => {
+            let p = work.join("results");
+            std::fs::create_dir(&p).map_err(io)?;
+            if name == "results_hist_file" {
+                std::fs::write(p.join("_histories"), b"").map_err(io)?;
+            } else {
+                std::fs::create_dir(p.join("part-1of1-x-00000.parquet")).map_err(io)?;
+            }
+            Ok(p)
+        }
+        "dangling" => {
+            let p = work.join("dangling");
+            std::os::unix::fs::symlink("nowhere", &p).map_err(io)?;
+            Ok(p)
+        }
         "deep_array" => {
             let mut t = base_text(data);
             t.push_str("\n[x]\ny = ");
