@@ -279,7 +279,7 @@ fn generate(name: &str, work: &Path, data: &Path) -> Result<PathBuf, String> {
                 .arg(data.join(grid))
                 .arg("--out")
                 .arg(&out)
-                .arg("-q")
+                .args(["-q", "--threads", "2"])
                 .current_dir(work)
                 .stdin(Stdio::null());
             limit(&mut cmd);
@@ -326,8 +326,11 @@ fn expand(
     Ok(s)
 }
 
-/// Guards every child: a bounded address space and CPU time.
+/// Guards every child: a bounded address space and CPU time (and at most
+/// two malloc arenas, so that the address-space limit does not depend on the
+/// number of cores: glibc reserves 64 MiB per arena, up to 8 per core).
 fn limit(cmd: &mut Command) {
+    cmd.env("MALLOC_ARENA_MAX", "2");
     // SAFETY: only async-signal-safe calls (setrlimit) between fork and exec.
     unsafe {
         cmd.pre_exec(|| {
