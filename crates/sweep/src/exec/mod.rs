@@ -115,14 +115,22 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
             opts.threads.unwrap_or(0)
         )));
     }
-    let _lock = prepare(out, opts.shard)?;
+    let mut lock = prepare(out, opts.shard)?;
+    let written = match accept(plan, opts) {
+        Ok(w) => w,
+        Err(e) => {
+            lock.abandon();
+            return Err(e);
+        }
+    };
+    lock.claim().map_err(|e| write_err(out, e))?;
     let tag = format!("part-{}-", opts.shard.tag());
     let mut summary = Summary::default();
     for dir in [out.clone(), out.join("_histories")] {
         summary.temporaries_removed +=
             remove_stale_temporaries(&dir, |target| target.starts_with(&tag));
     }
-    let written = resume::read(out, plan, opts.shard, opts.resume)?;
+    let (written, todo, shard_cases) = written;
     for (p, d) in &written.set_aside {
         eprintln!(
             "warning: {}: {d}; set aside as {}.damaged, its cases run again",
@@ -137,6 +145,21 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
         );
     }
     summary.set_aside = written.set_aside.len();
+    summary.in_shard = shard_cases;
+    summary.skipped = shard_cases - todo.len();
+    execute(plan, opts, &todo, &written.hist_done, &mut summary)?;
+    Ok(summary)
+}
+
+/// Reads what the folder holds (setting damaged parts aside with
+/// `--resume`) and decides what to run: the folder's state, the cases to
+/// run and the number of cases in the shard; refuses a folder this run must
+/// not write into.
+fn accept<'p>(
+    plan: &'p Plan,
+    opts: &RunOptions,
+) -> Result<(resume::Written, Vec<&'p Case>, usize), SweepError> {
+    let written = resume::read(&opts.out, plan, opts.shard, opts.resume)?;
     let shard_cases: Vec<&Case> = plan
         .cases
         .iter()
@@ -148,7 +171,7 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
         .count();
     if already > 0 && !opts.resume {
         return Err(SweepError::Resume {
-            path: out.display().to_string(),
+            path: opts.out.display().to_string(),
             message: format!(
                 "holds results for {already} case(s) of this shard already; pass --resume to continue \
                  that run, or choose another --out"
@@ -160,10 +183,7 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
         .copied()
         .filter(|c| !written.done.contains(&c.id))
         .collect();
-    summary.in_shard = shard_cases.len();
-    summary.skipped = shard_cases.len() - todo.len();
-    execute(plan, opts, &todo, &written.hist_done, &mut summary)?;
-    Ok(summary)
+    Ok((written, todo, shard_cases.len()))
 }
 
 /// Runs `todo` on the pool and writes their rows.

@@ -18,9 +18,11 @@ use std::path::{Path, PathBuf};
 /// A held lock; released when dropped (or when the process dies).
 #[derive(Debug)]
 pub struct FolderLock {
-    _file: File,
+    file: File,
     /// The lock file.
     pub path: PathBuf,
+    /// Whether this run created the lock file.
+    created: bool,
 }
 
 /// Why a lock was not taken.
@@ -93,29 +95,59 @@ fn io_err(path: &Path, e: impl std::fmt::Display) -> LockError {
 
 impl FolderLock {
     /// Takes the lock of `shard` in `dir` (which must exist), then checks
-    /// that no live run holds an overlapping shard's lock.
+    /// that no live run holds an overlapping shard's lock. Nothing is
+    /// written into the lock file until [`FolderLock::claim`].
     pub fn acquire(dir: &Path, shard: Shard) -> Result<FolderLock, LockError> {
         let path = lock_path(dir, shard);
-        let mut file = open(&path)?;
-        match file.try_lock() {
-            Ok(()) => {}
-            Err(TryLockError::WouldBlock) => return Err(held(&path, shard, &mut file)),
-            Err(TryLockError::Error(e)) => return Err(io_err(&path, e)),
+        let lock = loop {
+            let created = !path.exists();
+            let mut file = open(&path)?;
+            match file.try_lock() {
+                Ok(()) => {}
+                Err(TryLockError::WouldBlock) => return Err(held(&path, shard, &mut file)),
+                Err(TryLockError::Error(e)) => return Err(io_err(&path, e)),
+            }
+            // a refused run removes the lock file it created: the file
+            // locked must still be the one at the path
+            if same_file(&file, &path) {
+                break FolderLock {
+                    file,
+                    path,
+                    created,
+                };
+            }
+        };
+        if let Err(e) = lock.check_overlapping(dir, shard) {
+            lock.abandon();
+            return Err(e);
         }
+        Ok(lock)
+    }
+
+    /// Writes the holder (host, pid, start time) into the lock file: called
+    /// once the run is accepted.
+    pub fn claim(&mut self) -> Result<(), LockError> {
         let holder = format!(
             "host {}, pid {}, started {}",
             host_name(),
             std::process::id(),
             crate::output::history::utc_now()
         );
-        file.set_len(0).map_err(|e| io_err(&path, e))?;
-        file.rewind().map_err(|e| io_err(&path, e))?;
-        file.write_all(holder.as_bytes())
-            .and_then(|_| file.sync_all())
-            .map_err(|e| io_err(&path, e))?;
-        let lock = FolderLock { _file: file, path };
-        lock.check_overlapping(dir, shard)?;
-        Ok(lock)
+        let path = &self.path;
+        self.file.set_len(0).map_err(|e| io_err(path, e))?;
+        self.file.rewind().map_err(|e| io_err(path, e))?;
+        self.file
+            .write_all(holder.as_bytes())
+            .and_then(|_| self.file.sync_all())
+            .map_err(|e| io_err(path, e))
+    }
+
+    /// Releases the lock of a refused run, removing the lock file if this
+    /// run created it (so that a refused run leaves nothing behind).
+    pub fn abandon(self) {
+        if self.created {
+            let _ = std::fs::remove_file(&self.path);
+        }
     }
 
     /// Refuses when a live run holds the lock of a shard overlapping
@@ -139,6 +171,15 @@ impl FolderLock {
             }
         }
         Ok(())
+    }
+}
+
+/// Whether the open `file` is the file now at `path` (same device and inode).
+fn same_file(file: &File, path: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (file.metadata(), std::fs::metadata(path)) {
+        (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+        _ => false,
     }
 }
 
@@ -191,7 +232,8 @@ mod tests {
     fn a_second_lock_of_a_shard_or_an_overlapping_one_is_refused() {
         let dir = std::env::temp_dir().join(format!("flexlink-lock-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let a = FolderLock::acquire(&dir, s(1, 2)).unwrap();
+        let mut a = FolderLock::acquire(&dir, s(1, 2)).unwrap();
+        a.claim().unwrap();
         // flock locks belong to the open file: a second open in this process
         // conflicts as another process's would
         let e = FolderLock::acquire(&dir, s(1, 2)).unwrap_err().to_string();
@@ -205,6 +247,13 @@ mod tests {
         drop(a);
         let again = FolderLock::acquire(&dir, s(1, 2)).unwrap();
         drop((again, b));
+        // a refused run's lock file is removed when it created it, kept
+        // (and unchanged) otherwise
+        let before = std::fs::read(lock_path(&dir, s(1, 2))).unwrap();
+        FolderLock::acquire(&dir, s(1, 2)).unwrap().abandon();
+        assert_eq!(std::fs::read(lock_path(&dir, s(1, 2))).unwrap(), before);
+        FolderLock::acquire(&dir, s(1, 3)).unwrap().abandon();
+        assert!(!lock_path(&dir, s(1, 3)).exists());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
