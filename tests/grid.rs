@@ -813,3 +813,56 @@ fn a_reference_per_group_compares_each_case_with_its_own_group() {
         "{e}"
     );
 }
+
+/// Every shipped grid's fingerprint (it covers each case id) and every
+/// shipped scenario's id (the FNV-1a of its serialized form), as computed
+/// before the input hardening: users resume folders by these ids, so no
+/// change of validation may change them.
+#[test]
+fn every_shipped_grid_and_scenario_keeps_its_ids() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps");
+    let mut got = Vec::new();
+    let mut files: Vec<_> = std::fs::read_dir(&root)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    for p in files {
+        let name = p.file_name().unwrap().to_str().unwrap().to_string();
+        let text = std::fs::read_to_string(&p).unwrap();
+        let id = if text.contains("[grid]") {
+            flexlink_sweep::grid::Plan::from_file(&p).unwrap().hash
+        } else {
+            // a grid of the scenario alone: one case, whose id is the
+            // scenario's
+            let g = format!("[grid]\nname = \"one\"\nbase = {:?}\n", p.to_str().unwrap());
+            let plan = flexlink_sweep::grid::Plan::from_str(&g, "one.toml", &root).unwrap();
+            assert_eq!(plan.cases.len(), 1);
+            plan.cases[0].id.clone()
+        };
+        got.push(format!("{name} {id}"));
+    }
+    let got = got.join("\n");
+    eprintln!("{got}");
+    assert_eq!(got, PINNED_IDS.trim());
+}
+
+const PINNED_IDS: &str = "
+compare-example1.toml 72c073b5d42d2a77
+compare-example2.toml 14d2fd604aed223d
+compare-example3.toml b2d2307a2a92f74d
+example1-conventional.toml 5ef6a083f1c5d26d
+example1.toml 3a53aa8d27bdaaa9
+example2-beta.toml a6de9edef4518247
+example2-conventional.toml 90b25f97b2f60f11
+example2-damping.toml f6c1b8cdc75e2d60
+example2-undamped.toml f72150920f5f90ae
+example2.toml 5fed5777a25aa8b5
+example3-conventional.toml e803b15581a38ee3
+example3.toml df673a61c6dac897
+table3-ea1.8e9.toml d29c92067abc5703
+table3.toml a0c8f33a1852d96b
+work-precision-example2.toml 01b279ba80f9ed34
+work-precision.toml 9332685a24da9ff9
+";
