@@ -76,3 +76,36 @@ fn prediction_brackets_the_simulated_limit_for_example1() {
     );
     assert!(!completes(&m, 1.02 * p.dt), "1.02·h_pred must blow up");
 }
+
+/// The prediction's dense method is refused above its size (instead of
+/// allocating a 2n × 2n Jacobian without bound) with a typed error that
+/// says it skips; at the limit it still predicts, in about a second.
+#[test]
+fn the_dense_prediction_skips_models_above_its_size() {
+    use flexlink_solver::stability::MAX_DENSE_COORDINATES;
+    use flexlink_solver::SolverError;
+    // a clamped cantilever of k elements has 3k reduced coordinates
+    let at = |k: u32| model(&cantilever_toml(0.0, k, 1.8e7, 0.1, 1.6e-4, 1e-6, 1e-3));
+    let big = at(MAX_DENSE_COORDINATES as u32 / 3 + 1);
+    assert!(big.n_red() > MAX_DENSE_COORDINATES);
+    let start = std::time::Instant::now();
+    let e = predict(&big).expect_err("too large");
+    assert!(start.elapsed().as_secs_f64() < 0.5);
+    assert_eq!(
+        e,
+        SolverError::TooLargeForDense {
+            coordinates: big.n_red(),
+            max: MAX_DENSE_COORDINATES
+        }
+    );
+    let msg = e.to_string();
+    assert!(
+        msg.contains("skipped") && msg.contains(&MAX_DENSE_COORDINATES.to_string()),
+        "{msg}"
+    );
+    assert!(jacobian(&big).is_err());
+    let edge = at(MAX_DENSE_COORDINATES as u32 / 3);
+    assert_eq!(edge.n_red(), MAX_DENSE_COORDINATES);
+    let p = predict(&edge).expect("at the limit");
+    assert!(p.dt > 0.0 && p.dt.is_finite(), "{p:?}");
+}

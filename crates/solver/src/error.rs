@@ -57,6 +57,15 @@ pub enum SolverError {
         /// Pivot index.
         index: usize,
     },
+    /// The stability prediction skips a model too large for its dense
+    /// eigenvalue method ([`crate::stability::MAX_DENSE_COORDINATES`]).
+    #[error("skipped: the model has {coordinates} reduced coordinates, more than the {max} of the dense eigenvalue method")]
+    TooLargeForDense {
+        /// Reduced coordinates of the model.
+        coordinates: usize,
+        /// The largest the method takes.
+        max: usize,
+    },
     /// A static or modal solve failed.
     #[error("{0}")]
     Numerical(String),

@@ -15,6 +15,18 @@ use crate::error::SolverError;
 use crate::model::Model;
 use faer::Mat;
 
+/// Largest model (reduced coordinates `n`) whose RK4 stability limit is
+/// predicted: the prediction takes a dense `2n × 2n` Jacobian (2n right-hand
+/// side evaluations) and all its eigenvalues (faer's dense nonsymmetric
+/// solver, O((2n)³)), which is about 1 s at this size. Measured (`sweep
+/// check` of one clamped link, Xeon @ 2.60 GHz): 0.10 s and 8 MB at 150
+/// coordinates, 0.27 s / 14 MB at 300, 0.54 s / 21 MB at 450, 0.97 s /
+/// 32 MB at 600; before this limit, 158 s at 3 000 and a failed 28.8 GB
+/// allocation (a panic) at 30 000. Larger models are refused with
+/// [`SolverError::TooLargeForDense`] (`sweep check` then prints "no
+/// stability prediction: skipped: …").
+pub const MAX_DENSE_COORDINATES: usize = 600;
+
 /// `|R(z)|` for RK4, `z = x + i·y`.
 pub fn rk4_amplification(x: f64, y: f64) -> f64 {
     // R(z) = 1 + z + z²/2 + z³/6 + z⁴/24, by Horner in complex arithmetic
@@ -76,8 +88,16 @@ pub struct Prediction {
 
 /// Jacobian `∂f/∂y` (2n × 2n) of the reduced first-order system at the
 /// model's initial state and `t = 0`, by central differences.
+/// Refused above [`MAX_DENSE_COORDINATES`] (the matrix alone is
+/// `32·n²` bytes).
 pub fn jacobian(model: &Model) -> Result<Mat<f64>, SolverError> {
     let n = model.n_red();
+    if n > MAX_DENSE_COORDINATES {
+        return Err(SolverError::TooLargeForDense {
+            coordinates: n,
+            max: MAX_DENSE_COORDINATES,
+        });
+    }
     let (q0, v0) = model.initial_state();
     let mut ws = Workspace::new(model);
     let length = model.scenario.total_length();
@@ -109,7 +129,9 @@ pub fn jacobian(model: &Model) -> Result<Mat<f64>, SolverError> {
     Ok(jac)
 }
 
-/// Predicts the largest stable RK4 step of `model` (see the module doc).
+/// Predicts the largest stable RK4 step of `model` (see the module doc);
+/// refused ([`SolverError::TooLargeForDense`]) for models of more than
+/// [`MAX_DENSE_COORDINATES`] reduced coordinates.
 pub fn predict(model: &Model) -> Result<Prediction, SolverError> {
     let jac = jacobian(model)?;
     let ev = jac
