@@ -502,3 +502,30 @@ fn integrator_fields_out_of_range_are_refused() {
         &["integrator", "euler"],
     );
 }
+
+/// The dense solvers (mass_solver = "dense", the implicit integrator's
+/// iteration matrix) hold n × n matrices: they are refused above
+/// MAX_DENSE_MATRIX_COORDINATES, naming the field that chose them.
+#[test]
+fn dense_solvers_are_refused_for_models_too_large_for_them() {
+    use flexlink_solver::model::MAX_DENSE_MATRIX_COORDINATES;
+    let k = MAX_DENSE_MATRIX_COORDINATES / 3 + 1; // 3 coordinates per element
+    let with = |k: usize| cantilever_toml(0.0, k as u32, 1.8e7, 0.1, 1.6e-4, 1e-6, 1e-3);
+    let big = with(k);
+    refused(
+        "dense-big",
+        &big.replacen("[simulation]", "[simulation]\nmass_solver = \"dense\"", 1),
+        &["simulation.mass_solver", "dense", &MAX_DENSE_MATRIX_COORDINATES.to_string()],
+    );
+    refused(
+        "implicit-big",
+        &big.replacen("[simulation]", "[simulation]\nintegrator = \"generalized_alpha\"", 1),
+        &["simulation.integrator", "dense", &MAX_DENSE_MATRIX_COORDINATES.to_string()],
+    );
+    // at the limit, and with the default solver above it, the model builds
+    let at = with(k - 1).replacen("[simulation]", "[simulation]\nmass_solver = \"dense\"", 1);
+    let sc = flexlink_solver::Scenario::from_toml_str(&at, "at.toml").unwrap();
+    assert_eq!(flexlink_solver::Model::build(&sc, "at.toml").unwrap().n_red(), MAX_DENSE_MATRIX_COORDINATES);
+    let sc = flexlink_solver::Scenario::from_toml_str(&big, "big.toml").unwrap();
+    assert!(flexlink_solver::Model::build(&sc, "big.toml").is_ok());
+}

@@ -190,6 +190,43 @@ pub struct Model {
     pub jumps: Vec<f64>,
 }
 
+/// Largest model (reduced coordinates) solved with dense `n × n` matrices:
+/// `mass_solver = "dense"` (one matrix) or the implicit
+/// `integrator = "generalized_alpha"` (three: its iteration matrix and the
+/// mass form's, 24·n² bytes, 216 MB here; each factorization O(n³), about
+/// 2 s here). The banded and block-tridiagonal solvers of RK4 take any model
+/// of at most [`crate::scenario::MAX_ELEMENTS`] elements.
+pub const MAX_DENSE_MATRIX_COORDINATES: usize = 3000;
+
+/// Refuses a dense solver for a model too large for it.
+fn dense_fits(
+    sc: &Scenario,
+    origin: &str,
+    n: usize,
+    mass_solver: MassSolverKind,
+) -> Result<(), ScenarioError> {
+    let max = MAX_DENSE_MATRIX_COORDINATES;
+    let field = if sc.simulation.integrator == crate::scenario::IntegratorChoice::GeneralizedAlpha {
+        "simulation.integrator"
+    } else if mass_solver == MassSolverKind::Dense {
+        "simulation.mass_solver"
+    } else {
+        return Ok(());
+    };
+    if n <= max {
+        return Ok(());
+    }
+    Err(ScenarioError::Invalid {
+        file: origin.to_string(),
+        violations: vec![crate::error::Violation {
+            field: field.to_string(),
+            rule: format!(
+                "uses dense n × n matrices, for at most {max} reduced coordinates; this model has {n} (use fewer elements, or rk4 with mass_solver = \"auto\")"
+            ),
+        }],
+    })
+}
+
 impl Model {
     /// Validates and builds. `origin` names the scenario's file in errors.
     pub fn build(sc: &Scenario, origin: &str) -> Result<Model, ScenarioError> {
@@ -233,6 +270,7 @@ impl Model {
         let si = s.sample_interval.unwrap_or(s.end_time / 500.0);
         let sample_every = ((si / dt).round() as u64).max(1);
         let mass_solver = MassSolverKind::resolve(s.mass_solver, &reduction.blocks);
+        dense_fits(sc, origin, reduction.n_red(), mass_solver)?;
         let local_mass: Vec<[[f64; 6]; 6]> = mesh
             .elements
             .iter()
