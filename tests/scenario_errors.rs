@@ -13,6 +13,11 @@ fn valid() -> String {
 /// it is refused with exit code 2, that the message holds every `needle`, and
 /// that no output file appears.
 fn refused(name: &str, text: &str, needles: &[&str]) {
+    refusal(name, text, needles);
+}
+
+/// As [`refused`]; returns the message.
+fn refusal(name: &str, text: &str, needles: &[&str]) -> String {
     let dir = std::env::temp_dir().join(format!("flexlink-bad-{}-{name}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join(format!("{name}.toml"));
@@ -43,6 +48,7 @@ fn refused(name: &str, text: &str, needles: &[&str]) {
         .collect();
     assert_eq!(left.len(), 1, "files left behind: {left:?}");
     std::fs::remove_dir_all(&dir).unwrap();
+    msg
 }
 
 fn replace(from: &str, to: &str) -> String {
@@ -528,4 +534,108 @@ fn dense_solvers_are_refused_for_models_too_large_for_them() {
     assert_eq!(flexlink_solver::Model::build(&sc, "at.toml").unwrap().n_red(), MAX_DENSE_MATRIX_COORDINATES);
     let sc = flexlink_solver::Scenario::from_toml_str(&big, "big.toml").unwrap();
     assert!(flexlink_solver::Model::build(&sc, "big.toml").is_ok());
+}
+
+/// Every enum-like field, given a bad value, names the field and lists its
+/// valid values, in the words of the scenario file (not serde's "variant"
+/// of an internal "untagged" type).
+#[test]
+fn bad_enum_values_name_the_field_and_list_the_valid_values() {
+    let pinned = valid().replace("support = \"clamped\"", "support = \"pinned\"");
+    let actuator = |body: &str| format!("{pinned}\n[[actuator]]\njoint = 0\n{body}\n");
+    let cases: Vec<(&str, String, &str, &[&str])> = vec![
+        (
+            "formulation",
+            format!("formulation = \"lumped\"\n{}", valid()),
+            "formulation",
+            &["proposed", "conventional"],
+        ),
+        (
+            "integrator",
+            replace("[simulation]", "[simulation]\nintegrator = \"euler\""),
+            "simulation.integrator",
+            &["rk4", "generalized_alpha"],
+        ),
+        (
+            "mass_solver",
+            replace("[simulation]", "[simulation]\nmass_solver = \"lu\""),
+            "simulation.mass_solver",
+            &["auto", "block_tridiagonal", "banded", "dense"],
+        ),
+        (
+            "support",
+            replace("support = \"clamped\"", "support = \"fixed\""),
+            "base.support",
+            &["clamped", "pinned"],
+        ),
+        (
+            "at",
+            replace("at = \"tip\"", "at = \"middle\""),
+            "load.at",
+            &["tip", "first", "node index"],
+        ),
+        (
+            "at_negative",
+            replace("at = \"tip\"", "at = -1"),
+            "load.at",
+            &["tip", "first", "node index"],
+        ),
+        (
+            "frame",
+            replace("at = \"tip\"", "at = \"tip\"\nframe = \"body\""),
+            "load.frame",
+            &["global", "link"],
+        ),
+        (
+            "profile",
+            replace("kind = \"step\"", "kind = \"square\""),
+            "profile.kind",
+            &["constant", "step", "ramp", "pulse", "sine", "table"],
+        ),
+        (
+            "joint",
+            two_links(
+                "[[joint]]\nbetween = [1, 2]\nkind = \"rigid\"\n[[joint]]\nbetween = [2, 3]\n",
+            ),
+            "joint.kind",
+            &["perfect", "flexible"],
+        ),
+        (
+            "actuator",
+            actuator("kind = \"servo\""),
+            "actuator.kind",
+            &["torque", "motion", "pd"],
+        ),
+        (
+            "motion",
+            actuator(
+                "kind = \"motion\"\nmotion = { kind = \"linear\", angle = 1.0, rise_time = 0.1 }",
+            ),
+            "actuator.motion.kind",
+            &["parabolic", "cubic", "quintic", "table"],
+        ),
+    ];
+    for (name, text, field, values) in cases {
+        let msg = refusal(&format!("named-{name}"), &text, &[field]);
+        for v in values {
+            assert!(msg.contains(v), "{name}: message lacks {v:?}: {msg}");
+        }
+        for word in ["untagged", "variant", "LoadPoint", "enum"] {
+            assert!(!msg.contains(word), "{name}: message says {word:?}: {msg}");
+        }
+    }
+    // a field that does not belong to the profile's kind is named
+    refused(
+        "profile-field",
+        &replace(
+            "kind = \"step\", t0 = 0.0",
+            "kind = \"step\", t0 = 0.0, t1 = 1.0",
+        ),
+        &["profile", "`t1`", "\"step\"", "t0"],
+    );
+    refused(
+        "profile-missing",
+        &replace("kind = \"step\", t0 = 0.0", "kind = \"ramp\", t0 = 0.0"),
+        &["profile", "requires `t1`"],
+    );
 }

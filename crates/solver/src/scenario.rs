@@ -36,6 +36,9 @@
 use crate::error::{ScenarioError, Violation};
 use serde::{Deserialize, Serialize};
 
+mod names;
+pub use names::NAMED_FIELDS;
+
 /// Largest element count of one link.
 pub const MAX_ELEMENTS_PER_LINK: u32 = 100_000;
 /// Largest number of RK4 steps of one run (about a day at 1 µs per step).
@@ -98,7 +101,7 @@ pub struct Joint {
 }
 
 /// Kind of revolute joint.
-#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum JointKind {
     /// No clearance, infinite radial stiffness.
@@ -145,7 +148,7 @@ pub struct Actuator {
 }
 
 /// Kind of actuator.
-#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum ActuatorKind {
     /// Prescribed torque.
@@ -164,8 +167,8 @@ pub enum ActuatorKind {
 ///   `angle·(1 − 2(1 − s)²)` after;
 /// * `cubic`: `angle·(3s² − 2s³)`; `quintic`: `angle·(10s³ − 15s⁴ + 6s⁵)`;
 /// * `table`: piecewise linear through (t, value), `value[0] = 0`.
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
-#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+#[derive(Clone, Debug, Serialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "lowercase")]
 pub enum Motion {
     /// Parabolic blend.
     Parabolic {
@@ -283,7 +286,7 @@ impl Motion {
 }
 
 /// How the rigid zones at the link ends are modelled (paper section 3).
-#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum Formulation {
     /// The whole link is meshed; the end elements are partly rigid (section 2).
@@ -387,7 +390,7 @@ fn default_max_iterations() -> u32 {
 }
 
 /// Choice of time integrator.
-#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum IntegratorChoice {
     /// Classic fourth-order Runge–Kutta.
@@ -412,7 +415,7 @@ impl IntegratorChoice {
 }
 
 /// Choice of factorization for the reduced mass matrix.
-#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum MassSolverChoice {
     /// Pick by size (see [`crate::linalg`]).
@@ -457,7 +460,7 @@ impl Default for Base {
 }
 
 /// Kind of base support.
-#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum Support {
     /// Position and orientation fixed.
@@ -523,7 +526,7 @@ pub struct Load {
 }
 
 /// Point of a link where a load acts.
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, PartialEq)]
 #[serde(untagged)]
 pub enum LoadPoint {
     /// "tip" or "first".
@@ -539,7 +542,7 @@ impl Default for LoadPoint {
 }
 
 /// Named load points.
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum NamedPoint {
     /// The link's last node.
@@ -549,7 +552,7 @@ pub enum NamedPoint {
 }
 
 /// Frame of a load's force components.
-#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum Frame {
     /// Global X, Y.
@@ -560,8 +563,8 @@ pub enum Frame {
 }
 
 /// A scalar time profile `p(t)` (dimensionless multiplier).
-#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
-#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "lowercase")]
 pub enum Profile {
     /// `p = 1`.
     #[default]
