@@ -3,6 +3,7 @@
 
 use crate::common::cantilever_toml;
 use clap::Parser;
+use std::path::Path;
 use flexlink_sweep::cli::{run, Cli};
 
 fn valid() -> String {
@@ -638,4 +639,65 @@ fn bad_enum_values_name_the_field_and_list_the_valid_values() {
         &replace("kind = \"step\", t0 = 0.0", "kind = \"ramp\", t0 = 0.0"),
         &["profile", "requires `t1`"],
     );
+}
+
+/// Files over 4 MiB are refused at once (only 4 MiB + 1 byte is read),
+/// naming the file and the rule; a long invalid line gives a short message;
+/// non-UTF-8 text is refused as such.
+#[test]
+fn oversized_and_binary_input_is_refused_quickly() {
+    let dir = crate::common::tmpdir("input", "big");
+    let big = dir.join("big.toml");
+    let mut text = valid();
+    text.push_str(&format!("# {}\n", "x".repeat(5 << 20)));
+    std::fs::write(&big, &text).unwrap();
+    let path = big.to_str().unwrap();
+    let out = dir.join("o.parquet");
+    let check = ["check", path];
+    let simulate = ["simulate", path, "--out", out.to_str().unwrap(), "-q"];
+    for args in [&check[..], &simulate[..]] {
+        let cmd = args[0];
+        let start = std::time::Instant::now();
+        let e = crate::common::sweep(args).expect_err("too large");
+        let msg = e.to_string();
+        assert!(
+            start.elapsed().as_secs_f64() < 1.0,
+            "{cmd}: {:?}",
+            start.elapsed()
+        );
+        assert_eq!(e.exit_code(), 2, "{msg}");
+        assert!(msg.contains(path) && msg.contains("at most 4 MiB"), "{msg}");
+        assert!(msg.len() < 1000, "{}", msg.len());
+    }
+    // one invalid line of 1 MB: the parser's excerpt of it is cut
+    let long = dir.join("long.toml");
+    std::fs::write(
+        &long,
+        format!("{}\ntitle = \"{}\" junk\n", valid(), "y".repeat(1 << 20)),
+    )
+    .unwrap();
+    let e = crate::common::sweep(&["check", long.to_str().unwrap()]).expect_err("invalid");
+    let msg = e.to_string();
+    assert_eq!(e.exit_code(), 2, "{msg}");
+    assert!(msg.len() < 4000, "a message of {} bytes", msg.len());
+    assert!(msg.contains("long.toml") && msg.contains('…'), "{msg}");
+    // not UTF-8
+    let bin = dir.join("bin.toml");
+    let mut bytes = valid().into_bytes();
+    bytes.extend_from_slice(b"title = \"\xff\xfe\"\n");
+    std::fs::write(&bin, bytes).unwrap();
+    let e = crate::common::sweep(&["check", bin.to_str().unwrap()]).expect_err("binary");
+    assert_eq!(e.exit_code(), 2);
+    assert!(
+        e.to_string().contains("bin.toml") && e.to_string().contains("UTF-8"),
+        "{e}"
+    );
+    // an endless input
+    if Path::new("/dev/zero").exists() {
+        let start = std::time::Instant::now();
+        let e = crate::common::sweep(&["check", "/dev/zero"]).expect_err("endless");
+        assert!(e.to_string().contains("at most 4 MiB"), "{e}");
+        assert!(start.elapsed().as_secs_f64() < 1.0);
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
 }

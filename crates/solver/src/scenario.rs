@@ -39,6 +39,31 @@ use serde::{Deserialize, Serialize};
 mod names;
 pub use names::NAMED_FIELDS;
 
+/// Largest scenario or grid file read (4 MiB): the shipped files are a few
+/// kB, and TOML parsing takes about 0.2 s and 50 MB per MiB of one long line.
+pub const MAX_INPUT_BYTES: u64 = 4 << 20;
+
+/// Reads an input file as text: at most [`MAX_INPUT_BYTES`] + 1 bytes are
+/// read (so `/dev/zero` or a huge file is refused at once, in bounded
+/// memory), larger input is refused, and so is text that is not UTF-8.
+pub fn read_input(path: &std::path::Path) -> Result<String, crate::error::InputError> {
+    use crate::error::InputError;
+    use std::io::Read;
+    let file = std::fs::File::open(path).map_err(|e| InputError::Io(e.to_string()))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_INPUT_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| InputError::Io(e.to_string()))?;
+    if bytes.len() as u64 > MAX_INPUT_BYTES {
+        return Err(InputError::TooLarge {
+            limit: MAX_INPUT_BYTES,
+        });
+    }
+    String::from_utf8(bytes).map_err(|e| InputError::NotUtf8 {
+        offset: e.utf8_error().valid_up_to(),
+    })
+}
+
 /// Largest element count of one link.
 pub const MAX_ELEMENTS_PER_LINK: u32 = 100_000;
 /// Largest number of RK4 steps of one run (about a day at 1 µs per step).
@@ -671,22 +696,28 @@ pub struct Initial {
 
 impl Scenario {
     /// Parses TOML text. `origin` (a file path) prefixes every message.
+    /// Text longer than [`MAX_INPUT_BYTES`] is refused unread; the parser's
+    /// messages are cut to a bounded width ([`crate::error::clip_message`]).
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
+        if text.len() as u64 > MAX_INPUT_BYTES {
+            return Err(ScenarioError::TooLarge {
+                file: origin.to_string(),
+                limit: MAX_INPUT_BYTES,
+            });
+        }
         let sc: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse {
             file: origin.to_string(),
-            message: e.to_string(),
+            message: crate::error::clip_message(&e.to_string()),
         })?;
         sc.validate(origin)?;
         Ok(sc)
     }
 
-    /// Reads and validates a scenario file.
+    /// Reads and validates a scenario file (at most [`MAX_INPUT_BYTES`],
+    /// UTF-8; see [`read_input`]).
     pub fn from_file(path: &std::path::Path) -> Result<Scenario, ScenarioError> {
         let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Read {
-            file: origin.clone(),
-            message: e.to_string(),
-        })?;
+        let text = read_input(path).map_err(|e| ScenarioError::from_input(&origin, e))?;
         Scenario::from_toml_str(&text, &origin)
     }
 
