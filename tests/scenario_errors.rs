@@ -3,8 +3,8 @@
 
 use crate::common::cantilever_toml;
 use clap::Parser;
-use std::path::Path;
 use flexlink_sweep::cli::{run, Cli};
+use std::path::Path;
 
 fn valid() -> String {
     cantilever_toml(0.05, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 1e-3)
@@ -510,33 +510,6 @@ fn integrator_fields_out_of_range_are_refused() {
     );
 }
 
-/// The dense solvers (mass_solver = "dense", the implicit integrator's
-/// iteration matrix) hold n × n matrices: they are refused above
-/// MAX_DENSE_MATRIX_COORDINATES, naming the field that chose them.
-#[test]
-fn dense_solvers_are_refused_for_models_too_large_for_them() {
-    use flexlink_solver::model::MAX_DENSE_MATRIX_COORDINATES;
-    let k = MAX_DENSE_MATRIX_COORDINATES / 3 + 1; // 3 coordinates per element
-    let with = |k: usize| cantilever_toml(0.0, k as u32, 1.8e7, 0.1, 1.6e-4, 1e-6, 1e-3);
-    let big = with(k);
-    refused(
-        "dense-big",
-        &big.replacen("[simulation]", "[simulation]\nmass_solver = \"dense\"", 1),
-        &["simulation.mass_solver", "dense", &MAX_DENSE_MATRIX_COORDINATES.to_string()],
-    );
-    refused(
-        "implicit-big",
-        &big.replacen("[simulation]", "[simulation]\nintegrator = \"generalized_alpha\"", 1),
-        &["simulation.integrator", "dense", &MAX_DENSE_MATRIX_COORDINATES.to_string()],
-    );
-    // at the limit, and with the default solver above it, the model builds
-    let at = with(k - 1).replacen("[simulation]", "[simulation]\nmass_solver = \"dense\"", 1);
-    let sc = flexlink_solver::Scenario::from_toml_str(&at, "at.toml").unwrap();
-    assert_eq!(flexlink_solver::Model::build(&sc, "at.toml").unwrap().n_red(), MAX_DENSE_MATRIX_COORDINATES);
-    let sc = flexlink_solver::Scenario::from_toml_str(&big, "big.toml").unwrap();
-    assert!(flexlink_solver::Model::build(&sc, "big.toml").is_ok());
-}
-
 /// Every enum-like field, given a bad value, names the field and lists its
 /// valid values, in the words of the scenario file (not serde's "variant"
 /// of an internal "untagged" type).
@@ -641,6 +614,74 @@ fn bad_enum_values_name_the_field_and_list_the_valid_values() {
     );
 }
 
+/// Finite but degenerate values (which used to pass validation and run
+/// into "unstable at t = 0") are refused naming the field and its range.
+#[test]
+fn degenerate_values_are_refused_with_their_range() {
+    for (from, to, field, range) in [
+        (
+            "length = 0.8",
+            "length = 1e300",
+            "link[1].length",
+            "from 1e-6 to 1e4 m",
+        ),
+        (
+            "length = 0.8",
+            "length = 1e-7",
+            "link[1].length",
+            "from 1e-6 to 1e4 m",
+        ),
+        (
+            "ea = 1.8e7",
+            "ea = 1e308",
+            "link[1].ea",
+            "from 1e-9 to 1e15 N",
+        ),
+        (
+            "ei = 13.5",
+            "ei = 1e308",
+            "link[1].ei",
+            "from 1e-9 to 1e15 N·m²",
+        ),
+        (
+            "mass_per_length = 0.72",
+            "mass_per_length = 1e-300",
+            "link[1].mass_per_length",
+            "from 1e-9 to 1e9 kg/m",
+        ),
+        (
+            "alpha = 1e-1",
+            "alpha = 1e300",
+            "link[1].alpha",
+            "from 0 to 1e9 1/s",
+        ),
+        (
+            "beta = 1.6e-4",
+            "beta = 1e300",
+            "link[1].beta",
+            "from 0 to 1e3 s",
+        ),
+        (
+            "fy = 1.0",
+            "fy = 1e300",
+            "load[1].fy",
+            "from -1e12 to 1e12 N",
+        ),
+        (
+            "end_time = 1e-3",
+            "end_time = 1e300",
+            "simulation.end_time",
+            "to 1e6 s",
+        ),
+    ] {
+        refused(
+            &format!("degenerate-{}", field.replace(['[', ']', '.'], "_")),
+            &replace(from, to),
+            &[field, range],
+        );
+    }
+}
+
 /// Files over 4 MiB are refused at once (only 4 MiB + 1 byte is read),
 /// naming the file and the rule; a long invalid line gives a short message;
 /// non-UTF-8 text is refused as such.
@@ -700,4 +741,69 @@ fn oversized_and_binary_input_is_refused_quickly() {
         assert!(start.elapsed().as_secs_f64() < 1.0);
     }
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The dense solvers (mass_solver = "dense", the implicit integrator's
+/// iteration matrix) hold n × n matrices: they are refused above
+/// MAX_DENSE_MATRIX_COORDINATES, naming the field that chose them.
+#[test]
+fn dense_solvers_are_refused_for_models_too_large_for_them() {
+    use flexlink_solver::model::MAX_DENSE_MATRIX_COORDINATES;
+    let k = MAX_DENSE_MATRIX_COORDINATES / 3 + 1; // 3 coordinates per element
+    let with = |k: usize| cantilever_toml(0.0, k as u32, 1.8e7, 0.1, 1.6e-4, 1e-6, 1e-3);
+    let big = with(k);
+    refused(
+        "dense-big",
+        &big.replacen("[simulation]", "[simulation]\nmass_solver = \"dense\"", 1),
+        &["simulation.mass_solver", "dense", &MAX_DENSE_MATRIX_COORDINATES.to_string()],
+    );
+    refused(
+        "implicit-big",
+        &big.replacen("[simulation]", "[simulation]\nintegrator = \"generalized_alpha\"", 1),
+        &["simulation.integrator", "dense", &MAX_DENSE_MATRIX_COORDINATES.to_string()],
+    );
+    // at the limit, and with the default solver above it, the model builds
+    let at = with(k - 1).replacen("[simulation]", "[simulation]\nmass_solver = \"dense\"", 1);
+    let sc = flexlink_solver::Scenario::from_toml_str(&at, "at.toml").unwrap();
+    assert_eq!(flexlink_solver::Model::build(&sc, "at.toml").unwrap().n_red(), MAX_DENSE_MATRIX_COORDINATES);
+    let sc = flexlink_solver::Scenario::from_toml_str(&big, "big.toml").unwrap();
+    assert!(flexlink_solver::Model::build(&sc, "big.toml").is_ok());
+}
+
+/// The size limits match what the commands can do: more elements than
+/// MAX_ELEMENTS (in one link or in all) and histories of more than
+/// MAX_HISTORY_VALUES values are refused; the largest model allowed is
+/// checked in well under a second (the stability prediction skips it).
+#[test]
+fn size_limits_refuse_what_would_not_fit_and_pass_the_largest_allowed_model() {
+    use flexlink_solver::scenario::{MAX_ELEMENTS, MAX_HISTORY_VALUES};
+    let max = MAX_ELEMENTS.to_string();
+    refused(
+        "elements-one",
+        &replace("elements = 4", &format!("elements = {}", MAX_ELEMENTS + 1)),
+        &["link[1].elements", "at most", &max],
+    );
+    let half = MAX_ELEMENTS / 2 + 1;
+    refused(
+        "elements-all",
+        &two_links("").replace("elements = 2", &format!("elements = {half}")),
+        &["link", "elements in all", &max],
+    );
+    // 1e6 samples of about 3·4 100 signals
+    refused(
+        "history",
+        &cantilever_toml(0.0, MAX_ELEMENTS, 1.8e7, 0.1, 1.6e-4, 1e-6, 1.0)
+            .replace("sample_interval = 5e-3", "sample_interval = 1e-6"),
+        &["simulation.sample_interval", &format!("{MAX_HISTORY_VALUES:e}"), "values"],
+    );
+    let d = crate::common::tmpdir("input", "largest");
+    let f = crate::common::write(
+        &d,
+        "largest.toml",
+        &cantilever_toml(0.0, MAX_ELEMENTS, 1.8e7, 0.1, 1.6e-4, 1e-9, 1e-8),
+    );
+    let start = std::time::Instant::now();
+    assert_eq!(crate::common::sweep(&["check", f.to_str().unwrap()]).unwrap(), 0);
+    assert!(start.elapsed().as_secs_f64() < 1.0, "{:?}", start.elapsed());
+    std::fs::remove_dir_all(&d).unwrap();
 }

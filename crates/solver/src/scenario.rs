@@ -64,8 +64,74 @@ pub fn read_input(path: &std::path::Path) -> Result<String, crate::error::InputE
     })
 }
 
-/// Largest element count of one link.
-pub const MAX_ELEMENTS_PER_LINK: u32 = 100_000;
+/// Physical ranges of the fields. Every field of a scenario is a finite
+/// number in a range wide enough for any manipulator the model describes
+/// (from a hair-thin micro-cantilever to a 10 km cable), and narrow enough
+/// that nothing the solver computes from them overflows or underflows:
+/// with element lengths down to 1e-6 m / 2 000 elements, element stiffnesses
+/// `EI/le³` stay below 1e45, eigenvalues of the Jacobian below 1e40 and
+/// their squares far from f64's 1e308; and degenerate values (a length of
+/// 1e300 m, a stiffness of 1e308) are refused with the field's name instead
+/// of being run into "unstable at t = 0".
+///
+/// Link length, rigid zones and `|base.x|`, `|base.y|` (m): from
+/// [`MIN_LENGTH`] (1 µm) to [`MAX_LENGTH`] (10 km).
+pub const MIN_LENGTH: f64 = 1e-6;
+/// See [`MIN_LENGTH`].
+pub const MAX_LENGTH: f64 = 1e4;
+/// `ea` (N), `ei` (N·m²) and a flexible joint's `radial_stiffness` (N/m):
+/// from [`MIN_STIFFNESS`] (below a human hair's EI, 1e-8 N·m²) to
+/// [`MAX_STIFFNESS`] (three orders above the EA of a 5 m² steel section,
+/// 1e12 N). Also the largest `radial_damping`, `kp` and `kd`.
+pub const MIN_STIFFNESS: f64 = 1e-9;
+/// See [`MIN_STIFFNESS`].
+pub const MAX_STIFFNESS: f64 = 1e15;
+/// `mass_per_length` (kg/m): from [`MIN_MASS_PER_LENGTH`] (a 10 µm fibre
+/// is 1e-7 kg/m) to [`MAX_MASS_PER_LENGTH`] (a steel section of 1e5 m²).
+pub const MIN_MASS_PER_LENGTH: f64 = 1e-9;
+/// See [`MIN_MASS_PER_LENGTH`].
+pub const MAX_MASS_PER_LENGTH: f64 = 1e9;
+/// Largest mass-proportional damping `alpha` (1/s); the paper uses 0.1.
+pub const MAX_ALPHA: f64 = 1e9;
+/// Largest stiffness-proportional damping `beta` (s); the paper uses 1.6e-4.
+pub const MAX_BETA: f64 = 1e3;
+/// Largest `|fx|`, `|fy|` (N), `|moment|` and actuator `|torque|` (N·m),
+/// and `|value|` of a profile table.
+pub const MAX_FORCE: f64 = 1e12;
+/// Largest `|base.angle|`, motion `|angle|`, motion table `|value|` and
+/// sine `|phase|` (rad).
+pub const MAX_ANGLE: f64 = 1e4;
+/// Largest `|initial.angular_velocity|` (rad/s).
+pub const MAX_ANGULAR_VELOCITY: f64 = 1e6;
+/// Largest `end_time`, `|t|` of a profile or motion time (t0, t1, t2, table
+/// times) and `rise_time` (s): about 11.6 days.
+pub const MAX_TIME: f64 = 1e6;
+/// Smallest `time_step`, motion `rise_time` and spacing of a motion
+/// table's times (s).
+pub const MIN_TIME_STEP: f64 = 1e-12;
+/// Largest sine `|frequency|` (Hz).
+pub const MAX_FREQUENCY: f64 = 1e12;
+/// Largest `blowup_factor`.
+pub const MAX_BLOWUP_FACTOR: f64 = 1e6;
+
+/// Largest element count of one link: the same as of the whole chain
+/// ([`MAX_ELEMENTS`]).
+pub const MAX_ELEMENTS_PER_LINK: u32 = MAX_ELEMENTS;
+/// Largest element count of the whole chain (every link's `elements`
+/// together): 4096 elements are about 12 300 reduced coordinates. Measured
+/// (one link, Xeon @ 2.60 GHz, 10 RK4 steps and one sample): `sweep check`
+/// 0.01 s and 10 MB at 5 000 elements; `sweep simulate` 0.18 s / 83 MB at
+/// 1 000, 0.62 s / 380 MB at 5 000, 2.7 s / 1.5 GB at 20 000 elements (about
+/// 75 kB per element, most of it the history file's writer: three columns
+/// per node), 7.25 GB at 100 000 — so at this limit a run needs about
+/// 310 MB besides its history ([`MAX_HISTORY_VALUES`]).
+pub const MAX_ELEMENTS: u32 = 4096;
+/// Largest number of values a run's history holds in memory (samples ×
+/// signals, 8 bytes each: 800 MB); a run records three signals per node
+/// and about five per link.
+pub const MAX_HISTORY_VALUES: f64 = 1e8;
+/// Largest number of links.
+pub const MAX_LINKS: usize = 1_000;
 /// Largest number of RK4 steps of one run (about a day at 1 µs per step).
 pub const MAX_STEPS: f64 = 1e11;
 /// Largest number of output samples of one run.
@@ -736,8 +802,20 @@ impl Scenario {
             })
         };
         let s = &self.simulation;
-        positive(&mut rule, "simulation.end_time", s.end_time);
-        positive(&mut rule, "simulation.time_step", s.time_step);
+        within(
+            &mut rule,
+            "simulation.end_time",
+            s.end_time,
+            (MIN_TIME_STEP, MAX_TIME),
+            "s",
+        );
+        within(
+            &mut rule,
+            "simulation.time_step",
+            s.time_step,
+            (MIN_TIME_STEP, MAX_TIME),
+            "s",
+        );
         if s.time_step.is_finite() && s.end_time.is_finite() && s.time_step > s.end_time {
             rule(
                 "simulation.time_step".into(),
@@ -769,9 +847,29 @@ impl Scenario {
                     "simulation.sample_interval".into(),
                     &format!("gives more than {MAX_SAMPLES} output samples over end_time"),
                 );
+            } else {
+                let elements: f64 = self.link.iter().map(|l| l.elements as f64).sum();
+                let links = self.link.len() as f64;
+                let signals =
+                    3.0 * (elements + links) + 5.0 * links + self.actuator.len() as f64 + 8.0;
+                if samples * signals > MAX_HISTORY_VALUES {
+                    rule(
+                        "simulation.sample_interval".into(),
+                        &format!(
+                            "gives {samples:.0} output samples of about {signals:.0} signals, \
+                             more than {MAX_HISTORY_VALUES:e} values in memory: sample less often"
+                        ),
+                    );
+                }
             }
         }
         positive(&mut rule, "simulation.blowup_factor", s.blowup_factor);
+        if s.blowup_factor > MAX_BLOWUP_FACTOR && s.blowup_factor.is_finite() {
+            rule(
+                "simulation.blowup_factor".into(),
+                &format!("must be at most {MAX_BLOWUP_FACTOR:e}"),
+            );
+        }
         if !(0.0..=1.0).contains(&s.spectral_radius) {
             rule(
                 "simulation.spectral_radius".into(),
@@ -787,11 +885,26 @@ impl Scenario {
         if !(1..=100).contains(&s.max_iterations) {
             rule("simulation.max_iterations".into(), "must be from 1 to 100");
         }
-        finite(&mut rule, "base.x", self.base.x);
-        finite(&mut rule, "base.y", self.base.y);
-        finite(&mut rule, "base.angle", self.base.angle);
+        magnitude(&mut rule, "base.x", self.base.x, MAX_LENGTH, "m");
+        magnitude(&mut rule, "base.y", self.base.y, MAX_LENGTH, "m");
+        magnitude(&mut rule, "base.angle", self.base.angle, MAX_ANGLE, "rad");
         if self.link.is_empty() {
             rule("link".into(), "at least one [[link]] is required");
+        }
+        let total: u64 = self.link.iter().map(|l| l.elements as u64).sum();
+        if total > MAX_ELEMENTS as u64 && self.link.len() > 1 {
+            rule(
+                "link".into(),
+                &format!(
+                    "the links have {total} elements in all; at most {MAX_ELEMENTS} are allowed"
+                ),
+            );
+        }
+        if self.link.len() > MAX_LINKS {
+            rule(
+                "link".into(),
+                &format!("at most {MAX_LINKS} [[link]] tables are allowed"),
+            );
         }
         let nl = self.link.len() as u32;
         let mut joined = vec![0u32; self.link.len().saturating_sub(1)];
@@ -821,8 +934,20 @@ impl Scenario {
                     }
                 }
                 JointKind::Flexible => {
-                    positive(&mut rule, &f("radial_stiffness"), j.radial_stiffness);
-                    non_negative(&mut rule, &f("radial_damping"), j.radial_damping);
+                    within(
+                        &mut rule,
+                        &f("radial_stiffness"),
+                        j.radial_stiffness,
+                        (MIN_STIFFNESS, MAX_STIFFNESS),
+                        "N/m",
+                    );
+                    within(
+                        &mut rule,
+                        &f("radial_damping"),
+                        j.radial_damping,
+                        (0.0, MAX_STIFFNESS),
+                        "N·s/m",
+                    );
                 }
             }
         }
@@ -856,7 +981,7 @@ impl Scenario {
             } else if !actuated.insert(a.joint) {
                 rule(f("joint"), "another actuator already drives this joint");
             }
-            finite(&mut rule, &f("torque"), a.torque);
+            magnitude(&mut rule, &f("torque"), a.torque, MAX_FORCE, "N·m");
             check_profile(&mut rule, &f("profile"), &a.profile);
             match (a.kind, &a.motion) {
                 (ActuatorKind::Torque, Some(_)) => {
@@ -869,8 +994,8 @@ impl Scenario {
                 (_, Some(m)) => check_motion(&mut rule, &f("motion"), m),
                 _ => {}
             }
-            non_negative(&mut rule, &f("kp"), a.kp);
-            non_negative(&mut rule, &f("kd"), a.kd);
+            within(&mut rule, &f("kp"), a.kp, (0.0, MAX_STIFFNESS), "N·m/rad");
+            within(&mut rule, &f("kd"), a.kd, (0.0, MAX_STIFFNESS), "N·m·s/rad");
             if a.joint == 0 && self.base.support == Support::Clamped {
                 rule(
                     f("joint"),
@@ -889,14 +1014,50 @@ impl Scenario {
         }
         for (k, l) in self.link.iter().enumerate() {
             let f = |name: &str| format!("link[{}].{name}", k + 1);
-            positive(&mut rule, &f("length"), l.length);
-            positive(&mut rule, &f("ea"), l.ea);
-            positive(&mut rule, &f("ei"), l.ei);
-            positive(&mut rule, &f("mass_per_length"), l.mass_per_length);
-            non_negative(&mut rule, &f("alpha"), l.alpha);
-            non_negative(&mut rule, &f("beta"), l.beta);
-            non_negative(&mut rule, &f("rigid_left"), l.rigid_left);
-            non_negative(&mut rule, &f("rigid_right"), l.rigid_right);
+            within(
+                &mut rule,
+                &f("length"),
+                l.length,
+                (MIN_LENGTH, MAX_LENGTH),
+                "m",
+            );
+            within(
+                &mut rule,
+                &f("ea"),
+                l.ea,
+                (MIN_STIFFNESS, MAX_STIFFNESS),
+                "N",
+            );
+            within(
+                &mut rule,
+                &f("ei"),
+                l.ei,
+                (MIN_STIFFNESS, MAX_STIFFNESS),
+                "N·m²",
+            );
+            within(
+                &mut rule,
+                &f("mass_per_length"),
+                l.mass_per_length,
+                (MIN_MASS_PER_LENGTH, MAX_MASS_PER_LENGTH),
+                "kg/m",
+            );
+            within(&mut rule, &f("alpha"), l.alpha, (0.0, MAX_ALPHA), "1/s");
+            within(&mut rule, &f("beta"), l.beta, (0.0, MAX_BETA), "s");
+            within(
+                &mut rule,
+                &f("rigid_left"),
+                l.rigid_left,
+                (0.0, MAX_LENGTH),
+                "m",
+            );
+            within(
+                &mut rule,
+                &f("rigid_right"),
+                l.rigid_right,
+                (0.0, MAX_LENGTH),
+                "m",
+            );
             if l.elements == 0 {
                 rule(f("elements"), "must be at least 1");
             } else if l.elements > MAX_ELEMENTS_PER_LINK {
@@ -960,15 +1121,17 @@ impl Scenario {
                     );
                 }
             }
-            finite(&mut rule, &f("fx"), ld.fx);
-            finite(&mut rule, &f("fy"), ld.fy);
-            finite(&mut rule, &f("moment"), ld.moment);
+            magnitude(&mut rule, &f("fx"), ld.fx, MAX_FORCE, "N");
+            magnitude(&mut rule, &f("fy"), ld.fy, MAX_FORCE, "N");
+            magnitude(&mut rule, &f("moment"), ld.moment, MAX_FORCE, "N·m");
             check_profile(&mut rule, &f("profile"), &ld.profile);
         }
-        finite(
+        magnitude(
             &mut rule,
             "initial.angular_velocity",
             self.initial.angular_velocity,
+            MAX_ANGULAR_VELOCITY,
+            "rad/s",
         );
         if self.base.support == Support::Clamped && self.initial.angular_velocity != 0.0 {
             rule(
@@ -991,17 +1154,17 @@ fn check_profile(rule: &mut impl FnMut(String, &str), field: &str, p: &Profile) 
     let f = |name: &str| format!("{field}.{name}");
     match p {
         Profile::Constant => {}
-        Profile::Step { t0 } => finite(rule, &f("t0"), *t0),
+        Profile::Step { t0 } => magnitude(rule, &f("t0"), *t0, MAX_TIME, "s"),
         Profile::Ramp { t0, t1 } => {
-            finite(rule, &f("t0"), *t0);
-            finite(rule, &f("t1"), *t1);
+            magnitude(rule, &f("t0"), *t0, MAX_TIME, "s");
+            magnitude(rule, &f("t1"), *t1, MAX_TIME, "s");
             if t1 <= t0 {
                 rule(f("t1"), "must be greater than t0");
             }
         }
         Profile::Pulse { t0, t1, t2 } => {
             for (n, v) in [("t0", t0), ("t1", t1), ("t2", t2)] {
-                finite(rule, &f(n), *v);
+                magnitude(rule, &f(n), *v, MAX_TIME, "s");
             }
             if !(t1 > t0) {
                 rule(f("t1"), "must be greater than t0");
@@ -1011,8 +1174,8 @@ fn check_profile(rule: &mut impl FnMut(String, &str), field: &str, p: &Profile) 
             }
         }
         Profile::Sine { frequency, phase } => {
-            finite(rule, &f("frequency"), *frequency);
-            finite(rule, &f("phase"), *phase);
+            magnitude(rule, &f("frequency"), *frequency, MAX_FREQUENCY, "Hz");
+            magnitude(rule, &f("phase"), *phase, MAX_ANGLE, "rad");
         }
         Profile::Table { t, value } => {
             if t.is_empty() {
@@ -1023,6 +1186,16 @@ fn check_profile(rule: &mut impl FnMut(String, &str), field: &str, p: &Profile) 
             }
             if t.iter().chain(value).any(|x| !x.is_finite()) {
                 rule(field.to_string(), "table entries must be finite numbers");
+            } else if t.iter().any(|x| x.abs() > MAX_TIME) {
+                rule(
+                    f("t"),
+                    &format!("times must be from -{MAX_TIME:e} to {MAX_TIME:e} s"),
+                );
+            } else if value.iter().any(|x| x.abs() > MAX_FORCE) {
+                rule(
+                    f("value"),
+                    &format!("values must be from -{MAX_FORCE:e} to {MAX_FORCE:e}"),
+                );
             }
             if t.windows(2).any(|w| !(w[1] > w[0])) {
                 rule(f("t"), "times must be strictly increasing");
@@ -1049,9 +1222,15 @@ fn check_motion(rule: &mut impl FnMut(String, &str), field: &str, m: &Motion) {
             rise_time,
             t0,
         } => {
-            finite(rule, &f("angle"), *angle);
-            positive(rule, &f("rise_time"), *rise_time);
-            non_negative(rule, &f("t0"), *t0);
+            magnitude(rule, &f("angle"), *angle, MAX_ANGLE, "rad");
+            within(
+                rule,
+                &f("rise_time"),
+                *rise_time,
+                (MIN_TIME_STEP, MAX_TIME),
+                "s",
+            );
+            within(rule, &f("t0"), *t0, (0.0, MAX_TIME), "s");
         }
         Motion::Table { t, value } => {
             check_profile(
@@ -1062,6 +1241,20 @@ fn check_motion(rule: &mut impl FnMut(String, &str), field: &str, m: &Motion) {
                     value: value.clone(),
                 },
             );
+            if value.iter().any(|v| v.abs() > MAX_ANGLE) {
+                rule(
+                    f("value"),
+                    &format!("angles must be from -{MAX_ANGLE:e} to {MAX_ANGLE:e} rad"),
+                );
+            }
+            if t.windows(2).any(|w| w[1] - w[0] < MIN_TIME_STEP)
+                && t.windows(2).all(|w| w[1] > w[0])
+            {
+                rule(
+                    f("t"),
+                    &format!("times must be at least {MIN_TIME_STEP:e} s apart"),
+                );
+            }
             if value.first().is_some_and(|v| *v != 0.0) {
                 rule(f("value"), "must start at 0 rad (the links start straight)");
             }
@@ -1069,11 +1262,54 @@ fn check_motion(rule: &mut impl FnMut(String, &str), field: &str, m: &Motion) {
     }
 }
 
-fn finite(rule: &mut impl FnMut(String, &str), field: &str, x: f64) {
+/// `x` finite and in `[lo, hi]` (`unit` names the unit in the message):
+/// "must be > 0" when `lo > 0` and `x ≤ 0`, "must be ≥ 0" when `lo = 0` and
+/// `x < 0`, else "must be from lo to hi unit".
+fn within(
+    rule: &mut impl FnMut(String, &str),
+    field: &str,
+    x: f64,
+    (lo, hi): (f64, f64),
+    unit: &str,
+) {
     if !x.is_finite() {
         rule(
             field.to_string(),
             "must be a finite number (not NaN or infinite)",
+        );
+    } else if lo > 0.0 && x <= 0.0 {
+        rule(field.to_string(), "must be > 0");
+    } else if x < 0.0 && lo == 0.0 {
+        rule(field.to_string(), "must be ≥ 0");
+    } else if x < lo || x > hi {
+        let lo = if lo == 0.0 {
+            "0".to_string()
+        } else {
+            format!("{lo:e}")
+        };
+        let unit = if unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {unit}")
+        };
+        rule(
+            field.to_string(),
+            &format!("must be from {lo} to {hi:e}{unit}"),
+        );
+    }
+}
+
+/// `x` finite with `|x| ≤ max`.
+fn magnitude(rule: &mut impl FnMut(String, &str), field: &str, x: f64, max: f64, unit: &str) {
+    if !x.is_finite() {
+        rule(
+            field.to_string(),
+            "must be a finite number (not NaN or infinite)",
+        );
+    } else if x.abs() > max {
+        rule(
+            field.to_string(),
+            &format!("must be from -{max:e} to {max:e} {unit}"),
         );
     }
 }
@@ -1086,16 +1322,5 @@ fn positive(rule: &mut impl FnMut(String, &str), field: &str, x: f64) {
         );
     } else if x <= 0.0 {
         rule(field.to_string(), "must be > 0");
-    }
-}
-
-fn non_negative(rule: &mut impl FnMut(String, &str), field: &str, x: f64) {
-    if !x.is_finite() {
-        rule(
-            field.to_string(),
-            "must be a finite number (not NaN or infinite)",
-        );
-    } else if x < 0.0 {
-        rule(field.to_string(), "must be ≥ 0");
     }
 }
