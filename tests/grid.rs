@@ -866,3 +866,126 @@ table3.toml a0c8f33a1852d96b
 work-precision-example2.toml 01b279ba80f9ed34
 work-precision.toml 9332685a24da9ff9
 ";
+
+/// `grid.name` names the default output folder `results/<name>`: anything
+/// but one plain file-name component is refused (exit 2) before any case
+/// is built; plain names pass.
+#[test]
+fn grid_names_that_are_not_one_plain_file_name_are_refused() {
+    let with_name =
+        |name: &str| small_grid("").replace("name = \"small\"", &format!("name = {name}"));
+    for bad in [
+        r#""../escape""#,
+        r#""../../x""#,
+        r#""/tmp/abs""#,
+        r#""..""#,
+        r#"".""#,
+        r#""""#,
+        r#""a/b""#,
+        r#""a\\b""#,
+        r#""a\u0000b""#,
+        r#""with space""#,
+    ] {
+        let e = flexlink_sweep::grid::Plan::from_str(&with_name(bad), "g.toml", Path::new("."))
+            .expect_err(bad);
+        let msg = e.to_string();
+        assert_eq!(e.exit_code(), 2, "{msg}");
+        assert!(
+            msg.contains("g.toml")
+                && msg.contains("grid.name: must be one plain file-name component"),
+            "{bad}: {msg}"
+        );
+    }
+    let long = format!("\"{}\"", "n".repeat(101));
+    assert!(
+        flexlink_sweep::grid::Plan::from_str(&with_name(&long), "g.toml", Path::new(".")).is_err()
+    );
+    for good in ["table3", "ex2-sweep_v1.2", "A.b-c_9"] {
+        let plan = flexlink_sweep::grid::Plan::from_str(
+            &with_name(&format!("\"{good}\"")),
+            "g.toml",
+            Path::new("."),
+        )
+        .unwrap();
+        assert_eq!(plan.grid.grid.name, good);
+    }
+}
+
+/// An invalid base scenario is reported once, naming its file, whatever the
+/// number of cases; and a grid's problems are listed up to 20, then counted.
+#[test]
+fn an_invalid_base_is_reported_once_and_problems_are_capped() {
+    let d = tmpdir("badbase");
+    let base = crate::common::cantilever_toml(0.0, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 1e-3)
+        .replace("ea = 1.8e7", "ea = -1.0");
+    let bp = write(&d, "base.toml", &base);
+    let values: Vec<String> = (1..=1000).map(|k| format!("{}.0", k)).collect();
+    let text = format!(
+        "[grid]\nname = \"b\"\nbase = \"base.toml\"\n[[axis]]\nparameter = \"load1.fy\"\nvalues = [{}]\n",
+        values.join(", ")
+    );
+    let start = std::time::Instant::now();
+    let e = flexlink_sweep::grid::Plan::from_str(&text, "g.toml", &d).expect_err("invalid base");
+    let msg = e.to_string();
+    assert!(start.elapsed().as_secs_f64() < 1.0);
+    assert_eq!(e.exit_code(), 2);
+    assert!(
+        msg.contains(bp.to_str().unwrap()) && msg.contains("link[1].ea"),
+        "{msg}"
+    );
+    assert_eq!(msg.matches("link[1].ea").count(), 1, "{msg}");
+    assert!(!msg.contains("case 1"), "{msg}");
+    // an inline base is named as the grid's [scenario]
+    let inline = small_grid("").replace("ea = 1.8e7", "ea = 0.0");
+    let msg = flexlink_sweep::grid::Plan::from_str(&inline, "g.toml", &d)
+        .expect_err("invalid inline base")
+        .to_string();
+    assert!(
+        msg.contains("g.toml [scenario]") && msg.contains("link[1].ea"),
+        "{msg}"
+    );
+    // 1000 invalid cases: 20 listed, the rest counted
+    let text = text
+        .replace("base.toml", "ok.toml")
+        .replace("parameter = \"load1.fy\"", "parameter = \"ea\"")
+        .replace(".0,", ".0e300,")
+        .replace(".0]", ".0e300]");
+    write(&d, "ok.toml", &base.replace("ea = -1.0", "ea = 1.8e7"));
+    let e = flexlink_sweep::grid::Plan::from_str(&text, "g.toml", &d).expect_err("invalid cases");
+    let msg = e.to_string();
+    assert_eq!(msg.matches("link[1].ea").count(), 20, "{msg}");
+    assert!(msg.contains("… and 980 more problems"), "{msg}");
+    assert!(msg.len() < 8000, "{}", msg.len());
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// A grid file, or its base file, of more than 4 MiB is refused at once.
+#[test]
+fn oversized_grid_and_base_files_are_refused() {
+    let d = tmpdir("biggrid");
+    let pad = format!("# {}\n", "x".repeat(5 << 20));
+    let g = write(&d, "g.toml", &format!("{}{pad}", small_grid("")));
+    let start = std::time::Instant::now();
+    let e = flexlink_sweep::grid::Plan::from_file(&g).expect_err("too large");
+    assert!(start.elapsed().as_secs_f64() < 1.0);
+    let msg = e.to_string();
+    assert_eq!(e.exit_code(), 2);
+    assert!(
+        msg.contains("g.toml") && msg.contains("at most 4 MiB") && msg.len() < 1000,
+        "{msg}"
+    );
+    let base = crate::common::cantilever_toml(0.0, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 1e-3);
+    write(&d, "base.toml", &format!("{base}{pad}"));
+    let e = flexlink_sweep::grid::Plan::from_str(
+        "[grid]\nname = \"b\"\nbase = \"base.toml\"\n",
+        "g2.toml",
+        &d,
+    )
+    .expect_err("base too large");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("base.toml") && msg.contains("at most 4 MiB"),
+        "{msg}"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -43,11 +43,13 @@ pub const SIMULATION_FIELDS: &[&str] = &[
 ];
 
 /// Why a parameter could not be applied.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum ParamError {
     /// The name addresses nothing in a scenario.
+    #[error("unknown parameter `{0}`")]
     Unknown(String),
     /// The value has the wrong kind for the parameter.
+    #[error("{0}")]
     BadValue(String),
 }
 
