@@ -989,3 +989,26 @@ fn oversized_grid_and_base_files_are_refused() {
     );
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// A stability cell too large for the dense prediction is refused when
+/// the grid is validated, not after the search has started.
+#[test]
+fn stability_cells_too_large_for_the_dense_prediction_are_refused() {
+    use flexlink_solver::stability::MAX_DENSE_COORDINATES;
+    let k = MAX_DENSE_COORDINATES / 3 + 1;
+    let text = format!("{}\n[stability]\n", stability_cell())
+        .replace("values = [4]", &format!("values = [{k}]"))
+        .replace("values = [0.0625]", "values = [0.0]");
+    let e = flexlink_sweep::grid::Plan::from_str(&text, "g.toml", Path::new("."))
+        .expect_err("too large a cell");
+    let msg = e.to_string();
+    assert_eq!(e.exit_code(), 2);
+    assert!(
+        msg.contains("case 1")
+            && msg.contains("dense eigenvalue method")
+            && msg.contains(&MAX_DENSE_COORDINATES.to_string()),
+        "{msg}"
+    );
+    let ok = format!("{}\n[stability]\n", stability_cell());
+    assert!(flexlink_sweep::grid::Plan::from_str(&ok, "g.toml", Path::new(".")).is_ok());
+}

@@ -755,17 +755,34 @@ fn dense_solvers_are_refused_for_models_too_large_for_them() {
     refused(
         "dense-big",
         &big.replacen("[simulation]", "[simulation]\nmass_solver = \"dense\"", 1),
-        &["simulation.mass_solver", "dense", &MAX_DENSE_MATRIX_COORDINATES.to_string()],
+        &[
+            "simulation.mass_solver",
+            "dense",
+            &MAX_DENSE_MATRIX_COORDINATES.to_string(),
+        ],
     );
     refused(
         "implicit-big",
-        &big.replacen("[simulation]", "[simulation]\nintegrator = \"generalized_alpha\"", 1),
-        &["simulation.integrator", "dense", &MAX_DENSE_MATRIX_COORDINATES.to_string()],
+        &big.replacen(
+            "[simulation]",
+            "[simulation]\nintegrator = \"generalized_alpha\"",
+            1,
+        ),
+        &[
+            "simulation.integrator",
+            "dense",
+            &MAX_DENSE_MATRIX_COORDINATES.to_string(),
+        ],
     );
     // at the limit, and with the default solver above it, the model builds
     let at = with(k - 1).replacen("[simulation]", "[simulation]\nmass_solver = \"dense\"", 1);
     let sc = flexlink_solver::Scenario::from_toml_str(&at, "at.toml").unwrap();
-    assert_eq!(flexlink_solver::Model::build(&sc, "at.toml").unwrap().n_red(), MAX_DENSE_MATRIX_COORDINATES);
+    assert_eq!(
+        flexlink_solver::Model::build(&sc, "at.toml")
+            .unwrap()
+            .n_red(),
+        MAX_DENSE_MATRIX_COORDINATES
+    );
     let sc = flexlink_solver::Scenario::from_toml_str(&big, "big.toml").unwrap();
     assert!(flexlink_solver::Model::build(&sc, "big.toml").is_ok());
 }
@@ -794,7 +811,11 @@ fn size_limits_refuse_what_would_not_fit_and_pass_the_largest_allowed_model() {
         "history",
         &cantilever_toml(0.0, MAX_ELEMENTS, 1.8e7, 0.1, 1.6e-4, 1e-6, 1.0)
             .replace("sample_interval = 5e-3", "sample_interval = 1e-6"),
-        &["simulation.sample_interval", &format!("{MAX_HISTORY_VALUES:e}"), "values"],
+        &[
+            "simulation.sample_interval",
+            &format!("{MAX_HISTORY_VALUES:e}"),
+            "values",
+        ],
     );
     let d = crate::common::tmpdir("input", "largest");
     let f = crate::common::write(
@@ -803,7 +824,10 @@ fn size_limits_refuse_what_would_not_fit_and_pass_the_largest_allowed_model() {
         &cantilever_toml(0.0, MAX_ELEMENTS, 1.8e7, 0.1, 1.6e-4, 1e-9, 1e-8),
     );
     let start = std::time::Instant::now();
-    assert_eq!(crate::common::sweep(&["check", f.to_str().unwrap()]).unwrap(), 0);
+    assert_eq!(
+        crate::common::sweep(&["check", f.to_str().unwrap()]).unwrap(),
+        0
+    );
     assert!(start.elapsed().as_secs_f64() < 1.0, "{:?}", start.elapsed());
     std::fs::remove_dir_all(&d).unwrap();
 }

@@ -6,7 +6,7 @@
 
 use super::params::{self, ParamError};
 use super::problem::{GridProblem, Problems};
-use super::{valid_name, Assignments, Case, Fnv, GridFile, Plan, MAX_CASES};
+use super::{valid_name, Assignments, Case, Fnv, GridFile, Plan, StabilitySection, MAX_CASES};
 use crate::error::SweepError;
 use flexlink_solver::error::{clip, clip_message};
 use flexlink_solver::scenario::{read_input, MAX_INPUT_BYTES};
@@ -199,40 +199,45 @@ fn checks(grid: &GridFile, base: &Base, axes: &Axes, problems: &mut Problems) {
         }
     }
     if let Some(st) = &grid.stability {
-        let mut rule = |m: &str| problems.push(GridProblem::Stability(m.to_string()));
-        if !(st.epsilon > 0.0 && st.epsilon < 0.5) {
-            rule("stability.epsilon: must be in (0, 0.5)");
-        }
-        if !(st.rel_width > 0.0 && st.rel_width < 1.0) {
-            rule("stability.rel_width: must be in (0, 1)");
-        }
-        if !(st.max_verify_steps >= 1.0) {
-            rule("stability.max_verify_steps: must be ≥ 1");
-        }
-        if st.max_runs < 2 {
-            rule("stability.max_runs: must be ≥ 2");
-        }
-        if let Some(p) = &st.paper {
-            if p != "table3" {
-                let p = clip(p, 60);
-                rule(&format!(
-                    "stability.paper: unknown table `{p}` (known: \"table3\")"
-                ));
-            }
-        }
-        let names = &axes.param_names;
-        if names
-            .iter()
-            .any(|n| n == "time_step" || n == "simulation.time_step")
-        {
-            rule("a stability grid searches the time step: it cannot be an axis");
-        }
-        if base.scenario.link.len() != 1 {
-            rule("a stability grid describes one link (Table III's cantilever); the base scenario has several");
-        }
+        check_stability(st, base, axes, problems);
     }
     if grid.grid.flush_rows == 0 {
         problems.push(GridProblem::FlushRows);
+    }
+}
+
+/// The `[stability]` settings, and the rules of stability grids.
+fn check_stability(st: &StabilitySection, base: &Base, axes: &Axes, problems: &mut Problems) {
+    let mut rule = |m: &str| problems.push(GridProblem::Stability(m.to_string()));
+    if !(st.epsilon > 0.0 && st.epsilon < 0.5) {
+        rule("stability.epsilon: must be in (0, 0.5)");
+    }
+    if !(st.rel_width > 0.0 && st.rel_width < 1.0) {
+        rule("stability.rel_width: must be in (0, 1)");
+    }
+    if !(st.max_verify_steps >= 1.0) {
+        rule("stability.max_verify_steps: must be ≥ 1");
+    }
+    if st.max_runs < 2 {
+        rule("stability.max_runs: must be ≥ 2");
+    }
+    if let Some(p) = &st.paper {
+        if p != "table3" {
+            let p = clip(p, 60);
+            rule(&format!(
+                "stability.paper: unknown table `{p}` (known: \"table3\")"
+            ));
+        }
+    }
+    let names = &axes.param_names;
+    if names
+        .iter()
+        .any(|n| n == "time_step" || n == "simulation.time_step")
+    {
+        rule("a stability grid searches the time step: it cannot be an axis");
+    }
+    if base.scenario.link.len() != 1 {
+        rule("a stability grid describes one link (Table III's cantilever); the base scenario has several");
     }
 }
 
@@ -306,31 +311,8 @@ fn expand(grid: &GridFile, base: &Base, axes: Axes, file: &str) -> Result<Expand
     };
     let mut problems = Problems::default();
     for index in 0..e.assignments.len() {
-        let assignment = e.assignments.get(index);
-        let label = clip(&describe(&assignment), MAX_LABEL);
-        let model = case_scenario(&base.tree, &e.overrides, &assignment)
-            .map_err(|message| GridProblem::Case {
-                index,
-                label: label.clone(),
-                message,
-            })
-            .and_then(|sc| {
-                let origin = format!("{file} case {} ({label})", index + 1);
-                Model::build(&sc, &origin).map_err(GridProblem::CaseInvalid)
-            });
-        match model {
+        match case_model(grid, base, &e, index, file) {
             Err(p) => problems.push(p),
-            Ok(model) if grid.stability.is_some() && model.n_red() > MAX_DENSE_COORDINATES => {
-                problems.push(GridProblem::Case {
-                    index,
-                    label,
-                    message: format!(
-                        "a stability cell is predicted by the dense eigenvalue method, for at most \
-                         {MAX_DENSE_COORDINATES} reduced coordinates; this case has {}",
-                        model.n_red()
-                    ),
-                })
-            }
             Ok(model) => e.add(grid, index, &model),
         }
     }
@@ -340,14 +322,48 @@ fn expand(grid: &GridFile, base: &Base, axes: Axes, file: &str) -> Result<Expand
     if e.cases.is_empty() {
         return Err(GridProblem::NoCases.into());
     }
-    let mut seen = std::collections::HashMap::with_capacity(e.cases.len());
-    for c in &e.cases {
+    distinct(&e.cases)?;
+    Ok(e)
+}
+
+/// The model of case `index`, or why there is none.
+fn case_model(
+    grid: &GridFile,
+    base: &Base,
+    e: &Expanded,
+    index: usize,
+    file: &str,
+) -> Result<Model, GridProblem> {
+    let assignment = e.assignments.get(index);
+    let label = clip(&describe(&assignment), MAX_LABEL);
+    let case = |message| GridProblem::Case {
+        index,
+        label: label.clone(),
+        message,
+    };
+    let sc = case_scenario(&base.tree, &e.overrides, &assignment).map_err(case)?;
+    let origin = format!("{file} case {} ({label})", index + 1);
+    let model = Model::build(&sc, &origin).map_err(GridProblem::CaseInvalid)?;
+    if grid.stability.is_some() && model.n_red() > MAX_DENSE_COORDINATES {
+        return Err(case(format!(
+            "a stability cell is predicted by the dense eigenvalue method, for at most \
+             {MAX_DENSE_COORDINATES} reduced coordinates; this case has {}",
+            model.n_red()
+        )));
+    }
+    Ok(model)
+}
+
+/// No two cases may be the same scenario (the same id).
+fn distinct(cases: &[Case]) -> Result<(), GridProblem> {
+    let mut seen = std::collections::HashMap::with_capacity(cases.len());
+    for c in cases {
         if let Some(first) = seen.insert(c.id.as_str(), c.index) {
             let (second, id) = (c.index, c.id.clone());
-            return Err(GridProblem::SameScenario { first, second, id }.into());
+            return Err(GridProblem::SameScenario { first, second, id });
         }
     }
-    Ok(e)
+    Ok(())
 }
 
 impl Expanded {
