@@ -1012,3 +1012,23 @@ fn stability_cells_too_large_for_the_dense_prediction_are_refused() {
     let ok = format!("{}\n[stability]\n", stability_cell());
     assert!(flexlink_sweep::grid::Plan::from_str(&ok, "g.toml", Path::new(".")).is_ok());
 }
+
+/// Names and values from the grid file are quoted in a bounded width: a
+/// half-megabyte parameter name gives a short message.
+#[test]
+fn long_names_are_cut_in_messages() {
+    let long = "p".repeat(1 << 19);
+    let text = format!(
+        "[grid]\nname = \"{long}\"\n{}\n[[axis]]\nparameters = [\"{long}\", \"{long}\"]\nvalues = []\n[[axis]]\nparameter = \"{long}\"\nvalues = [1]\n",
+        grid_scenario(0.01, 1e-4)
+    );
+    let e =
+        flexlink_sweep::grid::Plan::from_str(&text, "g.toml", Path::new(".")).expect_err("invalid");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("grid.name") && msg.contains("no values") && msg.contains("unknown parameter"),
+        "{}",
+        &msg[..msg.len().min(2000)]
+    );
+    assert!(msg.len() < 4000, "a message of {} bytes", msg.len());
+}

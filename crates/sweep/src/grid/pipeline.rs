@@ -129,7 +129,7 @@ fn axes(grid: &GridFile, problems: &mut Problems) -> Axes {
             }
         };
         if ax.values.is_empty() {
-            let names = names.join(", ");
+            let names = clip(&names.join(", "), MAX_LABEL);
             problems.push(GridProblem::AxisWithoutValues { axis, names });
             continue;
         }
@@ -152,7 +152,7 @@ fn axes(grid: &GridFile, problems: &mut Problems) -> Axes {
         }
         for n in &names {
             if param_names.contains(n) {
-                let (axis, name) = (axis.clone(), n.clone());
+                let (axis, name) = (axis.clone(), clip(n, 100));
                 problems.push(GridProblem::AxisTwice { axis, name });
             }
             param_names.push(n.clone());
