@@ -767,3 +767,222 @@ fn a_reference_per_group_compares_each_case_with_its_own_group() {
         "{e}"
     );
 }
+
+/// Every shipped grid's fingerprint (it covers each case id) and every
+/// shipped scenario's id (the FNV-1a of its serialized form), as computed
+/// before the input hardening: users resume folders by these ids, so no
+/// change of validation may change them.
+#[test]
+fn every_shipped_grid_and_scenario_keeps_its_ids() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps");
+    let mut got = Vec::new();
+    let mut files: Vec<_> = std::fs::read_dir(&root)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    for p in files {
+        let name = p.file_name().unwrap().to_str().unwrap().to_string();
+        let text = std::fs::read_to_string(&p).unwrap();
+        let id = if text.contains("[grid]") {
+            flexlink_sweep::grid::Plan::from_file(&p).unwrap().hash
+        } else {
+            // a grid of the scenario alone: one case, whose id is the
+            // scenario's
+            let g = format!("[grid]\nname = \"one\"\nbase = {:?}\n", p.to_str().unwrap());
+            let plan = flexlink_sweep::grid::Plan::from_str(&g, "one.toml", &root).unwrap();
+            assert_eq!(plan.cases.len(), 1);
+            plan.cases[0].id.clone()
+        };
+        got.push(format!("{name} {id}"));
+    }
+    let got = got.join("\n");
+    eprintln!("{got}");
+    assert_eq!(got, PINNED_IDS.trim());
+}
+
+const PINNED_IDS: &str = "
+compare-example1.toml 72c073b5d42d2a77
+compare-example2.toml 14d2fd604aed223d
+compare-example3.toml b2d2307a2a92f74d
+example1-conventional.toml 5ef6a083f1c5d26d
+example1.toml 3a53aa8d27bdaaa9
+example2-beta.toml a6de9edef4518247
+example2-conventional.toml 90b25f97b2f60f11
+example2-damping.toml f6c1b8cdc75e2d60
+example2-undamped.toml f72150920f5f90ae
+example2.toml 5fed5777a25aa8b5
+example3-conventional.toml e803b15581a38ee3
+example3.toml df673a61c6dac897
+table3-ea1.8e9.toml d29c92067abc5703
+table3.toml a0c8f33a1852d96b
+work-precision-example2.toml 01b279ba80f9ed34
+work-precision.toml 9332685a24da9ff9
+";
+
+/// `grid.name` names the default output folder `results/<name>`: anything
+/// but one plain file-name component is refused (exit 2) before any case
+/// is built; plain names pass.
+#[test]
+fn grid_names_that_are_not_one_plain_file_name_are_refused() {
+    let with_name =
+        |name: &str| small_grid("").replace("name = \"small\"", &format!("name = {name}"));
+    for bad in [
+        r#""../escape""#,
+        r#""../../x""#,
+        r#""/tmp/abs""#,
+        r#""..""#,
+        r#"".""#,
+        r#""""#,
+        r#""a/b""#,
+        r#""a\\b""#,
+        r#""a\u0000b""#,
+        r#""with space""#,
+    ] {
+        let e = flexlink_sweep::grid::Plan::from_str(&with_name(bad), "g.toml", Path::new("."))
+            .expect_err(bad);
+        let msg = e.to_string();
+        assert_eq!(e.exit_code(), 2, "{msg}");
+        assert!(
+            msg.contains("g.toml")
+                && msg.contains("grid.name: must be one plain file-name component"),
+            "{bad}: {msg}"
+        );
+    }
+    let long = format!("\"{}\"", "n".repeat(101));
+    assert!(
+        flexlink_sweep::grid::Plan::from_str(&with_name(&long), "g.toml", Path::new(".")).is_err()
+    );
+    for good in ["table3", "ex2-sweep_v1.2", "A.b-c_9"] {
+        let plan = flexlink_sweep::grid::Plan::from_str(
+            &with_name(&format!("\"{good}\"")),
+            "g.toml",
+            Path::new("."),
+        )
+        .unwrap();
+        assert_eq!(plan.grid.grid.name, good);
+    }
+}
+
+/// An invalid base scenario is reported once, naming its file, whatever the
+/// number of cases; and a grid's problems are listed up to 20, then counted.
+#[test]
+fn an_invalid_base_is_reported_once_and_problems_are_capped() {
+    let d = tmpdir("badbase");
+    let base = crate::common::cantilever_toml(0.0, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 1e-3)
+        .replace("ea = 1.8e7", "ea = -1.0");
+    let bp = write(&d, "base.toml", &base);
+    let values: Vec<String> = (1..=1000).map(|k| format!("{}.0", k)).collect();
+    let text = format!(
+        "[grid]\nname = \"b\"\nbase = \"base.toml\"\n[[axis]]\nparameter = \"load1.fy\"\nvalues = [{}]\n",
+        values.join(", ")
+    );
+    let start = std::time::Instant::now();
+    let e = flexlink_sweep::grid::Plan::from_str(&text, "g.toml", &d).expect_err("invalid base");
+    let msg = e.to_string();
+    assert!(start.elapsed().as_secs_f64() < 1.0);
+    assert_eq!(e.exit_code(), 2);
+    assert!(
+        msg.contains(bp.to_str().unwrap()) && msg.contains("link[1].ea"),
+        "{msg}"
+    );
+    assert_eq!(msg.matches("link[1].ea").count(), 1, "{msg}");
+    assert!(!msg.contains("case 1"), "{msg}");
+    // an inline base is named as the grid's [scenario]
+    let inline = small_grid("").replace("ea = 1.8e7", "ea = 0.0");
+    let msg = flexlink_sweep::grid::Plan::from_str(&inline, "g.toml", &d)
+        .expect_err("invalid inline base")
+        .to_string();
+    assert!(
+        msg.contains("g.toml [scenario]") && msg.contains("link[1].ea"),
+        "{msg}"
+    );
+    // 1000 invalid cases: 20 listed, the rest counted
+    let text = text
+        .replace("base.toml", "ok.toml")
+        .replace("parameter = \"load1.fy\"", "parameter = \"ea\"")
+        .replace(".0,", ".0e300,")
+        .replace(".0]", ".0e300]");
+    write(&d, "ok.toml", &base.replace("ea = -1.0", "ea = 1.8e7"));
+    let e = flexlink_sweep::grid::Plan::from_str(&text, "g.toml", &d).expect_err("invalid cases");
+    let msg = e.to_string();
+    assert_eq!(msg.matches("link[1].ea").count(), 20, "{msg}");
+    assert!(msg.contains("… and 980 more problems"), "{msg}");
+    assert!(msg.len() < 8000, "{}", msg.len());
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// A grid file, or its base file, of more than 4 MiB is refused at once.
+#[test]
+fn oversized_grid_and_base_files_are_refused() {
+    let d = tmpdir("biggrid");
+    let pad = format!("# {}\n", "x".repeat(5 << 20));
+    let g = write(&d, "g.toml", &format!("{}{pad}", small_grid("")));
+    let start = std::time::Instant::now();
+    let e = flexlink_sweep::grid::Plan::from_file(&g).expect_err("too large");
+    assert!(start.elapsed().as_secs_f64() < 1.0);
+    let msg = e.to_string();
+    assert_eq!(e.exit_code(), 2);
+    assert!(
+        msg.contains("g.toml") && msg.contains("at most 4 MiB") && msg.len() < 1000,
+        "{msg}"
+    );
+    let base = crate::common::cantilever_toml(0.0, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 1e-3);
+    write(&d, "base.toml", &format!("{base}{pad}"));
+    let e = flexlink_sweep::grid::Plan::from_str(
+        "[grid]\nname = \"b\"\nbase = \"base.toml\"\n",
+        "g2.toml",
+        &d,
+    )
+    .expect_err("base too large");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("base.toml") && msg.contains("at most 4 MiB"),
+        "{msg}"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// A stability cell too large for the dense prediction is refused when
+/// the grid is validated, not after the search has started.
+#[test]
+fn stability_cells_too_large_for_the_dense_prediction_are_refused() {
+    use flexlink_solver::stability::MAX_DENSE_COORDINATES;
+    let k = MAX_DENSE_COORDINATES / 3 + 1;
+    let text = format!("{}\n[stability]\n", stability_cell())
+        .replace("values = [4]", &format!("values = [{k}]"))
+        .replace("values = [0.0625]", "values = [0.0]");
+    let e = flexlink_sweep::grid::Plan::from_str(&text, "g.toml", Path::new("."))
+        .expect_err("too large a cell");
+    let msg = e.to_string();
+    assert_eq!(e.exit_code(), 2);
+    assert!(
+        msg.contains("case 1")
+            && msg.contains("dense eigenvalue method")
+            && msg.contains(&MAX_DENSE_COORDINATES.to_string()),
+        "{msg}"
+    );
+    let ok = format!("{}\n[stability]\n", stability_cell());
+    assert!(flexlink_sweep::grid::Plan::from_str(&ok, "g.toml", Path::new(".")).is_ok());
+}
+
+/// Names and values from the grid file are quoted in a bounded width: a
+/// half-megabyte parameter name gives a short message.
+#[test]
+fn long_names_are_cut_in_messages() {
+    let long = "p".repeat(1 << 19);
+    let text = format!(
+        "[grid]\nname = \"{long}\"\n{}\n[[axis]]\nparameters = [\"{long}\", \"{long}\"]\nvalues = []\n[[axis]]\nparameter = \"{long}\"\nvalues = [1]\n",
+        grid_scenario(0.01, 1e-4)
+    );
+    let e =
+        flexlink_sweep::grid::Plan::from_str(&text, "g.toml", Path::new(".")).expect_err("invalid");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("grid.name") && msg.contains("no values") && msg.contains("unknown parameter"),
+        "{}",
+        &msg[..msg.len().min(2000)]
+    );
+    assert!(msg.len() < 4000, "a message of {} bytes", msg.len());
+}

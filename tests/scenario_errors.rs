@@ -4,6 +4,7 @@
 use crate::common::cantilever_toml;
 use clap::Parser;
 use flexlink_sweep::cli::{run, Cli};
+use std::path::Path;
 
 fn valid() -> String {
     cantilever_toml(0.05, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 1e-3)
@@ -13,6 +14,11 @@ fn valid() -> String {
 /// it is refused with exit code 2, that the message holds every `needle`, and
 /// that no output file appears.
 fn refused(name: &str, text: &str, needles: &[&str]) {
+    refusal(name, text, needles);
+}
+
+/// As [`refused`]; returns the message.
+fn refusal(name: &str, text: &str, needles: &[&str]) -> String {
     let dir = std::env::temp_dir().join(format!("flexlink-bad-{}-{name}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join(format!("{name}.toml"));
@@ -43,6 +49,7 @@ fn refused(name: &str, text: &str, needles: &[&str]) {
         .collect();
     assert_eq!(left.len(), 1, "files left behind: {left:?}");
     std::fs::remove_dir_all(&dir).unwrap();
+    msg
 }
 
 fn replace(from: &str, to: &str) -> String {
@@ -501,4 +508,326 @@ fn integrator_fields_out_of_range_are_refused() {
         &with("integrator = \"euler\""),
         &["integrator", "euler"],
     );
+}
+
+/// Every enum-like field, given a bad value, names the field and lists its
+/// valid values, in the words of the scenario file (not serde's "variant"
+/// of an internal "untagged" type).
+#[test]
+fn bad_enum_values_name_the_field_and_list_the_valid_values() {
+    let pinned = valid().replace("support = \"clamped\"", "support = \"pinned\"");
+    let actuator = |body: &str| format!("{pinned}\n[[actuator]]\njoint = 0\n{body}\n");
+    let cases: Vec<(&str, String, &str, &[&str])> = vec![
+        (
+            "formulation",
+            format!("formulation = \"lumped\"\n{}", valid()),
+            "formulation",
+            &["proposed", "conventional"],
+        ),
+        (
+            "integrator",
+            replace("[simulation]", "[simulation]\nintegrator = \"euler\""),
+            "simulation.integrator",
+            &["rk4", "generalized_alpha"],
+        ),
+        (
+            "mass_solver",
+            replace("[simulation]", "[simulation]\nmass_solver = \"lu\""),
+            "simulation.mass_solver",
+            &["auto", "block_tridiagonal", "banded", "dense"],
+        ),
+        (
+            "support",
+            replace("support = \"clamped\"", "support = \"fixed\""),
+            "base.support",
+            &["clamped", "pinned"],
+        ),
+        (
+            "at",
+            replace("at = \"tip\"", "at = \"middle\""),
+            "load.at",
+            &["tip", "first", "node index"],
+        ),
+        (
+            "at_negative",
+            replace("at = \"tip\"", "at = -1"),
+            "load.at",
+            &["tip", "first", "node index"],
+        ),
+        (
+            "frame",
+            replace("at = \"tip\"", "at = \"tip\"\nframe = \"body\""),
+            "load.frame",
+            &["global", "link"],
+        ),
+        (
+            "profile",
+            replace("kind = \"step\"", "kind = \"square\""),
+            "profile.kind",
+            &["constant", "step", "ramp", "pulse", "sine", "table"],
+        ),
+        (
+            "joint",
+            two_links(
+                "[[joint]]\nbetween = [1, 2]\nkind = \"rigid\"\n[[joint]]\nbetween = [2, 3]\n",
+            ),
+            "joint.kind",
+            &["perfect", "flexible"],
+        ),
+        (
+            "actuator",
+            actuator("kind = \"servo\""),
+            "actuator.kind",
+            &["torque", "motion", "pd"],
+        ),
+        (
+            "motion",
+            actuator(
+                "kind = \"motion\"\nmotion = { kind = \"linear\", angle = 1.0, rise_time = 0.1 }",
+            ),
+            "actuator.motion.kind",
+            &["parabolic", "cubic", "quintic", "table"],
+        ),
+    ];
+    for (name, text, field, values) in cases {
+        let msg = refusal(&format!("named-{name}"), &text, &[field]);
+        for v in values {
+            assert!(msg.contains(v), "{name}: message lacks {v:?}: {msg}");
+        }
+        for word in ["untagged", "variant", "LoadPoint", "enum"] {
+            assert!(!msg.contains(word), "{name}: message says {word:?}: {msg}");
+        }
+    }
+    // a field that does not belong to the profile's kind is named
+    refused(
+        "profile-field",
+        &replace(
+            "kind = \"step\", t0 = 0.0",
+            "kind = \"step\", t0 = 0.0, t1 = 1.0",
+        ),
+        &["profile", "`t1`", "\"step\"", "t0"],
+    );
+    refused(
+        "profile-missing",
+        &replace("kind = \"step\", t0 = 0.0", "kind = \"ramp\", t0 = 0.0"),
+        &["profile", "requires `t1`"],
+    );
+}
+
+/// Finite but degenerate values (which used to pass validation and run
+/// into "unstable at t = 0") are refused naming the field and its range.
+#[test]
+fn degenerate_values_are_refused_with_their_range() {
+    for (from, to, field, range) in [
+        (
+            "length = 0.8",
+            "length = 1e300",
+            "link[1].length",
+            "from 1e-6 to 1e4 m",
+        ),
+        (
+            "length = 0.8",
+            "length = 1e-7",
+            "link[1].length",
+            "from 1e-6 to 1e4 m",
+        ),
+        (
+            "ea = 1.8e7",
+            "ea = 1e308",
+            "link[1].ea",
+            "from 1e-9 to 1e15 N",
+        ),
+        (
+            "ei = 13.5",
+            "ei = 1e308",
+            "link[1].ei",
+            "from 1e-9 to 1e15 N·m²",
+        ),
+        (
+            "mass_per_length = 0.72",
+            "mass_per_length = 1e-300",
+            "link[1].mass_per_length",
+            "from 1e-9 to 1e9 kg/m",
+        ),
+        (
+            "alpha = 1e-1",
+            "alpha = 1e300",
+            "link[1].alpha",
+            "from 0 to 1e9 1/s",
+        ),
+        (
+            "beta = 1.6e-4",
+            "beta = 1e300",
+            "link[1].beta",
+            "from 0 to 1e3 s",
+        ),
+        (
+            "fy = 1.0",
+            "fy = 1e300",
+            "load[1].fy",
+            "from -1e12 to 1e12 N",
+        ),
+        (
+            "end_time = 1e-3",
+            "end_time = 1e300",
+            "simulation.end_time",
+            "to 1e6 s",
+        ),
+    ] {
+        refused(
+            &format!("degenerate-{}", field.replace(['[', ']', '.'], "_")),
+            &replace(from, to),
+            &[field, range],
+        );
+    }
+}
+
+/// Files over 4 MiB are refused at once (only 4 MiB + 1 byte is read),
+/// naming the file and the rule; a long invalid line gives a short message;
+/// non-UTF-8 text is refused as such.
+#[test]
+fn oversized_and_binary_input_is_refused_quickly() {
+    let dir = crate::common::tmpdir("input", "big");
+    let big = dir.join("big.toml");
+    let mut text = valid();
+    text.push_str(&format!("# {}\n", "x".repeat(5 << 20)));
+    std::fs::write(&big, &text).unwrap();
+    let path = big.to_str().unwrap();
+    let out = dir.join("o.parquet");
+    let check = ["check", path];
+    let simulate = ["simulate", path, "--out", out.to_str().unwrap(), "-q"];
+    for args in [&check[..], &simulate[..]] {
+        let cmd = args[0];
+        let start = std::time::Instant::now();
+        let e = crate::common::sweep(args).expect_err("too large");
+        let msg = e.to_string();
+        assert!(
+            start.elapsed().as_secs_f64() < 1.0,
+            "{cmd}: {:?}",
+            start.elapsed()
+        );
+        assert_eq!(e.exit_code(), 2, "{msg}");
+        assert!(msg.contains(path) && msg.contains("at most 4 MiB"), "{msg}");
+        assert!(msg.len() < 1000, "{}", msg.len());
+    }
+    // one invalid line of 1 MB: the parser's excerpt of it is cut
+    let long = dir.join("long.toml");
+    std::fs::write(
+        &long,
+        format!("{}\ntitle = \"{}\" junk\n", valid(), "y".repeat(1 << 20)),
+    )
+    .unwrap();
+    let e = crate::common::sweep(&["check", long.to_str().unwrap()]).expect_err("invalid");
+    let msg = e.to_string();
+    assert_eq!(e.exit_code(), 2, "{msg}");
+    assert!(msg.len() < 4000, "a message of {} bytes", msg.len());
+    assert!(msg.contains("long.toml") && msg.contains('…'), "{msg}");
+    // not UTF-8
+    let bin = dir.join("bin.toml");
+    let mut bytes = valid().into_bytes();
+    bytes.extend_from_slice(b"title = \"\xff\xfe\"\n");
+    std::fs::write(&bin, bytes).unwrap();
+    let e = crate::common::sweep(&["check", bin.to_str().unwrap()]).expect_err("binary");
+    assert_eq!(e.exit_code(), 2);
+    assert!(
+        e.to_string().contains("bin.toml") && e.to_string().contains("UTF-8"),
+        "{e}"
+    );
+    // an endless input
+    if Path::new("/dev/zero").exists() {
+        let start = std::time::Instant::now();
+        let e = crate::common::sweep(&["check", "/dev/zero"]).expect_err("endless");
+        assert!(e.to_string().contains("at most 4 MiB"), "{e}");
+        assert!(start.elapsed().as_secs_f64() < 1.0);
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The dense solvers (mass_solver = "dense", the implicit integrator's
+/// iteration matrix) hold n × n matrices: they are refused above
+/// MAX_DENSE_MATRIX_COORDINATES, naming the field that chose them.
+#[test]
+fn dense_solvers_are_refused_for_models_too_large_for_them() {
+    use flexlink_solver::model::MAX_DENSE_MATRIX_COORDINATES;
+    let k = MAX_DENSE_MATRIX_COORDINATES / 3 + 1; // 3 coordinates per element
+    let with = |k: usize| cantilever_toml(0.0, k as u32, 1.8e7, 0.1, 1.6e-4, 1e-6, 1e-3);
+    let big = with(k);
+    refused(
+        "dense-big",
+        &big.replacen("[simulation]", "[simulation]\nmass_solver = \"dense\"", 1),
+        &[
+            "simulation.mass_solver",
+            "dense",
+            &MAX_DENSE_MATRIX_COORDINATES.to_string(),
+        ],
+    );
+    refused(
+        "implicit-big",
+        &big.replacen(
+            "[simulation]",
+            "[simulation]\nintegrator = \"generalized_alpha\"",
+            1,
+        ),
+        &[
+            "simulation.integrator",
+            "dense",
+            &MAX_DENSE_MATRIX_COORDINATES.to_string(),
+        ],
+    );
+    // at the limit, and with the default solver above it, the model builds
+    let at = with(k - 1).replacen("[simulation]", "[simulation]\nmass_solver = \"dense\"", 1);
+    let sc = flexlink_solver::Scenario::from_toml_str(&at, "at.toml").unwrap();
+    assert_eq!(
+        flexlink_solver::Model::build(&sc, "at.toml")
+            .unwrap()
+            .n_red(),
+        MAX_DENSE_MATRIX_COORDINATES
+    );
+    let sc = flexlink_solver::Scenario::from_toml_str(&big, "big.toml").unwrap();
+    assert!(flexlink_solver::Model::build(&sc, "big.toml").is_ok());
+}
+
+/// The size limits match what the commands can do: more elements than
+/// MAX_ELEMENTS (in one link or in all) and histories of more than
+/// MAX_HISTORY_VALUES values are refused; the largest model allowed is
+/// checked in well under a second (the stability prediction skips it).
+#[test]
+fn size_limits_refuse_what_would_not_fit_and_pass_the_largest_allowed_model() {
+    use flexlink_solver::scenario::{MAX_ELEMENTS, MAX_HISTORY_VALUES};
+    let max = MAX_ELEMENTS.to_string();
+    refused(
+        "elements-one",
+        &replace("elements = 4", &format!("elements = {}", MAX_ELEMENTS + 1)),
+        &["link[1].elements", "at most", &max],
+    );
+    let half = MAX_ELEMENTS / 2 + 1;
+    refused(
+        "elements-all",
+        &two_links("").replace("elements = 2", &format!("elements = {half}")),
+        &["link", "elements in all", &max],
+    );
+    // 1e6 samples of about 3·4 100 signals
+    refused(
+        "history",
+        &cantilever_toml(0.0, MAX_ELEMENTS, 1.8e7, 0.1, 1.6e-4, 1e-6, 1.0)
+            .replace("sample_interval = 5e-3", "sample_interval = 1e-6"),
+        &[
+            "simulation.sample_interval",
+            &format!("{MAX_HISTORY_VALUES:e}"),
+            "values",
+        ],
+    );
+    let d = crate::common::tmpdir("input", "largest");
+    let f = crate::common::write(
+        &d,
+        "largest.toml",
+        &cantilever_toml(0.0, MAX_ELEMENTS, 1.8e7, 0.1, 1.6e-4, 1e-9, 1e-8),
+    );
+    let start = std::time::Instant::now();
+    assert_eq!(
+        crate::common::sweep(&["check", f.to_str().unwrap()]).unwrap(),
+        0
+    );
+    assert!(start.elapsed().as_secs_f64() < 1.0, "{:?}", start.elapsed());
+    std::fs::remove_dir_all(&d).unwrap();
 }
