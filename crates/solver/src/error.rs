@@ -119,10 +119,22 @@ pub fn clip(s: &str, width: usize) -> String {
     }
 }
 
+/// Violations listed in one message; the rest are counted.
+pub const MAX_LISTED_VIOLATIONS: usize = 16;
+
 fn fmt_violations(v: &[Violation]) -> String {
-    v.iter()
+    let mut s: String = v
+        .iter()
+        .take(MAX_LISTED_VIOLATIONS)
         .map(|x| format!("\n  - {}: {}", x.field, x.rule))
-        .collect()
+        .collect();
+    if v.len() > MAX_LISTED_VIOLATIONS {
+        s.push_str(&format!(
+            "\n  … and {} more problems",
+            v.len() - MAX_LISTED_VIOLATIONS
+        ));
+    }
+    s
 }
 
 /// Failures while advancing a run that are not a numerical blow-up.

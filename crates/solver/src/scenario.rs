@@ -46,14 +46,29 @@ pub const MAX_INPUT_BYTES: u64 = 4 << 20;
 /// Reads an input file as text: at most [`MAX_INPUT_BYTES`] + 1 bytes are
 /// read (so `/dev/zero` or a huge file is refused at once, in bounded
 /// memory), larger input is refused, and so is text that is not UTF-8.
+///
+/// The file is opened without blocking, so that a named pipe nobody writes
+/// to reads as empty (and is refused as a scenario) instead of hanging;
+/// a pipe with a writer (`/dev/stdin`, `<(…)`) is read to its end.
 pub fn read_input(path: &std::path::Path) -> Result<String, crate::error::InputError> {
     use crate::error::InputError;
     use std::io::Read;
-    let file = std::fs::File::open(path).map_err(|e| InputError::Io(e.to_string()))?;
+    let io = |e: std::io::Error| InputError::Io(e.to_string());
+    let file = open_nonblocking(path).map_err(io)?;
     let mut bytes = Vec::new();
-    file.take(MAX_INPUT_BYTES + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| InputError::Io(e.to_string()))?;
+    let mut reader = file.take(MAX_INPUT_BYTES + 1);
+    let mut chunk = [0u8; 64 * 1024];
+    loop {
+        match reader.read(&mut chunk) {
+            Ok(0) => break,
+            Ok(k) => bytes.extend_from_slice(&chunk[..k]),
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                std::thread::sleep(std::time::Duration::from_millis(1))
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(io(e)),
+        }
+    }
     if bytes.len() as u64 > MAX_INPUT_BYTES {
         return Err(InputError::TooLarge {
             limit: MAX_INPUT_BYTES,
@@ -62,6 +77,23 @@ pub fn read_input(path: &std::path::Path) -> Result<String, crate::error::InputE
     String::from_utf8(bytes).map_err(|e| InputError::NotUtf8 {
         offset: e.utf8_error().valid_up_to(),
     })
+}
+
+/// Opens `path` for reading with `O_NONBLOCK` (no effect on regular files;
+/// on a named pipe, `open` does not wait for a writer).
+fn open_nonblocking(path: &std::path::Path) -> std::io::Result<std::fs::File> {
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        #[cfg(any(target_os = "linux", target_os = "android"))]
+        const O_NONBLOCK: i32 = 0o4000;
+        #[cfg(not(any(target_os = "linux", target_os = "android")))]
+        const O_NONBLOCK: i32 = 0x0004; // macOS and the BSDs
+        options.custom_flags(O_NONBLOCK);
+    }
+    options.open(path)
 }
 
 /// Physical ranges of the fields. Every field of a scenario is a finite

@@ -281,10 +281,8 @@ fn verify_cmd(dir: &Path) -> Result<i32, SweepError> {
 
 fn simulate_cmd(path: &Path, out: Option<PathBuf>, quiet: bool) -> Result<i32, SweepError> {
     let origin = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| flexlink_solver::ScenarioError::Read {
-        file: origin.clone(),
-        message: e.to_string(),
-    })?;
+    let text = flexlink_solver::scenario::read_input(path)
+        .map_err(|e| flexlink_solver::ScenarioError::from_input(&origin, e))?;
     let sc = Scenario::from_toml_str(&text, &origin)?;
     let model = Model::build(&sc, &origin)?;
     let out = out.unwrap_or_else(|| {

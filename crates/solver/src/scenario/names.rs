@@ -277,6 +277,11 @@ struct MotionFields {
     value: Option<Vec<f64>>,
 }
 
+/// `e` with the internal type `name` replaced by what the user writes.
+fn rename_struct<E: serde::de::Error>(e: E, name: &str, shown: &str) -> E {
+    E::custom(e.to_string().replace(&format!("struct {name}"), shown))
+}
+
 /// Checks that kind `name` of `what` got exactly its fields: each of
 /// `given` (name, present) is either in `takes` or absent, and each of
 /// `required` is present.
@@ -311,7 +316,13 @@ fn fields_of(
 
 impl<'de> Deserialize<'de> for Profile {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let p = ProfileFields::deserialize(d)?;
+        let p = ProfileFields::deserialize(d).map_err(|e| {
+            rename_struct(
+                e,
+                "ProfileFields",
+                "a profile table such as { kind = \"step\", t0 = 0.0 }",
+            )
+        })?;
         let name = PROFILE_KIND[p.kind.0 .0];
         let given = [
             ("t0", p.t0.is_some()),
@@ -358,7 +369,13 @@ impl<'de> Deserialize<'de> for Profile {
 
 impl<'de> Deserialize<'de> for Motion {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let m = MotionFields::deserialize(d)?;
+        let m = MotionFields::deserialize(d).map_err(|e| {
+            rename_struct(
+                e,
+                "MotionFields",
+                "a motion table such as { kind = \"quintic\", angle = 0.5, rise_time = 1.0 }",
+            )
+        })?;
         let name = MOTION_KIND[m.kind.0 .0];
         let given = [
             ("angle", m.angle.is_some()),

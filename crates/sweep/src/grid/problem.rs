@@ -10,7 +10,7 @@ use thiserror::Error;
 /// Most problems listed for one grid; the rest are counted
 /// (`… and N more problems`), so that a grid of a million invalid cases
 /// gives a message of a few lines.
-pub const MAX_LISTED_PROBLEMS: usize = 20;
+pub const MAX_LISTED_PROBLEMS: usize = 16;
 
 /// One problem of a grid file.
 #[derive(Debug, Error)]
