@@ -898,7 +898,7 @@ fn an_invalid_base_is_reported_once_and_problems_are_capped() {
         msg.contains("g.toml [scenario]") && msg.contains("link[1].ea"),
         "{msg}"
     );
-    // 1000 invalid cases: 20 listed, the rest counted
+    // 1000 invalid cases: MAX_LISTED_PROBLEMS (16) listed, the rest counted
     let text = text
         .replace("base.toml", "ok.toml")
         .replace("parameter = \"load1.fy\"", "parameter = \"ea\"")
@@ -907,8 +907,13 @@ fn an_invalid_base_is_reported_once_and_problems_are_capped() {
     write(&d, "ok.toml", &base.replace("ea = -1.0", "ea = 1.8e7"));
     let e = flexlink_sweep::grid::Plan::from_str(&text, "g.toml", &d).expect_err("invalid cases");
     let msg = e.to_string();
-    assert_eq!(msg.matches("link[1].ea").count(), 20, "{msg}");
-    assert!(msg.contains("… and 980 more problems"), "{msg}");
+    let listed = flexlink_sweep::grid::MAX_LISTED_PROBLEMS;
+    assert_eq!(listed, 16);
+    assert_eq!(msg.matches("link[1].ea").count(), listed, "{msg}");
+    assert!(
+        msg.contains(&format!("… and {} more problems", 1000 - listed)),
+        "{msg}"
+    );
     assert!(msg.len() < 8000, "{}", msg.len());
     std::fs::remove_dir_all(&d).unwrap();
 }
