@@ -18,6 +18,15 @@ rows = sorted(t.to_pylist(), key=lambda r: r["case_index"])
 assert all(r["outcome"] == "completed" for r in rows)
 assert rows[1]["reference_diff_max"] == 0.0            # the reference case itself
 assert all(r["energy_balance_relative"] < 1e-8 for r in rows)
+# provenance in the Arrow schema, where pyarrow, polars and duckdb look
+import glob
+import pyarrow.parquet as pq
+for f in sorted(glob.glob(folder + "/*.parquet")):
+    meta = pq.read_table(f).schema.metadata
+    for key in ["grid", "grid_hash", "base_scenario", "shard", "schema_version", "version",
+                "git_commit", "git_dirty", "rustc", "target", "host", "created"]:
+        assert meta.get(b"flexlink." + key.encode()), (f, key)
+    assert pq.read_metadata(f).metadata[b"flexlink.content_hash"], f
 h = ds.dataset(folder + "/_histories", format="parquet").to_table()
 assert set(h.column("case_id").to_pylist()) == set(ids)
 print(f"python: {folder}: {t.num_rows} cases from two shards, {h.num_rows} history rows: 1 passed, 0 failed")

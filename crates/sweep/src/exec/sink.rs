@@ -126,7 +126,7 @@ fn metadata(plan: &Plan, opts: &RunOptions) -> Vec<(String, String)> {
         ("flexlink.grid".into(), plan.text.clone()),
         ("flexlink.grid_path".into(), plan.file.clone()),
         ("flexlink.grid_hash".into(), plan.hash.clone()),
-        ("flexlink.version".into(), env!("CARGO_PKG_VERSION").into()),
+        ("flexlink.base_scenario".into(), plan.base_text()),
         ("flexlink.shard".into(), opts.shard.to_string()),
     ]
 }

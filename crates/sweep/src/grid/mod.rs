@@ -280,6 +280,13 @@ impl Plan {
         self.grid.stability.is_some()
     }
 
+    /// The base scenario as TOML text (the file `grid.base` names, or the
+    /// grid's `[scenario]`), as read: with the grid text, what a results
+    /// folder needs to rebuild every case.
+    pub fn base_text(&self) -> String {
+        toml::to_string(&self.base).unwrap_or_default()
+    }
+
     /// The scenario of `case` (rebuilt from the base, the overrides and the
     /// case's parameters, exactly as when the plan was validated).
     pub fn scenario(&self, case: &Case) -> Scenario {

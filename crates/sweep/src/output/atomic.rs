@@ -43,8 +43,9 @@ fn temp_path(path: &Path) -> PathBuf {
 
 /// Writes one Arrow record batch to the Parquet file `path` atomically
 /// (Snappy, row groups of at most `row_group_rows` rows, key-value
-/// `metadata` and its content hash, [`super::integrity`]): the one Parquet
-/// writer of the history and table outputs.
+/// `metadata`, the build's provenance ([`super::provenance`]) and the
+/// content hash, [`super::integrity`], in the footer and in the Arrow
+/// schema): the one Parquet writer of the history and table outputs.
 pub fn write_batch(
     path: &Path,
     batch: &arrow_array::RecordBatch,
@@ -56,8 +57,28 @@ pub fn write_batch(
         path: path.display().to_string(),
         message: m,
     };
+    // the caller's entries, then the build's and the host's it lacks
+    let mut metadata = metadata.to_vec();
+    for (k, v) in super::provenance::build_metadata() {
+        if !metadata.iter().any(|(m, _)| *m == k) {
+            metadata.push((k, v));
+        }
+    }
+    let metadata = &metadata[..];
     let mut hash = super::integrity::ContentHash::new(metadata);
     hash.add(batch).map_err(err)?;
+    // the metadata also in the Arrow schema, where pyarrow, polars and
+    // duckdb users look for it (`schema.metadata`)
+    let schema = batch.schema().as_ref().clone().with_metadata(
+        metadata
+            .iter()
+            .cloned()
+            .collect::<std::collections::HashMap<String, String>>(),
+    );
+    let batch = &batch
+        .clone()
+        .with_schema(std::sync::Arc::new(schema))
+        .map_err(|e| err(e.to_string()))?;
     let kv = metadata
         .iter()
         .map(|(k, v)| parquet::file::metadata::KeyValue::new(k.clone(), v.clone()))
