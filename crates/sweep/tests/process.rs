@@ -285,7 +285,7 @@ fn sigkill_at_random_points_then_resume_gives_every_case_exactly_once() {
         "{}",
         String::from_utf8_lossy(&v.stdout)
     );
-    eprintln!("{kills} SIGKILLs, then --resume: 40 cases exactly once, bit-identical");
+    eprintln!("{kills} SIGKILLs, then --resume: 60 cases exactly once, bit-identical");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
