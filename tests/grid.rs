@@ -547,10 +547,7 @@ fn cases_resolve_again_to_the_validated_scenario() {
     assert_eq!(plan.cases.len(), 6);
     for case in &plan.cases {
         let r = plan.resolve(case);
-        assert_eq!(
-            flexlink_sweep::grid::fnv1a(r.scenario_text.as_bytes()),
-            case.id
-        );
+        assert_eq!(flexlink_sweep::grid::case_id(&r.scenario_text), case.id);
         assert_eq!(r.id, case.id);
         let n = plan
             .param(case, "elements_per_link")
@@ -566,18 +563,20 @@ fn cases_resolve_again_to_the_validated_scenario() {
 }
 
 /// The grid fingerprint (what `--resume` compares with a results folder)
-/// of the shipped grids, as computed by the version that wrote the first
-/// results folders (session 3): a change of how it is computed must not
-/// change it, or existing folders could not be resumed.
+/// of the shipped grids, pinned at model version 1: a change of how it is
+/// computed must not change it, or existing folders could not be resumed.
+/// It changes only with `flexlink_solver::MODEL_VERSION` (case ids do).
 #[test]
 fn shipped_grid_fingerprints_are_stable() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps");
     let pinned = [
-        ("table3.toml", "a0c8f33a1852d96b"),
-        ("compare-example1.toml", "72c073b5d42d2a77"),
-        ("compare-example2.toml", "14d2fd604aed223d"),
-        ("example2-damping.toml", "f6c1b8cdc75e2d60"),
+        ("table3.toml", "18109f4fae238b3f"),
+        ("compare-example1.toml", "6d438ecfe9abea32"),
+        ("compare-example2.toml", "6cdf77b419be87d8"),
+        ("example2-damping.toml", "17ce8b2269214704"),
     ];
+    // pinned at model version 1: they change with MODEL_VERSION only
+    assert_eq!(flexlink_solver::MODEL_VERSION, 1, "update the pins");
     for (file, hash) in pinned {
         let plan = flexlink_sweep::grid::Plan::from_file(&root.join(file)).unwrap();
         eprintln!("{file}: {}", plan.hash);
@@ -769,9 +768,10 @@ fn a_reference_per_group_compares_each_case_with_its_own_group() {
 }
 
 /// Every shipped grid's fingerprint (it covers each case id) and every
-/// shipped scenario's id (the FNV-1a of its serialized form), as computed
-/// before the input hardening: users resume folders by these ids, so no
-/// change of validation may change them.
+/// shipped scenario's id (the FNV-1a of the model version and its
+/// serialized form), pinned at model version 1: users resume folders by
+/// these ids, so no change of validation or serialization may change them;
+/// only `flexlink_solver::MODEL_VERSION` does.
 #[test]
 fn every_shipped_grid_and_scenario_keeps_its_ids() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps");
@@ -799,26 +799,27 @@ fn every_shipped_grid_and_scenario_keeps_its_ids() {
     }
     let got = got.join("\n");
     eprintln!("{got}");
+    assert_eq!(flexlink_solver::MODEL_VERSION, 1, "update the pins");
     assert_eq!(got, PINNED_IDS.trim());
 }
 
 const PINNED_IDS: &str = "
-compare-example1.toml 72c073b5d42d2a77
-compare-example2.toml 14d2fd604aed223d
-compare-example3.toml b2d2307a2a92f74d
-example1-conventional.toml 5ef6a083f1c5d26d
-example1.toml 3a53aa8d27bdaaa9
-example2-beta.toml a6de9edef4518247
-example2-conventional.toml 90b25f97b2f60f11
-example2-damping.toml f6c1b8cdc75e2d60
-example2-undamped.toml f72150920f5f90ae
-example2.toml 5fed5777a25aa8b5
-example3-conventional.toml e803b15581a38ee3
-example3.toml df673a61c6dac897
-table3-ea1.8e9.toml d29c92067abc5703
-table3.toml a0c8f33a1852d96b
-work-precision-example2.toml 01b279ba80f9ed34
-work-precision.toml 9332685a24da9ff9
+compare-example1.toml 6d438ecfe9abea32
+compare-example2.toml 6cdf77b419be87d8
+compare-example3.toml c9ad3fc3c28010a2
+example1-conventional.toml 63fd3fcb6c9610ae
+example1.toml 59de45a30fc3c3c2
+example2-beta.toml c8f51fc10b16886c
+example2-conventional.toml 179b69ab72115f24
+example2-damping.toml 17ce8b2269214704
+example2-undamped.toml 2261b719ad65f59f
+example2.toml be46d8cd6fde3730
+example3-conventional.toml 9b64b94ee3db5696
+example3.toml 66eb89e7f5f9df46
+table3-ea1.8e9.toml cf60cc3bc1ba856b
+table3.toml 18109f4fae238b3f
+work-precision-example2.toml 7286660e65b68e61
+work-precision.toml a635422ee5c6c4ea
 ";
 
 /// `grid.name` names the default output folder `results/<name>`: anything
@@ -990,4 +991,47 @@ fn long_names_are_cut_in_messages() {
         &msg[..msg.len().min(2000)]
     );
     assert!(msg.len() < 4000, "a message of {} bytes", msg.len());
+}
+
+/// Rows of another model version are never resumed into: their case ids
+/// differ, and the refusal names both versions.
+#[test]
+fn a_folder_of_another_model_version_is_not_resumed_into() {
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+    let d = tmpdir("model-version");
+    let g = write(&d, "g.toml", &small_grid(""));
+    let out = d.join("out");
+    let (gs, os) = (g.to_str().unwrap(), out.to_str().unwrap());
+    sweep(&["run", gs, "--out", os, "-q"]).unwrap();
+    // rewrite one part as a flexlink of model version 0 would have written it
+    let part = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|x| x == "parquet"))
+        .unwrap();
+    let b = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(&part).unwrap()).unwrap();
+    let mut meta: Vec<(String, String)> = b
+        .metadata()
+        .file_metadata()
+        .key_value_metadata()
+        .unwrap()
+        .iter()
+        .filter(|k| k.key.starts_with("flexlink.") && k.key != "flexlink.content_hash")
+        .map(|k| (k.key.clone(), k.value.clone().unwrap_or_default()))
+        .collect();
+    for (k, v) in &mut meta {
+        if k == "flexlink.model_version" {
+            *v = "0".into();
+        }
+    }
+    let batch = b.build().unwrap().next().unwrap().unwrap();
+    flexlink_sweep::output::atomic::write_batch(&part, &batch, &meta, 1 << 16).unwrap();
+    let e = sweep(&["run", gs, "--out", os, "--resume", "-q"]).unwrap_err();
+    let msg = e.to_string();
+    assert_eq!(e.exit_code(), 2, "{msg}");
+    assert!(
+        msg.contains("model version 0") && msg.contains("model version 1"),
+        "{msg}"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
 }

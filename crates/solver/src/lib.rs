@@ -54,6 +54,12 @@ pub mod statics;
 pub mod system;
 
 pub use error::{ScenarioError, SolverError};
+
+/// Version of the model's results: bumped whenever a change of the solver
+/// changes what any scenario computes (a new element formulation, a fixed
+/// kernel), never for speed alone. A grid case's id includes it, so rows
+/// of two model versions never mix in one results folder.
+pub const MODEL_VERSION: u32 = 1;
 pub use model::Model;
 pub use scenario::Scenario;
 pub use simulate::{simulate, simulate_until, Cancel, History, Outcome};

@@ -116,6 +116,15 @@ fn same_grid(p: &Path, meta: &HashMap<String, String>, hash: &str) -> Result<(),
         path: p.display().to_string(),
         message: m,
     };
+    let ours = flexlink_solver::MODEL_VERSION.to_string();
+    let theirs = meta.get("flexlink.model_version").map(String::as_str);
+    if theirs != Some(ours.as_str()) {
+        return Err(bad(format!(
+            "holds rows of flexlink model version {} and this binary computes model version {ours}: \
+             their case ids differ, so they cannot be resumed together; choose another --out",
+            theirs.unwrap_or("0 (written before model versions)")
+        )));
+    }
     match meta.get("flexlink.grid_hash") {
         Some(h) if h == hash => Ok(()),
         Some(h) => Err(bad(format!(

@@ -219,6 +219,17 @@ pub fn valid_name(name: &str) -> bool {
 /// Largest number of cases in one grid.
 pub const MAX_CASES: usize = 1_000_000;
 
+/// The id of a case whose resolved scenario serializes to `scenario_text`:
+/// the FNV-1a 64 of `flexlink-model-<MODEL_VERSION>` and a newline, then
+/// the text. It changes with the scenario and with
+/// [`flexlink_solver::MODEL_VERSION`], and with nothing else.
+pub fn case_id(scenario_text: &str) -> String {
+    let mut h = Fnv::new();
+    h.write(format!("flexlink-model-{}\n", flexlink_solver::MODEL_VERSION).as_bytes());
+    h.write(scenario_text.as_bytes());
+    h.hex()
+}
+
 /// FNV-1a 64-bit hash as 16 hex digits (stable across versions and platforms).
 pub fn fnv1a(bytes: &[u8]) -> String {
     let mut h = Fnv::new();

@@ -370,7 +370,7 @@ impl Expanded {
     /// Records valid case `index` and its model.
     fn add(&mut self, grid: &GridFile, index: usize, model: &Model) {
         let scenario_text = toml::to_string(&model.scenario).unwrap_or_default();
-        let id = super::fnv1a(scenario_text.as_bytes());
+        let id = super::case_id(&scenario_text);
         self.first_links.get_or_insert(model.scenario.link.len());
         let signals = flexlink_solver::observe::signals(model);
         for s in &signals {

@@ -6,6 +6,7 @@
 //! |---|---|
 //! | `flexlink.schema_version` | [`SCHEMA_VERSION`] of the tables' layout |
 //! | `flexlink.version` | the crate version |
+//! | `flexlink.model_version` | [`flexlink_solver::MODEL_VERSION`]: rows of two model versions are never resumed into one folder |
 //! | `flexlink.git_commit`, `flexlink.git_dirty` | the commit the binary was built from, and whether tracked files differed from it (`unknown` outside git) |
 //! | `flexlink.rustc`, `flexlink.target`, `flexlink.target_features` | the compiler and the instruction set the binary was built for |
 //! | `flexlink.host` | the host that wrote the file |
@@ -28,9 +29,12 @@ pub fn build_metadata() -> Vec<(String, String)> {
     ]
     .into_iter()
     .map(|(k, v)| (k.to_string(), v.to_string()))
-    .chain(std::iter::once((
-        "flexlink.host".to_string(),
-        super::lock::host_name(),
-    )))
+    .chain([
+        (
+            "flexlink.model_version".to_string(),
+            flexlink_solver::MODEL_VERSION.to_string(),
+        ),
+        ("flexlink.host".to_string(), super::lock::host_name()),
+    ])
     .collect()
 }
