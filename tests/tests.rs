@@ -15,6 +15,7 @@ mod integrate;
 mod linalg;
 mod loads;
 mod plot;
+mod readme;
 mod scenario_errors;
 mod solvers;
 mod stability;
