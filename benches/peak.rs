@@ -1,5 +1,5 @@
 //! The core's measured floating-point peak, for the arithmetic floor of an
-//! RK4 step (README, "Speed"): many independent multiply–add chains, in the
+//! RK4 step (docs/performance.md): many independent multiply–add chains, in the
 //! instruction set this crate is built for (the default x86-64 target: SSE2,
 //! two doubles per instruction, no fused multiply-add), and the same with
 //! one chain per accumulator only (scalar).

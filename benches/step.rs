@@ -7,7 +7,7 @@
 //! cantilever without rigid zones at the peer comparison's step (2.5e-7 s,
 //! 200 000 steps, no output), as `benches/peer.sh` uses it. With
 //! `-- --svg DIR` the table is also drawn, as `DIR/step-cost.svg` and `.png`
-//! (the README's figure: `cargo bench --bench step -- --svg docs/figures`).
+//! (the figure in docs/performance.md: `cargo bench --bench step -- --svg docs/figures`).
 
 #[path = "common.rs"]
 mod common;

@@ -2,7 +2,7 @@
 # The whole test suite: Rust tests (release profile, the only profile the
 # project builds), then Python checks that read a history file and a
 # two-shard results folder back with pyarrow, as pandas and polars users do,
-# and the README's polars comparison snippet. Installs pyarrow and polars into
+# and the polars comparison snippet of docs/model.md. Installs pyarrow and polars into
 # target/pyenv. Ends with one "N passed, M failed" line.
 set -euo pipefail
 cd "$(dirname "$0")/.."

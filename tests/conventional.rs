@@ -304,7 +304,7 @@ fn the_constrained_accelerations_keep_the_joints_to_third_order() {
 #[test]
 fn constraint_violation_stays_below_1e_13_m_over_examples_2_and_3() {
     // Example 3 as shipped (6 s, EA 1.8e9, 2e-6 s); Example 2 over its whole
-    // 2 s with EA 1.8e7 (the shipped EA 1.8e9 needs 160 M steps; README)
+    // 2 s with EA 1.8e7 (the shipped EA 1.8e9 needs 160 M steps; docs/model.md)
     let text3 = std::fs::read_to_string(
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/example3-conventional.toml"),
     )

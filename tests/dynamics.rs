@@ -122,7 +122,7 @@ fn heavily_damped_run_settles_at_the_static_deflection() {
 
 #[test]
 fn example1_step_response_overshoots_to_twice_the_static_value() {
-    // Table I with EA = 1.8e7 (see README): lightly damped, so the first peak of
+    // Table I with EA = 1.8e7 (see docs/model.md): lightly damped, so the first peak of
     // a step response is close to twice the static deflection (single mode:
     // 1 + exp(−ζπ/√(1−ζ²)) with ζ ≈ 0.004).
     for &ratio in &[0.0, 0.0625] {

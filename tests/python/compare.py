@@ -1,4 +1,4 @@
-"""The README's polars snippet, run on a proposed-vs-conventional results
+"""The polars snippet of docs/model.md ("The paper's figures"), run on a proposed-vs-conventional results
 folder: the paper's error measure max |proposed − conventional| /
 max |conventional| of the tip deflection at one rigid ratio and 4 elements,
 checked against the number `sweep plot fig10` printed for that line (read
@@ -8,7 +8,7 @@ import sys
 
 folder, plot_output, ratio = sys.argv[1], sys.argv[2], float(sys.argv[3])
 
-# --- the README snippet (with `d` and the ratio as arguments) ---
+# --- the docs/model.md snippet (with `d` and the ratio as arguments) ---
 import polars as pl
 d = folder
 cases = pl.read_parquet(f"{d}/*.parquet").select("case_id", "formulation", "rigid_ratio", "link1_elements")

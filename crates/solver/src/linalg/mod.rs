@@ -46,7 +46,7 @@ impl MassSolverKind {
             MassSolverChoice::Dense => MassSolverKind::Dense,
             MassSolverChoice::Banded => MassSolverKind::Banded,
             // Measured by benches/factor.rs and benches/step.rs (see
-            // README.md, "Speed"): the block kernel beats the band
+            // docs/performance.md): the block kernel beats the band
             // kernel, which beats faer's dense LLᵀ, at every size.
             MassSolverChoice::BlockTridiagonal | MassSolverChoice::Auto if block_ok => {
                 MassSolverKind::BlockTridiagonal
