@@ -13,7 +13,7 @@ pub fn main_columns(plan: &Plan) -> Vec<Column> {
             "case_id",
             Kind::Str,
             "",
-            "stable case id: FNV-1a of the resolved scenario",
+            "stable case id: FNV-1a of the model version and the resolved scenario",
         ),
         Column::new(
             "case_index",
