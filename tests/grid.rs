@@ -1035,3 +1035,58 @@ fn a_folder_of_another_model_version_is_not_resumed_into() {
     );
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// Column names are snake_case identifiers: a dotted parameter becomes the
+/// resolved field's name (`load1.fy` → `load1_fy`, once, with the case's
+/// value), and a stability table carries the resolved scenario too.
+#[test]
+fn columns_are_snake_case_and_stability_tables_have_the_resolved_fields() {
+    let d = tmpdir("snake");
+    let text = small_grid("").replace(
+        "[[axis]]\nparameter = \"elements_per_link\"",
+        "[[axis]]\nparameter = \"load1.fy\"\nvalues = [1.5, 2.5]\n\n[[axis]]\nparameter = \"elements_per_link\"",
+    );
+    let g = write(&d, "g.toml", &text);
+    let out = d.join("out");
+    sweep(&[
+        "run",
+        g.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ])
+    .unwrap();
+    let rows = read_rows(&out);
+    assert_eq!(rows.len(), 12);
+    for r in &rows {
+        assert!(r.keys().all(|k| !k.contains('.')), "{:?}", r.keys());
+        let fy: f64 = r["load1_fy"].parse().unwrap();
+        assert!(fy == 1.5 || fy == 2.5, "{fy}");
+    }
+    let cell = write(
+        &d,
+        "cell.toml",
+        &format!("{}\n[stability]\nmax_runs = 2\n", stability_cell()),
+    );
+    let out = d.join("cell");
+    sweep(&[
+        "run",
+        cell.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ])
+    .unwrap();
+    let rows = read_rows(&out);
+    assert_eq!(rows.len(), 1);
+    for c in [
+        "link1_beta",
+        "link1_ea",
+        "simulation_time_step",
+        "dt_predicted",
+        "ea",
+    ] {
+        assert!(rows[0].contains_key(c), "{c}: {:?}", rows[0].keys());
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -32,11 +32,7 @@ pub fn main_columns(plan: &Plan) -> Vec<Column> {
     };
     for name in plan.param_names.iter().filter(|n| !computed.contains(n)) {
         let kind = runner::value_kind(plan.cases.iter().filter_map(|c| plan.param(c, name)));
-        cols.push(Column::new(name, kind, "", "grid parameter"));
-    }
-    if plan.is_stability() {
-        cols.extend(runner::stability_columns());
-        return cols;
+        cols.push(Column::new(&param_column(name), kind, "", "grid parameter"));
     }
     let mut resolved: Vec<(String, Kind)> = Vec::new();
     // the resolved scenarios' scalar leaves: names in first-seen order, each
@@ -53,6 +49,11 @@ pub fn main_columns(plan: &Plan) -> Vec<Column> {
             }
         }
     }
+    if plan.is_stability() {
+        // a resolved field named like a computed column (none today) is
+        // left to the computed one
+        resolved.retain(|(n, _)| !computed.contains(n));
+    }
     for (n, k) in resolved {
         cols.push(Column::new(
             &n,
@@ -61,8 +62,20 @@ pub fn main_columns(plan: &Plan) -> Vec<Column> {
             "resolved scenario field (SI units, see the scenario format)",
         ));
     }
-    cols.extend(runner::metric_columns());
+    if plan.is_stability() {
+        cols.extend(runner::stability_columns());
+    } else {
+        cols.extend(runner::metric_columns());
+    }
     cols
+}
+
+/// The column of grid parameter `name`: a snake_case identifier, with the
+/// dots of a dotted name as underscores (`load1.fy` → `load1_fy`, the name
+/// of the resolved field it sets, which it then replaces), so that every
+/// reader (duckdb, SQL) takes it unquoted.
+pub fn param_column(name: &str) -> String {
+    name.replace('.', "_")
 }
 
 /// Names of the runner's columns (in a stability grid, a grid parameter
@@ -98,15 +111,14 @@ pub fn full_row(
         Cell::Str(Some(case.id.clone())),
         Cell::I64(Some(case.index as i64)),
     ];
-    let flat = match (plan.is_stability(), scenario) {
-        (true, _) => Vec::new(),
-        (false, Some(sc)) => runner::flatten(sc),
-        (false, None) => runner::flatten(&plan.scenario(case)),
+    let flat = match scenario {
+        Some(sc) => runner::flatten(sc),
+        None => runner::flatten(&plan.scenario(case)),
     };
     let lead = cols.len() - runner_column_names(plan).len();
     for c in &cols[2..lead] {
-        if plan.param_names.contains(&c.name) {
-            row.push(runner::cell(c.kind, plan.param(case, &c.name)));
+        if let Some(p) = plan.param_names.iter().find(|p| param_column(p) == c.name) {
+            row.push(runner::cell(c.kind, plan.param(case, p)));
         } else {
             row.push(runner::cell(
                 c.kind,
