@@ -435,6 +435,17 @@ pub fn simulate(model: &Model) -> (Outcome, History) {
 /// [`simulate`], stopped early ([`Outcome::Cancelled`], with the history up
 /// to there) once `cancel` is set.
 pub fn simulate_until(model: &Model, cancel: &Cancel) -> (Outcome, History) {
+    simulate_observed(model, cancel, |_| {})
+}
+
+/// [`simulate_until`], calling `on_progress(t)` at each sample (simulated
+/// time `t`, s) once it is recorded: a progress display. It only observes;
+/// the outcome and history are those of [`simulate_until`], bit for bit.
+pub fn simulate_observed(
+    model: &Model,
+    cancel: &Cancel,
+    mut on_progress: impl FnMut(f64),
+) -> (Outcome, History) {
     let sigs = signals(model);
     let mut t = Vec::new();
     let mut flat = Vec::new();
@@ -443,6 +454,7 @@ pub fn simulate_until(model: &Model, cancel: &Cancel) -> (Outcome, History) {
         run_model_until(model, st.n_steps, st.sample_every, cancel, |s, ws| {
             t.push(s.t);
             sample(model, ws, s, &mut flat);
+            on_progress(s.t);
         });
     let nc = sigs.len();
     let ns = t.len();

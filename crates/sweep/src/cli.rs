@@ -2,9 +2,19 @@
 //!
 //! * `sweep simulate SCENARIO.toml [--out FILE.parquet]` — runs one scenario
 //!   and writes its sampled history (default `results/<scenario name>.parquet`).
-//! * `sweep check SCENARIO.toml` — validates a scenario without running it.
+//! * `sweep check FILE.toml [--shard i/n] [--threads N]` — validates a
+//!   scenario, or a grid (a file with a top-level `[grid]` table): its cases,
+//!   parameters, predicted cost and an estimated wall time; runs nothing but
+//!   a short timing of the grid's first case.
+//! * `sweep params [--format text|tsv]` — every grid parameter with its
+//!   type, unit, valid values and meaning ([`crate::grid::params`]).
+//! * `sweep completions SHELL` — a completion script for bash, zsh, fish,
+//!   elvish or powershell, on stdout.
 //! * `sweep run GRID.toml [--out DIR] [--threads N] [--shard i/n] [--resume]`
 //!   — runs a grid in parallel into Parquet parts (see [`crate::exec`]).
+//!   `run` and `simulate` show progress: a bar on a terminal, otherwise a
+//!   line every `--progress-interval SECONDS` (default 10;
+//!   [`crate::exec::progress`]).
 //! * `sweep plot FIGURE INPUT... [--out DIR]` — draws one of the paper's
 //!   figures from results folders or history files as `DIR/FIGURE.png` and
 //!   `.svg` (default `results/figures`; see [`crate::plot`]).
@@ -27,8 +37,9 @@
 //! | 128 + N | a second signal N: exited at once |
 
 use crate::error::SweepError;
+use crate::exec::progress::{parse_interval, DEFAULT_INTERVAL};
 use crate::output::history::{utc_now, write_history};
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand, ValueEnum};
 use flexlink_solver::integrate::Method;
 use flexlink_solver::{Model, Outcome, Scenario};
 use std::path::{Path, PathBuf};
@@ -60,11 +71,23 @@ pub enum Command {
         /// Print nothing but errors.
         #[arg(long, short)]
         quiet: bool,
+        /// Seconds between two progress lines when stderr is not a
+        /// terminal (> 0, at most 86400); default 10.
+        #[arg(long, value_name = "SECONDS", value_parser = parse_interval, allow_negative_numbers = true)]
+        progress_interval: Option<f64>,
     },
-    /// Validate a scenario file without running it.
+    /// Validate a scenario or grid file without running it; for a grid,
+    /// its cases, parameters, predicted cost and estimated wall time.
     Check {
-        /// Scenario file (TOML).
-        scenario: PathBuf,
+        /// Scenario or grid file (TOML); a grid has a top-level [grid] table.
+        file: PathBuf,
+        /// Grid only: also count the cases of shard i of n.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Grid only: worker threads of the wall-time estimate; default all
+        /// cores.
+        #[arg(long)]
+        threads: Option<usize>,
     },
     /// Run a grid of cases in parallel and write the results to Parquet.
     Run {
@@ -85,6 +108,10 @@ pub enum Command {
         /// No progress bar and no summary.
         #[arg(long, short)]
         quiet: bool,
+        /// Seconds between two progress lines when stderr is not a
+        /// terminal (> 0, at most 86400); default 10.
+        #[arg(long, value_name = "SECONDS", value_parser = parse_interval, allow_negative_numbers = true)]
+        progress_interval: Option<f64>,
     },
     /// Check a results folder: checksums, duplicate case ids, mixed grids,
     /// stale temporary files.
@@ -104,54 +131,42 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// List every grid parameter: type, unit, valid values, meaning.
+    Params {
+        /// Output: an aligned table (text) or tab-separated values (tsv).
+        #[arg(long, value_enum, default_value_t = ParamsFormat::Text)]
+        format: ParamsFormat,
+    },
+    /// Print a shell completion script to stdout.
+    Completions {
+        /// Shell: bash, zsh, fish, elvish or powershell.
+        shell: clap_complete::Shell,
+    },
+}
+
+/// Output format of `sweep params`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ParamsFormat {
+    /// An aligned plain-text table.
+    Text,
+    /// Tab-separated values with a header line.
+    Tsv,
 }
 
 /// Runs a parsed command line; returns the process exit code.
 pub fn run(cli: Cli) -> Result<i32, SweepError> {
     match cli.command {
-        Command::Check { scenario } => {
-            let sc = Scenario::from_file(&scenario)?;
-            let model = Model::build(&sc, &scenario.display().to_string())?;
-            println!(
-                "{}: valid; {} nodes, {} reduced coordinates (half-bandwidth {}), {} steps of {:e} s",
-                scenario.display(),
-                model.mesh.nodes.len(),
-                model.n_red(),
-                model.reduction.bandwidth,
-                model.settings.n_steps,
-                model.settings.dt
-            );
-            if model.formulation == flexlink_solver::scenario::Formulation::Conventional {
-                println!(
-                    "conventional formulation: {} rigid zones as rigid bodies, {} constraint equations (projected after each step)",
-                    model.conventional.bodies.len(),
-                    model.conventional.n_equations()
-                );
-            }
-            match model.settings.method {
-                Method::Rk4 => match flexlink_solver::stability::predict(&model) {
-                    Ok(p) => println!(
-                        "integrator rk4; predicted stability limit at the initial state: {:.4e} s (time_step is {:.3} of it)",
-                        p.dt,
-                        model.settings.dt / p.dt
-                    ),
-                    Err(e) => println!("integrator rk4; no stability prediction: {e}"),
-                },
-                Method::GeneralizedAlpha {
-                    spectral_radius,
-                    policy,
-                } => println!(
-                    "integrator generalized_alpha (implicit, no stability limit on the step): spectral radius {spectral_radius}, Newton tolerance {:e}, at most {} iterations per attempt",
-                    policy.tolerance, policy.max_iterations
-                ),
-            }
-            Ok(0)
-        }
+        Command::Check {
+            file,
+            shard,
+            threads,
+        } => check_cmd(&file, shard.as_deref(), threads),
         Command::Simulate {
             scenario,
             out,
             quiet,
-        } => simulate_cmd(&scenario, out, quiet),
+            progress_interval,
+        } => simulate_cmd(&scenario, out, quiet, interval(progress_interval)),
         Command::Run {
             grid,
             out,
@@ -159,7 +174,24 @@ pub fn run(cli: Cli) -> Result<i32, SweepError> {
             shard,
             resume,
             quiet,
-        } => run_cmd(&grid, out, threads, &shard, resume, quiet),
+            progress_interval,
+        } => run_cmd(
+            &grid,
+            out,
+            threads,
+            &shard,
+            resume,
+            quiet,
+            interval(progress_interval),
+        ),
+        Command::Params { format } => {
+            print!("{}", params_table(format));
+            Ok(0)
+        }
+        Command::Completions { shell } => {
+            clap_complete::generate(shell, &mut Cli::command(), "sweep", &mut std::io::stdout());
+            Ok(0)
+        }
         Command::Verify { dir } => verify_cmd(&dir),
         Command::Plot {
             figure,
@@ -177,6 +209,23 @@ pub fn run(cli: Cli) -> Result<i32, SweepError> {
     }
 }
 
+/// The progress interval given (validated by [`parse_interval`]) or the
+/// default.
+fn interval(secs: Option<f64>) -> std::time::Duration {
+    std::time::Duration::from_secs_f64(secs.unwrap_or(DEFAULT_INTERVAL))
+}
+
+/// Refuses `--threads 0` and more than [`crate::exec::MAX_THREADS`].
+fn check_threads(threads: Option<usize>) -> Result<(), SweepError> {
+    let max = crate::exec::MAX_THREADS;
+    if let Some(t) = threads.filter(|t| *t == 0 || *t > max) {
+        return Err(SweepError::Usage(format!(
+            "--threads {t}: must be from 1 to {max}"
+        )));
+    }
+    Ok(())
+}
+
 fn run_cmd(
     path: &Path,
     out: Option<PathBuf>,
@@ -184,14 +233,10 @@ fn run_cmd(
     shard: &str,
     resume: bool,
     quiet: bool,
+    progress_interval: std::time::Duration,
 ) -> Result<i32, SweepError> {
     let shard: crate::exec::Shard = shard.parse().map_err(SweepError::Usage)?;
-    let max = crate::exec::MAX_THREADS;
-    if let Some(t) = threads.filter(|t| *t == 0 || *t > max) {
-        return Err(SweepError::Usage(format!(
-            "--threads {t}: must be from 1 to {max}"
-        )));
-    }
+    check_threads(threads)?;
     let cancel = crate::signals::install();
     let plan = crate::grid::Plan::from_file(path)?;
     let out = out.unwrap_or_else(|| PathBuf::from("results").join(&plan.grid.grid.name));
@@ -202,6 +247,7 @@ fn run_cmd(
         resume,
         quiet,
         cancel,
+        progress_interval,
     };
     let start = Instant::now();
     let s = crate::exec::run_grid(&plan, &opts)?;
@@ -279,7 +325,12 @@ fn verify_cmd(dir: &Path) -> Result<i32, SweepError> {
     Ok(if r.clean() { 0 } else { EXIT_VERIFY_FAILED })
 }
 
-fn simulate_cmd(path: &Path, out: Option<PathBuf>, quiet: bool) -> Result<i32, SweepError> {
+fn simulate_cmd(
+    path: &Path,
+    out: Option<PathBuf>,
+    quiet: bool,
+    progress_interval: std::time::Duration,
+) -> Result<i32, SweepError> {
     let origin = path.display().to_string();
     let text = flexlink_solver::scenario::read_input(path)
         .map_err(|e| flexlink_solver::ScenarioError::from_input(&origin, e))?;
@@ -295,7 +346,16 @@ fn simulate_cmd(path: &Path, out: Option<PathBuf>, quiet: bool) -> Result<i32, S
     probe_output(&out)?;
     let cancel = crate::signals::install();
     let start = Instant::now();
-    let (outcome, history) = flexlink_solver::simulate_until(&model, &cancel);
+    let mut progress = crate::exec::progress::SimProgress::new(
+        model.scenario.simulation.end_time,
+        model.settings.dt,
+        model.settings.n_steps,
+        quiet,
+        progress_interval,
+    );
+    let (outcome, history) =
+        flexlink_solver::simulate::simulate_observed(&model, &cancel, |t| progress.at(t));
+    progress.finish();
     let wall = start.elapsed().as_secs_f64();
     let steps = outcome.steps();
     let outcome_text = match &outcome {
@@ -386,4 +446,266 @@ fn probe_output(out: &Path) -> Result<(), SweepError> {
     std::fs::write(&probe, b"").map_err(err)?;
     let _ = std::fs::remove_file(&probe);
     Ok(())
+}
+
+/// Whether `text` is a grid file: a TOML table with a top-level `[grid]`
+/// table (text that does not parse is not: it is reported as a scenario).
+pub fn is_grid_text(text: &str) -> bool {
+    text.parse::<toml::Table>()
+        .is_ok_and(|t| t.get("grid").is_some_and(|g| g.is_table()))
+}
+
+fn check_cmd(path: &Path, shard: Option<&str>, threads: Option<usize>) -> Result<i32, SweepError> {
+    let origin = path.display().to_string();
+    let text = flexlink_solver::scenario::read_input(path)
+        .map_err(|e| flexlink_solver::ScenarioError::from_input(&origin, e))?;
+    if is_grid_text(&text) {
+        let shard = shard
+            .map(|s| s.parse::<crate::exec::Shard>().map_err(SweepError::Usage))
+            .transpose()?;
+        check_threads(threads)?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let plan = crate::grid::Plan::from_str(&text, &origin, dir)?;
+        return check_grid(&plan, shard, threads);
+    }
+    for (flag, given) in [
+        ("--shard", shard.is_some()),
+        ("--threads", threads.is_some()),
+    ] {
+        if given {
+            return Err(SweepError::Usage(format!(
+                "{flag}: only for a grid file; {origin} is a scenario (it has no top-level [grid] table)"
+            )));
+        }
+    }
+    let sc = Scenario::from_toml_str(&text, &origin)?;
+    let model = Model::build(&sc, &origin)?;
+    println!(
+        "{}: valid; {} nodes, {} reduced coordinates (half-bandwidth {}), {} steps of {:e} s",
+        path.display(),
+        model.mesh.nodes.len(),
+        model.n_red(),
+        model.reduction.bandwidth,
+        model.settings.n_steps,
+        model.settings.dt
+    );
+    if model.formulation == flexlink_solver::scenario::Formulation::Conventional {
+        println!(
+            "conventional formulation: {} rigid zones as rigid bodies, {} constraint equations (projected after each step)",
+            model.conventional.bodies.len(),
+            model.conventional.n_equations()
+        );
+    }
+    match model.settings.method {
+        Method::Rk4 => match flexlink_solver::stability::predict(&model) {
+            Ok(p) => println!(
+                "integrator rk4; predicted stability limit at the initial state: {:.4e} s (time_step is {:.3} of it)",
+                p.dt,
+                model.settings.dt / p.dt
+            ),
+            Err(e) => println!("integrator rk4; no stability prediction: {e}"),
+        },
+        Method::GeneralizedAlpha {
+            spectral_radius,
+            policy,
+        } => println!(
+            "integrator generalized_alpha (implicit, no stability limit on the step): spectral radius {spectral_radius}, Newton tolerance {:e}, at most {} iterations per attempt",
+            policy.tolerance, policy.max_iterations
+        ),
+    }
+    Ok(0)
+}
+
+/// Steps of the timing run of `sweep check GRID` (fewer if the case is
+/// shorter, or when [`TIMING_SECONDS`] pass first).
+pub const TIMING_STEPS: u64 = 2_000;
+/// Longest timing run of `sweep check GRID` (s; checked every
+/// [`flexlink_solver::simulate::CANCEL_CHECK_STEPS`] steps).
+pub const TIMING_SECONDS: f64 = 0.2;
+
+/// Seconds per (step × reduced DOF) of a short run of `case`, and the steps
+/// it took; None when it took no step.
+fn measure(plan: &crate::grid::Plan, case: &crate::grid::Case) -> Option<(f64, u64)> {
+    let model = plan.resolve(case).model;
+    let n = TIMING_STEPS.min(model.settings.n_steps).max(1);
+    let cancel = flexlink_solver::Cancel::new();
+    let timer = {
+        let cancel = cancel.clone();
+        let (tx, rx) = std::sync::mpsc::channel::<()>();
+        let h = std::thread::spawn(move || {
+            if rx
+                .recv_timeout(std::time::Duration::from_secs_f64(TIMING_SECONDS))
+                .is_err()
+            {
+                cancel.cancel();
+            }
+        });
+        (tx, h)
+    };
+    let start = Instant::now();
+    let (outcome, _, _) =
+        flexlink_solver::simulate::run_model_until(&model, n, n, &cancel, |_, _| {});
+    let wall = start.elapsed().as_secs_f64();
+    let _ = timer.0.send(());
+    let _ = timer.1.join();
+    let steps = outcome.steps();
+    (steps > 0 && model.n_red() > 0).then(|| (wall / (steps as f64 * model.n_red() as f64), steps))
+}
+
+fn check_grid(
+    plan: &crate::grid::Plan,
+    shard: Option<crate::exec::Shard>,
+    threads: Option<usize>,
+) -> Result<i32, SweepError> {
+    let n = plan.cases.len();
+    println!(
+        "{}: valid grid \"{}\"{}; {n} case{}",
+        plan.file,
+        plan.grid.grid.name,
+        if plan.is_stability() {
+            " (stability search)"
+        } else {
+            ""
+        },
+        if n == 1 { "" } else { "s" }
+    );
+    let selected: Vec<&crate::grid::Case> = match shard {
+        Some(s) => plan.cases.iter().filter(|c| s.contains(c.index)).collect(),
+        None => plan.cases.iter().collect(),
+    };
+    if let Some(s) = shard {
+        println!("shard {}/{}: {} case(s)", s.index, s.count, selected.len());
+    }
+    if plan.param_names.is_empty() {
+        println!("parameters: none (the base scenario only)");
+    } else {
+        println!("parameters:");
+        let width = plan.param_names.iter().map(|p| p.len()).max().unwrap_or(0);
+        for name in &plan.param_names {
+            let mut seen: Vec<&toml::Value> = Vec::new();
+            for c in &plan.cases {
+                if let Some(v) = plan.param(c, name) {
+                    if !seen.iter().any(|s| crate::grid::values_equal(s, v)) {
+                        seen.push(v);
+                    }
+                }
+            }
+            let unit = crate::grid::params::declaration(name)
+                .map(|d| d.unit)
+                .filter(|u| *u != "-")
+                .map(|u| format!(" [{u}]"))
+                .unwrap_or_default();
+            let k = seen.len();
+            let s = if k == 1 { "" } else { "s" };
+            println!("  {name:<width$}  {k} value{s}{unit}");
+        }
+    }
+    let cost: f64 = selected.iter().map(|c| c.cost).sum();
+    let of = if shard.is_some() {
+        "the shard's"
+    } else {
+        "all"
+    };
+    if plan.is_stability() {
+        println!(
+            "predicted cost: {cost:.3e} step·DOF per verification run, summed over {of} cells \
+             (steps at each cell's own time step × reduced DOF; a cell takes several runs, \
+             so this is approximate)"
+        );
+    } else {
+        println!(
+            "predicted cost: {cost:.3e} step·DOF (RK4/implicit steps × reduced DOF, summed over {of} cases)"
+        );
+    }
+    let threads = threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .clamp(1, selected.len().max(1));
+    let Some(first) = selected.first() else {
+        println!("no case to run in this shard");
+        return Ok(0);
+    };
+    match measure(plan, first) {
+        Some((rate, steps)) => {
+            let wall = cost * rate / threads as f64;
+            println!(
+                "estimated wall time on {threads} thread{}: {} — an estimate, from {rate:.3e} s per step·DOF \
+                 measured over {steps} steps of case {} (rates differ between cases{})",
+                if threads == 1 { "" } else { "s" },
+                crate::exec::progress::human(wall),
+                first.index + 1,
+                if plan.is_stability() {
+                    "; a stability cell runs several times"
+                } else {
+                    ""
+                }
+            );
+        }
+        None => println!(
+            "no wall-time estimate: the timing run of case {} took no step",
+            first.index + 1
+        ),
+    }
+    Ok(0)
+}
+
+/// The table of `sweep params`.
+pub fn params_table(format: ParamsFormat) -> String {
+    let decls = crate::grid::params::declarations();
+    let header = ["parameter", "type", "unit", "valid values", "meaning"];
+    let rows: Vec<[String; 5]> = decls
+        .iter()
+        .map(|d| {
+            [
+                d.name.to_string(),
+                d.kind.name().to_string(),
+                d.unit.to_string(),
+                d.range.describe(),
+                d.doc.to_string(),
+            ]
+        })
+        .collect();
+    let mut out = String::new();
+    match format {
+        ParamsFormat::Tsv => {
+            out.push_str(&header.join("\t"));
+            out.push('\n');
+            for r in &rows {
+                out.push_str(&r.join("\t"));
+                out.push('\n');
+            }
+        }
+        ParamsFormat::Text => {
+            let mut w = header.map(|h| h.chars().count());
+            for r in &rows {
+                for (k, c) in r.iter().enumerate() {
+                    w[k] = w[k].max(c.chars().count());
+                }
+            }
+            let line = |cells: [&str; 5]| {
+                let mut l = String::new();
+                for (k, c) in cells.iter().enumerate() {
+                    if k + 1 == cells.len() {
+                        l.push_str(c);
+                    } else {
+                        l.push_str(c);
+                        let pad = w[k] - c.chars().count() + 2;
+                        l.extend(std::iter::repeat_n(' ', pad));
+                    }
+                }
+                l.push('\n');
+                l
+            };
+            out.push_str(&line(header));
+            let rule = w.map(|n| "-".repeat(n));
+            out.push_str(&line([&rule[0], &rule[1], &rule[2], &rule[3], &rule[4]]));
+            for r in &rows {
+                out.push_str(&line([&r[0], &r[1], &r[2], &r[3], &r[4]]));
+            }
+            out.push_str(
+                "\nK stands for an index from 1 (load1.fy, actuator2.kp); shortcuts set the field \
+                 on every link. The scenario's checks are the authority on valid values.\n",
+            );
+        }
+    }
+    out
 }

@@ -58,6 +58,8 @@ pub struct RunOptions {
     pub quiet: bool,
     /// Stops the run when set (the CLI's is set by SIGINT and SIGTERM).
     pub cancel: Cancel,
+    /// Time between two progress lines when stderr is not a terminal.
+    pub progress_interval: Duration,
 }
 
 /// What a run did.
@@ -220,7 +222,8 @@ fn execute(
     };
     let flush_rows = plan.grid.grid.flush_rows;
     let (tx, rx) = mpsc::sync_channel::<Event>((2 * flush_rows).max(4 * threads));
-    let mut progress = progress::Progress::new(todo.len(), opts.quiet);
+    let mut progress =
+        progress::Progress::new(todo.len(), threads, opts.quiet, opts.progress_interval);
     let result: Result<(), SweepError> = std::thread::scope(|s| {
         // dropped when this closure returns, before the workers are joined:
         // a worker blocked on a full channel then sees it closed
@@ -250,6 +253,7 @@ fn execute(
                 Err(mpsc::RecvTimeoutError::Timeout) => {}
                 Err(mpsc::RecvTimeoutError::Disconnected) => break,
             }
+            progress.tick();
             if let Err(e) = sink.flush_if_due() {
                 halt.store(true, Ordering::SeqCst); // no new case starts
                 return Err(e);

@@ -155,3 +155,321 @@ fn set_path(v: &mut Value, path: &[&str], value: &Value) -> Result<(), ParamErro
     }
     Ok(())
 }
+
+/// Kind of a parameter's value, as written in a grid file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// A number (an integer is accepted too).
+    Float,
+    /// A whole number.
+    Integer,
+    /// A string.
+    Text,
+    /// `true` or `false`.
+    Bool,
+}
+
+impl Kind {
+    /// `float`, `integer`, `text` or `bool`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Float => "float",
+            Kind::Integer => "integer",
+            Kind::Text => "text",
+            Kind::Bool => "bool",
+        }
+    }
+}
+
+/// The values a parameter may take (the scenario's own checks, see
+/// `flexlink_solver::scenario`, are the authority; this describes them).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Range {
+    /// `lo ≤ v ≤ hi` (`lo < v` when `lo_open`).
+    Interval {
+        /// Lower bound.
+        lo: f64,
+        /// Upper bound (inclusive).
+        hi: f64,
+        /// Whether `lo` itself is refused.
+        lo_open: bool,
+    },
+    /// `|v| ≤` the bound.
+    Magnitude(f64),
+    /// A whole number from `.0` to `.1`.
+    Integers(i64, i64),
+    /// One of the values `flexlink_solver::scenario::NAMED_FIELDS` lists
+    /// under this key.
+    Named(&'static str),
+    /// Described in words.
+    Rule(&'static str),
+}
+
+impl Range {
+    /// The valid values as text, e.g. `1e-6 to 1e4`, `|v| ≤ 1e12`,
+    /// `"clamped", "pinned"`.
+    pub fn describe(&self) -> String {
+        match *self {
+            Range::Interval { lo, hi, lo_open } => match (lo_open, hi.is_finite()) {
+                (true, true) => format!("> {} and ≤ {}", number(lo), number(hi)),
+                (true, false) => format!("> {}", number(lo)),
+                (false, true) => format!("{} to {}", number(lo), number(hi)),
+                (false, false) => format!("≥ {}", number(lo)),
+            },
+            Range::Magnitude(m) => format!("|v| ≤ {}", number(m)),
+            Range::Integers(a, b) => format!("{a} to {b}"),
+            Range::Named(_) => self
+                .values()
+                .iter()
+                .map(|v| format!("\"{v}\""))
+                .collect::<Vec<_>>()
+                .join(", "),
+            Range::Rule(r) => r.to_string(),
+        }
+    }
+
+    /// The valid values of a [`Range::Named`] parameter (empty otherwise).
+    pub fn values(&self) -> &'static [&'static str] {
+        match *self {
+            Range::Named(key) => flexlink_solver::scenario::NAMED_FIELDS
+                .iter()
+                .find(|(k, _)| *k == key)
+                .map_or(&[], |(_, v)| *v),
+            _ => &[],
+        }
+    }
+}
+
+/// A bound as written in a grid file: `0`, `1`, `0.5`, `1e-6`, `1e15`.
+fn number(x: f64) -> String {
+    let plain = format!("{x}");
+    let sci = format!("{x:e}");
+    if plain.len() <= sci.len() {
+        plain
+    } else {
+        sci
+    }
+}
+
+/// One grid parameter: its name, type, unit, valid values and meaning.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParamDecl {
+    /// The name in a grid file; `K` stands for an index from 1 (`loadK.fy`
+    /// is written `load1.fy`, `load2.fy`, …).
+    pub name: &'static str,
+    /// Type of its value.
+    pub kind: Kind,
+    /// Unit (`-` for none).
+    pub unit: &'static str,
+    /// Valid values.
+    pub range: Range,
+    /// One line: what it sets.
+    pub doc: &'static str,
+    /// A valid value, as TOML (for documentation and tests).
+    pub example: &'static str,
+}
+
+/// Where a field lives, and so which names address it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Home {
+    /// A shortcut only (`rigid_ratio`, `elements_per_link`, `formulation`).
+    Shortcut,
+    /// A link field: `name`, `link.name`, `linkK.name`.
+    Link,
+    /// `simulation.name`, and `name` when it is in [`SIMULATION_FIELDS`].
+    Simulation,
+    /// `base.name` (and `support` for `base.support`).
+    Base,
+    /// `initial.name`.
+    Initial,
+    /// `loadK.name`.
+    Load,
+    /// `jointK.name`.
+    Joint,
+    /// `actuatorK.name`.
+    Actuator,
+}
+
+struct Field {
+    home: Home,
+    /// The last part of the name (`ea`, `profile.t0`).
+    leaf: &'static str,
+    kind: Kind,
+    unit: &'static str,
+    range: Range,
+    doc: &'static str,
+    example: &'static str,
+}
+
+use flexlink_solver::scenario as sc_;
+
+const fn f(
+    home: Home,
+    leaf: &'static str,
+    kind: Kind,
+    unit: &'static str,
+    range: Range,
+    doc: &'static str,
+    example: &'static str,
+) -> Field {
+    Field {
+        home,
+        leaf,
+        kind,
+        unit,
+        range,
+        doc,
+        example,
+    }
+}
+
+const fn between(lo: f64, hi: f64) -> Range {
+    Range::Interval {
+        lo,
+        hi,
+        lo_open: false,
+    }
+}
+
+const fn above(lo: f64, hi: f64) -> Range {
+    Range::Interval {
+        lo,
+        hi,
+        lo_open: true,
+    }
+}
+
+const MAX_ELEMENTS_PER_LINK: i64 = sc_::MAX_ELEMENTS_PER_LINK as i64;
+const MAX_LINK_NUMBER: i64 = sc_::MAX_LINKS as i64;
+const PROFILE_DOC_T0: &str = "time profile: switch (step) or start (ramp, pulse) time";
+
+use Home::*;
+use Kind::{Float, Integer, Text};
+
+/// Every field a grid parameter can set, once.
+const FIELDS: &[Field] = &[
+    f(Shortcut, "rigid_ratio", Float, "-", Range::Rule("≥ 0 and < 0.5 (the zones must leave a flexible part)"), "rigid_left = rigid_right = ratio × length on every link", "0.05"),
+    f(Shortcut, "elements_per_link", Integer, "-", Range::Integers(1, MAX_ELEMENTS_PER_LINK), "elements on every link (at most 4096 in the whole chain)", "4"),
+    f(Shortcut, "formulation", Text, "-", Range::Named("formulation"), "rigid zones as partly rigid elements (proposed) or rigid bodies with constraints (conventional)", "\"proposed\""),
+    f(Link, "length", Float, "m", between(sc_::MIN_LENGTH, sc_::MAX_LENGTH), "link length L_bm", "0.8"),
+    f(Link, "ea", Float, "N", between(sc_::MIN_STIFFNESS, sc_::MAX_STIFFNESS), "axial stiffness EA", "1.8e7"),
+    f(Link, "ei", Float, "N·m²", between(sc_::MIN_STIFFNESS, sc_::MAX_STIFFNESS), "bending stiffness EI", "13.5"),
+    f(Link, "mass_per_length", Float, "kg/m", between(sc_::MIN_MASS_PER_LENGTH, sc_::MAX_MASS_PER_LENGTH), "mass per unit length ρ", "0.72"),
+    f(Link, "alpha", Float, "1/s", between(0.0, sc_::MAX_ALPHA), "mass-proportional damping α", "0.1"),
+    f(Link, "beta", Float, "s", between(0.0, sc_::MAX_BETA), "stiffness-proportional damping β", "1.6e-4"),
+    f(Link, "rigid_left", Float, "m", between(0.0, sc_::MAX_LENGTH), "rigid zone at the link's first node L_rl (rigid_left + rigid_right < length)", "0.04"),
+    f(Link, "rigid_right", Float, "m", between(0.0, sc_::MAX_LENGTH), "rigid zone at the link's last node L_rr (rigid_left + rigid_right < length)", "0.04"),
+    f(Link, "elements", Integer, "-", Range::Integers(1, MAX_ELEMENTS_PER_LINK), "number of elements of the link (at most 4096 in the whole chain)", "4"),
+    f(Simulation, "end_time", Float, "s", between(sc_::MIN_TIME_STEP, sc_::MAX_TIME), "simulated time", "2e-3"),
+    f(Simulation, "time_step", Float, "s", between(sc_::MIN_TIME_STEP, sc_::MAX_TIME), "fixed step (≤ end_time, at most 1e11 steps)", "1e-6"),
+    f(Simulation, "sample_interval", Float, "s", above(0.0, f64::INFINITY), "output sampling interval, rounded to whole steps (default end_time / 500)", "1e-5"),
+    f(Simulation, "blowup_factor", Float, "-", above(0.0, sc_::MAX_BLOWUP_FACTOR), "blow-up bound on nodal displacements, a multiple of the chain's length", "10.0"),
+    f(Simulation, "mass_solver", Text, "-", Range::Named("simulation.mass_solver"), "linear solver of the reduced mass matrix", "\"dense\""),
+    f(Simulation, "integrator", Text, "-", Range::Named("simulation.integrator"), "time integrator", "\"generalized_alpha\""),
+    f(Simulation, "spectral_radius", Float, "-", between(0.0, 1.0), "generalized-α: spectral radius at infinite frequency (1 = no numerical damping)", "0.9"),
+    f(Simulation, "newton_tolerance", Float, "-", above(0.0, 1e-2), "generalized-α: relative error of the accelerations at which Newton stops", "1e-6"),
+    f(Simulation, "max_iterations", Integer, "-", Range::Integers(1, 100), "generalized-α: Newton iterations per attempt at a step", "8"),
+    f(Base, "support", Text, "-", Range::Named("base.support"), "base support of the first link's first node", "\"pinned\""),
+    f(Base, "x", Float, "m", Range::Magnitude(sc_::MAX_LENGTH), "base point x", "0.1"),
+    f(Base, "y", Float, "m", Range::Magnitude(sc_::MAX_LENGTH), "base point y", "0.1"),
+    f(Base, "angle", Float, "rad", Range::Magnitude(sc_::MAX_ANGLE), "orientation of the first link at rest", "0.5"),
+    f(Initial, "angular_velocity", Float, "rad/s", Range::Magnitude(sc_::MAX_ANGULAR_VELOCITY), "initial rigid-body angular velocity about the base point (0 with a clamped base)", "0.5"),
+    f(Load, "link", Integer, "-", Range::Integers(1, MAX_LINK_NUMBER), "loaded link, from 1 (an existing link)", "2"),
+    f(Load, "at", Text, "-", Range::Rule("\"tip\", \"first\" or a node index along the link (an integer, 0 = first node)"), "loaded point of the link", "\"first\""),
+    f(Load, "frame", Text, "-", Range::Named("load.frame"), "frame of fx, fy: global axes or the loaded node's (a follower load)", "\"link\""),
+    f(Load, "fx", Float, "N", Range::Magnitude(sc_::MAX_FORCE), "force x component", "2.0"),
+    f(Load, "fy", Float, "N", Range::Magnitude(sc_::MAX_FORCE), "force y component", "2.0"),
+    f(Load, "moment", Float, "N·m", Range::Magnitude(sc_::MAX_FORCE), "moment about z", "0.5"),
+    f(Load, "profile.kind", Text, "-", Range::Named("profile.kind"), "time profile multiplying the load (its other fields must fit the kind)", "\"constant\""),
+    f(Load, "profile.t0", Float, "s", Range::Magnitude(sc_::MAX_TIME), PROFILE_DOC_T0, "1e-4"),
+    f(Load, "profile.t1", Float, "s", Range::Magnitude(sc_::MAX_TIME), "time profile: end of a ramp, switch of a pulse (> t0)", "6e-4"),
+    f(Load, "profile.t2", Float, "s", Range::Magnitude(sc_::MAX_TIME), "time profile: end of a pulse (≥ t1)", "1.5e-3"),
+    f(Load, "profile.frequency", Float, "Hz", Range::Magnitude(sc_::MAX_FREQUENCY), "sine profile: frequency", "50.0"),
+    f(Load, "profile.phase", Float, "rad", Range::Magnitude(sc_::MAX_ANGLE), "sine profile: phase", "0.3"),
+    f(Joint, "kind", Text, "-", Range::Named("joint.kind"), "revolute joint: perfect, or flexible (radial spring and damper)", "\"flexible\""),
+    f(Joint, "radial_stiffness", Float, "N/m", between(sc_::MIN_STIFFNESS, sc_::MAX_STIFFNESS), "radial stiffness of a flexible joint", "1e7"),
+    f(Joint, "radial_damping", Float, "N·s/m", between(0.0, sc_::MAX_STIFFNESS), "radial damping of a flexible joint", "10.0"),
+    f(Actuator, "joint", Integer, "-", Range::Integers(0, MAX_LINK_NUMBER - 1), "driven joint: 0 the base (pinned), k between links k and k + 1", "0"),
+    f(Actuator, "kind", Text, "-", Range::Named("actuator.kind"), "prescribed torque, prescribed motion, or PD servo on the relative angle", "\"pd\""),
+    f(Actuator, "torque", Float, "N·m", Range::Magnitude(sc_::MAX_FORCE), "torque amplitude of a torque actuator", "0.5"),
+    f(Actuator, "kp", Float, "N·m/rad", between(0.0, sc_::MAX_STIFFNESS), "proportional gain of a PD servo", "20.0"),
+    f(Actuator, "kd", Float, "N·m·s/rad", between(0.0, sc_::MAX_STIFFNESS), "derivative gain of a PD servo", "0.5"),
+    f(Actuator, "profile.kind", Text, "-", Range::Named("profile.kind"), "time profile multiplying the torque (its other fields must fit the kind)", "\"constant\""),
+    f(Actuator, "profile.t0", Float, "s", Range::Magnitude(sc_::MAX_TIME), PROFILE_DOC_T0, "1e-4"),
+    f(Actuator, "profile.t1", Float, "s", Range::Magnitude(sc_::MAX_TIME), "time profile: end of a ramp, switch of a pulse (> t0)", "6e-4"),
+    f(Actuator, "profile.t2", Float, "s", Range::Magnitude(sc_::MAX_TIME), "time profile: end of a pulse (≥ t1)", "1.5e-3"),
+    f(Actuator, "profile.frequency", Float, "Hz", Range::Magnitude(sc_::MAX_FREQUENCY), "sine profile: frequency", "50.0"),
+    f(Actuator, "profile.phase", Float, "rad", Range::Magnitude(sc_::MAX_ANGLE), "sine profile: phase", "0.3"),
+    f(Actuator, "motion.kind", Text, "-", Range::Named("actuator.motion.kind"), "prescribed or reference relative angle of a motion or pd actuator", "\"cubic\""),
+    f(Actuator, "motion.angle", Float, "rad", Range::Magnitude(sc_::MAX_ANGLE), "motion: final relative angle", "0.5"),
+    f(Actuator, "motion.rise_time", Float, "s", between(sc_::MIN_TIME_STEP, sc_::MAX_TIME), "motion: rise time", "1e-3"),
+    f(Actuator, "motion.t0", Float, "s", between(0.0, sc_::MAX_TIME), "motion: start time", "1e-4"),
+];
+
+/// Every grid parameter, shortcuts first then dotted forms, in the order
+/// `sweep params` lists them: each field of [`FIELDS`] under every name
+/// that [`apply`] accepts for it (`ea`, `link.ea`, `linkK.ea`).
+pub fn declarations() -> &'static [ParamDecl] {
+    static ALL: std::sync::OnceLock<Vec<ParamDecl>> = std::sync::OnceLock::new();
+    ALL.get_or_init(|| {
+        let mut short = Vec::new();
+        let mut dotted = Vec::new();
+        for fl in FIELDS {
+            let decl = |name: &'static str| ParamDecl {
+                name,
+                kind: fl.kind,
+                unit: fl.unit,
+                range: fl.range,
+                doc: fl.doc,
+                example: fl.example,
+            };
+            // built once per process, from static parts
+            let named = |prefix: &str| -> &'static str { format!("{prefix}{}", fl.leaf).leak() };
+            match fl.home {
+                Shortcut => short.push(decl(fl.leaf)),
+                Link => {
+                    if LINK_FIELDS.contains(&fl.leaf) {
+                        short.push(decl(fl.leaf));
+                    }
+                    dotted.push(decl(named("link.")));
+                    dotted.push(decl(named("linkK.")));
+                }
+                Simulation => {
+                    if SIMULATION_FIELDS.contains(&fl.leaf) {
+                        short.push(decl(fl.leaf));
+                    }
+                    dotted.push(decl(named("simulation.")));
+                }
+                Base => {
+                    if fl.leaf == "support" {
+                        short.push(decl("support"));
+                    }
+                    dotted.push(decl(named("base.")));
+                }
+                Initial => dotted.push(decl(named("initial."))),
+                Load => dotted.push(decl(named("loadK."))),
+                Joint => dotted.push(decl(named("jointK."))),
+                Actuator => dotted.push(decl(named("actuatorK."))),
+            }
+        }
+        short.extend(dotted);
+        short
+    })
+}
+
+/// The declaration of parameter `name` as written in a grid (`load2.fy` is
+/// `loadK.fy`), if it is declared.
+pub fn declaration(name: &str) -> Option<ParamDecl> {
+    let generic = match name.split_once('.') {
+        Some((head, rest)) => {
+            let stem = head.trim_end_matches(|c: char| c.is_ascii_digit());
+            if stem.len() < head.len() && ["link", "load", "joint", "actuator"].contains(&stem) {
+                format!("{stem}K.{rest}")
+            } else {
+                name.to_string()
+            }
+        }
+        None => name.to_string(),
+    };
+    declarations().iter().find(|d| d.name == generic).copied()
+}
