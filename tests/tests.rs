@@ -14,6 +14,7 @@ mod implicit;
 mod integrate;
 mod linalg;
 mod loads;
+mod params;
 mod plot;
 mod scenario_errors;
 mod solvers;

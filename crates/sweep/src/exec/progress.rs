@@ -207,16 +207,17 @@ impl Progress {
         } else {
             100.0
         };
-        let eta = if self.done >= self.total {
-            "all done".to_string()
+        let rate = format!("{per_min:.1} cases/min");
+        let state = if self.done >= self.total {
+            format!("all done, {rate}")
         } else if self.done == 0 {
-            "ETA unknown".to_string()
+            format!("{rate}, ETA unknown")
         } else {
             let left = (self.total - self.done) as f64 / self.done as f64 * elapsed;
-            format!("ETA {}", human(left))
+            format!("{rate}, ETA {}", human(left))
         };
         format!(
-            "progress: {}/{} cases ({pct:.1} %), {eta}, {per_min:.1} cases/min, {}, elapsed {}",
+            "progress: {}/{} cases ({pct:.1} %), {state}, {}, elapsed {}",
             self.done,
             self.total,
             self.counts(),
@@ -353,15 +354,20 @@ mod tests {
     #[test]
     fn a_line_counts_cases_by_status_and_says_when_all_are_done() {
         let mut p = Progress::with_mode(3, 2, Mode::Quiet, Duration::from_secs(10));
-        assert!(p.line().contains("0/3 cases (0.0 %), ETA unknown"));
+        assert!(p
+            .line()
+            .contains("0/3 cases (0.0 %), 0.0 cases/min, ETA unknown"));
         p.finished(Status::Completed);
         p.finished(Status::Unstable);
         let l = p.line();
-        assert!(l.contains("2/3 cases (66.7 %), ETA "), "{l}");
+        assert!(
+            l.contains("2/3 cases (66.7 %), ") && l.contains(" cases/min, ETA "),
+            "{l}"
+        );
         assert!(l.contains("1 unstable, 0 not converged, 0 failed"), "{l}");
         p.finished(Status::Failed);
         let l = p.line();
-        assert!(l.contains("3/3 cases (100.0 %), all done"), "{l}");
+        assert!(l.contains("3/3 cases (100.0 %), all done, "), "{l}");
         assert!(l.contains("1 unstable, 0 not converged, 1 failed"), "{l}");
     }
 

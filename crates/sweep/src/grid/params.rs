@@ -380,7 +380,7 @@ const FIELDS: &[Field] = &[
     f(Load, "fx", Float, "N", Range::Magnitude(sc_::MAX_FORCE), "force x component", "2.0"),
     f(Load, "fy", Float, "N", Range::Magnitude(sc_::MAX_FORCE), "force y component", "2.0"),
     f(Load, "moment", Float, "N·m", Range::Magnitude(sc_::MAX_FORCE), "moment about z", "0.5"),
-    f(Load, "profile.kind", Text, "-", Range::Named("profile.kind"), "time profile multiplying the load (its other fields must fit the kind)", "\"constant\""),
+    f(Load, "profile.kind", Text, "-", Range::Named("profile.kind"), "time profile multiplying the load (its other fields must fit the kind)", "\"pulse\""),
     f(Load, "profile.t0", Float, "s", Range::Magnitude(sc_::MAX_TIME), PROFILE_DOC_T0, "1e-4"),
     f(Load, "profile.t1", Float, "s", Range::Magnitude(sc_::MAX_TIME), "time profile: end of a ramp, switch of a pulse (> t0)", "6e-4"),
     f(Load, "profile.t2", Float, "s", Range::Magnitude(sc_::MAX_TIME), "time profile: end of a pulse (≥ t1)", "1.5e-3"),
@@ -394,7 +394,7 @@ const FIELDS: &[Field] = &[
     f(Actuator, "torque", Float, "N·m", Range::Magnitude(sc_::MAX_FORCE), "torque amplitude of a torque actuator", "0.5"),
     f(Actuator, "kp", Float, "N·m/rad", between(0.0, sc_::MAX_STIFFNESS), "proportional gain of a PD servo", "20.0"),
     f(Actuator, "kd", Float, "N·m·s/rad", between(0.0, sc_::MAX_STIFFNESS), "derivative gain of a PD servo", "0.5"),
-    f(Actuator, "profile.kind", Text, "-", Range::Named("profile.kind"), "time profile multiplying the torque (its other fields must fit the kind)", "\"constant\""),
+    f(Actuator, "profile.kind", Text, "-", Range::Named("profile.kind"), "time profile multiplying the torque (its other fields must fit the kind)", "\"pulse\""),
     f(Actuator, "profile.t0", Float, "s", Range::Magnitude(sc_::MAX_TIME), PROFILE_DOC_T0, "1e-4"),
     f(Actuator, "profile.t1", Float, "s", Range::Magnitude(sc_::MAX_TIME), "time profile: end of a ramp, switch of a pulse (> t0)", "6e-4"),
     f(Actuator, "profile.t2", Float, "s", Range::Magnitude(sc_::MAX_TIME), "time profile: end of a pulse (≥ t1)", "1.5e-3"),
@@ -472,4 +472,216 @@ pub fn declaration(name: &str) -> Option<ParamDecl> {
         None => name.to_string(),
     };
     declarations().iter().find(|d| d.name == generic).copied()
+}
+
+#[cfg(test)]
+mod tests {
+    //! The declarations and `apply` cannot drift apart: every declared
+    //! parameter applies to a valid scenario and gives a valid scenario,
+    //! and every shortcut `apply` accepts is declared.
+
+    use super::*;
+    use flexlink_solver::Scenario;
+
+    /// Two links on a pinned base: a flexible joint, a PD servo at the base
+    /// (parabolic motion), a torque actuator at the joint and a load, with
+    /// pulse profiles, so that every declared field has something to set.
+    const BASE: &str = r#"
+[simulation]
+end_time = 2e-3
+time_step = 1e-6
+
+[base]
+support = "pinned"
+
+[[link]]
+length = 0.8
+ea = 1.8e7
+ei = 13.5
+mass_per_length = 0.72
+elements = 4
+
+[[link]]
+length = 0.8
+ea = 1.8e7
+ei = 13.5
+mass_per_length = 0.72
+elements = 4
+
+[[joint]]
+between = [1, 2]
+kind = "flexible"
+radial_stiffness = 1e8
+radial_damping = 1.0
+
+[[actuator]]
+joint = 0
+kind = "pd"
+kp = 10.0
+kd = 0.1
+motion = { kind = "parabolic", angle = 0.2, rise_time = 1e-3, t0 = 0.0 }
+
+[[actuator]]
+joint = 1
+kind = "torque"
+torque = 0.1
+profile = { kind = "pulse", t0 = 0.0, t1 = 5e-4, t2 = 1e-3 }
+
+[[load]]
+link = 2
+at = "tip"
+fy = 1.0
+profile = { kind = "pulse", t0 = 0.0, t1 = 5e-4, t2 = 1e-3 }
+"#;
+
+    fn base() -> Value {
+        let v: Value = toml::from_str(BASE).unwrap();
+        let sc: Scenario = v.clone().try_into().unwrap();
+        sc.validate("base").unwrap();
+        v
+    }
+
+    /// `loadK.fy` as written for the first (or, for actuators, the second:
+    /// the torque actuator) table.
+    fn concrete(name: &str) -> String {
+        name.replace("linkK.", "link1.")
+            .replace("loadK.", "load1.")
+            .replace("jointK.", "joint1.")
+            .replace("actuatorK.profile", "actuator2.profile")
+            .replace("actuatorK.torque", "actuator2.torque")
+            .replace("actuatorK.", "actuator1.")
+    }
+
+    #[test]
+    fn every_declared_parameter_applies_and_gives_a_valid_scenario() {
+        let decls = declarations();
+        assert!(decls.len() > 60, "{}", decls.len());
+        let mut failures = Vec::new();
+        for d in decls {
+            let name = concrete(d.name);
+            let mut tree = base();
+            // a sine profile's fields need a sine profile
+            if name.ends_with("profile.frequency") || name.ends_with("profile.phase") {
+                let head = name.rsplit_once(".profile.").unwrap().0;
+                let sine: Value =
+                    toml::from_str::<toml::Table>("p = { kind = \"sine\", frequency = 1.0 }")
+                        .unwrap()["p"]
+                        .clone();
+                apply(&mut tree, &format!("{head}.profile"), &sine).unwrap();
+            }
+            let value: Value = toml::from_str::<toml::Table>(&format!("v = {}", d.example))
+                .unwrap_or_else(|e| panic!("{}: example {}: {e}", d.name, d.example))["v"]
+                .clone();
+            // the example has the declared type
+            let kind_ok = match d.kind {
+                Kind::Float => value.is_float(),
+                Kind::Integer => value.is_integer(),
+                Kind::Text => value.is_str(),
+                Kind::Bool => value.is_bool(),
+            };
+            assert!(
+                kind_ok,
+                "{}: example {} is no {}",
+                d.name,
+                d.example,
+                d.kind.name()
+            );
+            if let Range::Named(_) = d.range {
+                let s = value.as_str().unwrap();
+                assert!(d.range.values().contains(&s), "{}: {s}", d.name);
+                assert!(!d.range.values().is_empty(), "{}", d.name);
+            }
+            if let Err(e) = apply(&mut tree, &name, &value) {
+                failures.push(format!("{name}: apply: {e}"));
+                continue;
+            }
+            match tree.try_into::<Scenario>() {
+                Ok(sc) => {
+                    if let Err(e) = sc.validate("test") {
+                        failures.push(format!("{name} = {}: {e}", d.example));
+                    }
+                }
+                Err(e) => failures.push(format!("{name} = {}: {e}", d.example)),
+            }
+        }
+        assert!(failures.is_empty(), "{failures:#?}");
+    }
+
+    #[test]
+    fn every_shortcut_apply_accepts_is_declared() {
+        let decls = declarations();
+        let declared = |n: &str| decls.iter().any(|d| d.name == n);
+        // every last part of a declared name, and every section: a name
+        // `apply` takes without a dot is a shortcut and must be declared
+        let mut candidates: Vec<String> = decls
+            .iter()
+            .flat_map(|d| d.name.split('.').map(str::to_string).collect::<Vec<_>>())
+            .collect();
+        for extra in [
+            "simulation",
+            "base",
+            "initial",
+            "link",
+            "load",
+            "joint",
+            "actuator",
+            "profile",
+            "motion",
+            "scenario",
+            "title",
+            "x",
+            "y",
+            "angle",
+            "fx",
+            "fy",
+            "kp",
+            "kd",
+            "torque",
+            "kind",
+            "moment",
+            "frame",
+            "at",
+            "t0",
+            "t1",
+            "t2",
+            "angular_velocity",
+            "radial_stiffness",
+            "radial_damping",
+            "between",
+            "rigid",
+            "rigid_zone",
+            "dt",
+        ] {
+            candidates.push(extra.to_string());
+        }
+        candidates.sort();
+        candidates.dedup();
+        let one = Value::Integer(1);
+        for n in candidates.iter().filter(|n| !n.contains('.')) {
+            let mut tree = base();
+            if apply(&mut tree, n, &one).is_ok() {
+                assert!(declared(n), "`{n}` is accepted by apply but not declared");
+            }
+        }
+        // and every declared shortcut is one apply accepts
+        for d in decls.iter().filter(|d| !d.name.contains('.')) {
+            let mut tree = base();
+            let v: Value =
+                toml::from_str::<toml::Table>(&format!("v = {}", d.example)).unwrap()["v"].clone();
+            apply(&mut tree, d.name, &v).unwrap_or_else(|e| panic!("{}: {e}", d.name));
+        }
+        // the lists apply uses are all declared
+        for n in LINK_FIELDS.iter().chain(SIMULATION_FIELDS) {
+            assert!(declared(n), "{n}");
+            assert!(
+                declared(&format!("simulation.{n}")) || declared(&format!("link.{n}")),
+                "{n}"
+            );
+        }
+        for n in ["rigid_ratio", "elements_per_link", "support", "formulation"] {
+            assert!(declared(n), "{n}");
+        }
+        // an unknown one is refused
+        assert!(apply(&mut base(), "stiffness", &one).is_err());
+    }
 }
