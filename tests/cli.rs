@@ -404,7 +404,30 @@ fn check_of_a_stability_grid_says_its_cost_is_per_verification_run() {
     let (code, out, err) = child(&["check", grid.to_str().unwrap(), "--threads", "2"]);
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("(stability search); 24 cases"), "{out}");
-    assert!(out.contains("per verification run"), "{out}");
+    // the cost of one verification run of each cell at its predicted step
+    let plan = flexlink_sweep::grid::Plan::from_file(&grid).unwrap();
+    let max = plan.grid.stability.as_ref().unwrap().max_verify_steps;
+    let cost: f64 = plan
+        .cases
+        .iter()
+        .map(|c| {
+            let r = plan.resolve(c);
+            let p = flexlink_solver::stability::predict(&r.model).unwrap();
+            let steps = r.scenario.simulation.end_time / p.dt;
+            if steps <= max {
+                steps * r.model.n_red() as f64
+            } else {
+                0.0
+            }
+        })
+        .sum();
+    assert!(cost > 0.0);
+    assert!(
+        out.contains(&format!(
+            "predicted cost: {cost:.3e} step·DOF per verification run"
+        )),
+        "{cost:.3e}: {out}"
+    );
     assert!(out.contains("approximate"), "{out}");
     assert!(out.contains("estimated wall time on 2 threads"), "{out}");
 }

@@ -519,37 +519,53 @@ fn check_cmd(path: &Path, shard: Option<&str>, threads: Option<usize>) -> Result
 /// Steps of the timing run of `sweep check GRID` (fewer if the case is
 /// shorter, or when [`TIMING_SECONDS`] pass first).
 pub const TIMING_STEPS: u64 = 2_000;
-/// Longest timing run of `sweep check GRID` (s; checked every
-/// [`flexlink_solver::simulate::CANCEL_CHECK_STEPS`] steps).
+/// About the longest timing run of `sweep check GRID` (s).
 pub const TIMING_SECONDS: f64 = 0.2;
 
 /// Seconds per (step × reduced DOF) of a short run of `case`, and the steps
-/// it took; None when it took no step.
+/// it took; None when it took no step. A first run of 16 steps sizes the
+/// timed run so that it lasts about [`TIMING_SECONDS`] (at most
+/// [`TIMING_STEPS`] steps), so a large model is not run for long.
 fn measure(plan: &crate::grid::Plan, case: &crate::grid::Case) -> Option<(f64, u64)> {
     let model = plan.resolve(case).model;
-    let n = TIMING_STEPS.min(model.settings.n_steps).max(1);
-    let cancel = flexlink_solver::Cancel::new();
-    let timer = {
-        let cancel = cancel.clone();
-        let (tx, rx) = std::sync::mpsc::channel::<()>();
-        let h = std::thread::spawn(move || {
-            if rx
-                .recv_timeout(std::time::Duration::from_secs_f64(TIMING_SECONDS))
-                .is_err()
-            {
-                cancel.cancel();
-            }
-        });
-        (tx, h)
+    let dof = model.n_red() as f64;
+    let timed = |n: u64| {
+        let start = Instant::now();
+        let (outcome, _, _) = flexlink_solver::simulate::run_model(&model, n, n, |_, _| {});
+        (start.elapsed().as_secs_f64(), outcome.steps())
     };
-    let start = Instant::now();
-    let (outcome, _, _) =
-        flexlink_solver::simulate::run_model_until(&model, n, n, &cancel, |_, _| {});
-    let wall = start.elapsed().as_secs_f64();
-    let _ = timer.0.send(());
-    let _ = timer.1.join();
-    let steps = outcome.steps();
-    (steps > 0 && model.n_red() > 0).then(|| (wall / (steps as f64 * model.n_red() as f64), steps))
+    let (wall, steps) = timed(16.min(model.settings.n_steps).max(1));
+    if steps == 0 || dof == 0.0 {
+        return None;
+    }
+    let per_step = wall / steps as f64;
+    let n = ((TIMING_SECONDS / per_step.max(1e-12)) as u64)
+        .clamp(steps, TIMING_STEPS)
+        .min(model.settings.n_steps);
+    let (wall, steps) = if n > steps { timed(n) } else { (wall, steps) };
+    (steps > 0).then(|| (wall / (steps as f64 * dof), steps))
+}
+
+/// Cost of one verification run of a stability cell: the RK4 steps at its
+/// predicted stable step over its end time × reduced DOF (0 when the cell
+/// is predicted only, or has no prediction).
+fn verification_cost(
+    plan: &crate::grid::Plan,
+    case: &crate::grid::Case,
+    st: &crate::grid::StabilitySection,
+) -> f64 {
+    let r = plan.resolve(case);
+    match flexlink_solver::stability::predict(&r.model) {
+        Ok(p) if p.dt > 0.0 => {
+            let steps = r.scenario.simulation.end_time / p.dt;
+            if steps <= st.max_verify_steps {
+                steps * r.model.n_red() as f64
+            } else {
+                0.0
+            }
+        }
+        _ => 0.0,
+    }
 }
 
 fn check_grid(
@@ -600,23 +616,30 @@ fn check_grid(
             println!("  {name:<width$}  {k} value{s}{unit}");
         }
     }
-    let cost: f64 = selected.iter().map(|c| c.cost).sum();
     let of = if shard.is_some() {
         "the shard's"
     } else {
         "all"
     };
-    if plan.is_stability() {
+    let cost: f64 = if let Some(st) = &plan.grid.stability {
+        let cost: f64 = selected
+            .iter()
+            .map(|c| verification_cost(plan, c, st))
+            .sum();
         println!(
             "predicted cost: {cost:.3e} step·DOF per verification run, summed over {of} cells \
-             (steps at each cell's own time step × reduced DOF; a cell takes several runs, \
-             so this is approximate)"
+             (end_time / predicted stable step × reduced DOF; cells predicted only, beyond \
+             max_verify_steps = {:e}, cost nothing); approximate: a cell takes 2 to {} runs",
+            st.max_verify_steps, st.max_runs
         );
+        cost
     } else {
+        let cost: f64 = selected.iter().map(|c| c.cost).sum();
         println!(
             "predicted cost: {cost:.3e} step·DOF (RK4/implicit steps × reduced DOF, summed over {of} cases)"
         );
-    }
+        cost
+    };
     let threads = threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .clamp(1, selected.len().max(1));
@@ -634,7 +657,7 @@ fn check_grid(
                 crate::exec::progress::human(wall),
                 first.index + 1,
                 if plan.is_stability() {
-                    "; a stability cell runs several times"
+                    "; for one verification run per cell"
                 } else {
                     ""
                 }
