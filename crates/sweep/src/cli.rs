@@ -76,13 +76,16 @@ pub enum Command {
         #[arg(long, value_name = "SECONDS", value_parser = parse_interval, allow_negative_numbers = true)]
         progress_interval: Option<f64>,
     },
-    /// Validate a scenario or grid file without running it; for a grid,
-    /// its cases, parameters, predicted cost and estimated wall time.
+    /// Validate a scenario or grid file without running it.
+    ///
+    /// For a grid: its cases (per shard with --shard), parameters, predicted
+    /// cost and an estimated wall time on --threads threads, from a short
+    /// timed run of its first case.
     Check {
         /// Scenario or grid file (TOML); a grid has a top-level [grid] table.
         file: PathBuf,
         /// Grid only: also count the cases of shard i of n.
-        #[arg(long)]
+        #[arg(long, value_name = "i/n")]
         shard: Option<String>,
         /// Grid only: worker threads of the wall-time estimate; default all
         /// cores.
