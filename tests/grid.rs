@@ -1090,3 +1090,38 @@ fn columns_are_snake_case_and_stability_tables_have_the_resolved_fields() {
     }
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// A parameter column's type is the parameter's declared type, whatever
+/// the literals: integers given for a force make a Float64 column, so
+/// folders of two grids concatenate.
+#[test]
+fn parameter_columns_have_their_declared_type_and_unit() {
+    let d = tmpdir("declared");
+    let text = small_grid("")
+        .replace("histories = true", "")
+        .replace("reference = { rigid_ratio = 0.0, elements_per_link = 4 }", "")
+        .replace(
+            "[[axis]]\nparameter = \"elements_per_link\"",
+            "[[axis]]\nparameter = \"load1.fy\"\nvalues = [1, 2]\n\n[[axis]]\nparameter = \"elements_per_link\"",
+        );
+    let g = write(&d, "g.toml", &text);
+    let out = d.join("out");
+    sweep(&[
+        "run",
+        g.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ])
+    .unwrap();
+    let part = flexlink_sweep::output::table::part_files(&out).unwrap()[0].clone();
+    let b = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(&part).unwrap()).unwrap();
+    let schema = b.schema();
+    let fy = schema.field_with_name("load1_fy").unwrap();
+    assert_eq!(fy.data_type(), &arrow_schema::DataType::Float64);
+    assert_eq!(fy.metadata()["unit"], "N");
+    let n = schema.field_with_name("elements_per_link").unwrap();
+    assert_eq!(n.data_type(), &arrow_schema::DataType::Int64);
+    assert_eq!(n.metadata()["unit"], "1");
+    std::fs::remove_dir_all(&d).unwrap();
+}

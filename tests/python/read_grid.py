@@ -14,6 +14,14 @@ for c in ["case_index", "rigid_ratio", "elements_per_link", "link1_ea", "outcome
           "tip_deflection_max", "static_tip_deflection", "reference_diff_max", "energy_balance_relative"]:
     assert c in t.column_names, c
 assert t.schema.field("tip_deflection_max").metadata[b"unit"] == b"m"
+# every number has a unit ("1" when dimensionless), inputs included
+import pyarrow as pa
+for f in t.schema:
+    if not pa.types.is_string(f.type) and not pa.types.is_large_string(f.type):
+        assert (f.metadata or {}).get(b"unit"), f.name
+assert t.schema.field("link1_ea").metadata[b"unit"] == b"N"
+assert t.schema.field("simulation_time_step").metadata[b"unit"] == b"s"
+assert t.schema.field("rigid_ratio").metadata[b"unit"] == b"1"
 rows = sorted(t.to_pylist(), key=lambda r: r["case_index"])
 assert all(r["outcome"] == "completed" for r in rows)
 assert rows[1]["reference_diff_max"] == 0.0            # the reference case itself

@@ -2,7 +2,7 @@
 //! parameters, resolved scenario fields, then the runner's columns) and the
 //! full row of a case.
 
-use crate::grid::Plan;
+use crate::grid::{params, Plan};
 use crate::output::table::{Cell, Column, Kind};
 use crate::runner;
 
@@ -18,7 +18,7 @@ pub fn main_columns(plan: &Plan) -> Vec<Column> {
         Column::new(
             "case_index",
             Kind::I64,
-            "",
+            "1",
             "position of the case in the grid, from 0",
         ),
     ];
@@ -31,8 +31,21 @@ pub fn main_columns(plan: &Plan) -> Vec<Column> {
         Vec::new()
     };
     for name in plan.param_names.iter().filter(|n| !computed.contains(n)) {
-        let kind = runner::value_kind(plan.cases.iter().filter_map(|c| plan.param(c, name)));
-        cols.push(Column::new(&param_column(name), kind, "", "grid parameter"));
+        // the declared type, whatever the literals (`[1, 2]` and `[1.0, 2.5]`
+        // both give Float64 for a float parameter)
+        let (kind, unit) = match params::declaration(name) {
+            Some(d) => (declared_kind(d.kind), unit_of(&d)),
+            None => (
+                runner::value_kind(plan.cases.iter().filter_map(|c| plan.param(c, name))),
+                "",
+            ),
+        };
+        cols.push(Column::new(
+            &param_column(name),
+            kind,
+            unit,
+            "grid parameter",
+        ));
     }
     let mut resolved: Vec<(String, Kind)> = Vec::new();
     // the resolved scenarios' scalar leaves: names in first-seen order, each
@@ -55,19 +68,66 @@ pub fn main_columns(plan: &Plan) -> Vec<Column> {
         resolved.retain(|(n, _)| !computed.contains(n));
     }
     for (n, k) in resolved {
+        let unit = resolved_declaration(&n).map_or("", |d| unit_of(&d));
         cols.push(Column::new(
             &n,
             k,
-            "",
+            unit,
             "resolved scenario field (SI units, see the scenario format)",
         ));
     }
     if plan.is_stability() {
         cols.extend(runner::stability_columns());
     } else {
-        cols.extend(runner::metric_columns());
+        // the differences from the reference have the compared signal's unit
+        let unit = plan
+            .signals
+            .iter()
+            .find(|(n, _)| *n == plan.compare)
+            .map_or("", |s| s.1);
+        cols.extend(runner::metric_columns().into_iter().map(|mut c| {
+            if c.name.starts_with("reference_diff_") {
+                c.unit = unit;
+            }
+            c
+        }));
     }
     cols
+}
+
+/// The column kind of a declared parameter type.
+fn declared_kind(k: params::Kind) -> Kind {
+    match k {
+        params::Kind::Float => Kind::F64,
+        params::Kind::Integer => Kind::I64,
+        params::Kind::Text => Kind::Str,
+        params::Kind::Bool => Kind::Bool,
+    }
+}
+
+/// A declaration's unit as a column unit: `1` for a dimensionless number,
+/// none for text and booleans.
+fn unit_of(d: &params::ParamDecl) -> &'static str {
+    match (d.kind, d.unit) {
+        (params::Kind::Text | params::Kind::Bool, _) => "",
+        (_, "-") => "1",
+        (_, unit) => unit,
+    }
+}
+
+/// The declaration of the scenario field behind resolved column `column`
+/// (`link2_ea` ← `linkK.ea`, `simulation_time_step` ← `simulation.time_step`).
+fn resolved_declaration(column: &str) -> Option<params::ParamDecl> {
+    params::declarations().iter().copied().find(|d| {
+        let pattern = param_column(d.name);
+        match pattern.split_once('K') {
+            Some((stem, rest)) if d.name.contains("K.") => column
+                .strip_prefix(stem)
+                .and_then(|c| c.strip_suffix(rest))
+                .is_some_and(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit())),
+            _ => d.name.contains('.') && pattern == column,
+        }
+    })
 }
 
 /// The column of grid parameter `name`: a snake_case identifier, with the
