@@ -619,7 +619,9 @@ fn every_bad_input_is_refused_cleanly() {
     }
     let start = Instant::now();
     let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<(usize, Vec<String>, Option<Outcome>)>> = Mutex::new(Vec::new());
+    // per input: its position, its failures, and how it ran
+    type Result = (usize, Vec<String>, Option<Outcome>);
+    let results: Mutex<Vec<Result>> = Mutex::new(Vec::new());
     std::thread::scope(|s| {
         for _ in 0..PARALLEL {
             s.spawn(|| loop {

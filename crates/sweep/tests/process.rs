@@ -114,14 +114,6 @@ fn wait(mut child: Child, limit: Duration) -> (i32, String) {
     }
 }
 
-/// Waits until `dir` holds at least `n` part files (or `limit` passes).
-fn wait_for_parts(dir: &Path, n: usize, limit: Duration) {
-    let start = Instant::now();
-    while parts(dir).len() < n && start.elapsed() < limit {
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
 fn parts(dir: &Path) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
         .map(|rd| {
