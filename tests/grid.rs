@@ -1125,3 +1125,77 @@ fn parameter_columns_have_their_declared_type_and_unit() {
     assert_eq!(n.metadata()["unit"], "1");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// `sweep rerun DIR CASE_ID` reproduces every row bit for bit from the
+/// folder alone (grid and base files deleted), and reports a row that
+/// differs.
+#[test]
+fn rerun_reproduces_every_row_from_the_folder_alone() {
+    use clap::Parser;
+    let d = tmpdir("rerun");
+    let base = crate::common::grid_scenario(0.01, 1e-4)
+        .replace("[scenario.", "[")
+        .replace("[[scenario.", "[[");
+    write(&d, "base.toml", &base);
+    let text = small_grid("").replace(&crate::common::grid_scenario(0.01, 1e-4), "");
+    let text = text.replace("[grid]\n", "[grid]\nbase = \"base.toml\"\n");
+    let g = write(&d, "g.toml", &text);
+    let out = d.join("out");
+    sweep(&[
+        "run",
+        g.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ])
+    .unwrap();
+    std::fs::remove_file(&g).unwrap();
+    std::fs::remove_file(d.join("base.toml")).unwrap();
+    let rows = read_rows(&out);
+    assert_eq!(rows.len(), 6);
+    for r in &rows {
+        let rr = flexlink_sweep::rerun::rerun(&out, &r["case_id"]).unwrap();
+        assert!(rr.differences.is_empty(), "{:?}", rr.differences);
+        assert!(rr.compared > 40, "{}", rr.compared);
+    }
+    // a stored value changed (the part rewritten with its metadata): found
+    let part = flexlink_sweep::output::table::part_files(&out).unwrap()[0].clone();
+    let b = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(&part).unwrap()).unwrap();
+    let meta: Vec<(String, String)> = b
+        .metadata()
+        .file_metadata()
+        .key_value_metadata()
+        .unwrap()
+        .iter()
+        .filter(|k| k.key.starts_with("flexlink.") && k.key != "flexlink.content_hash")
+        .map(|k| (k.key.clone(), k.value.clone().unwrap_or_default()))
+        .collect();
+    let batch = b.build().unwrap().next().unwrap().unwrap();
+    let k = batch.schema().index_of("tip_deflection_max").unwrap();
+    let old = batch
+        .column(k)
+        .as_any()
+        .downcast_ref::<Float64Array>()
+        .unwrap();
+    let bumped: Float64Array = old.iter().map(|v| v.map(|x| x * (1.0 + 1e-15))).collect();
+    let mut cols = batch.columns().to_vec();
+    cols[k] = std::sync::Arc::new(bumped);
+    let batch = RecordBatch::try_new(batch.schema(), cols).unwrap();
+    flexlink_sweep::output::atomic::write_batch(&part, &batch, &meta, 1 << 16).unwrap();
+    let id = batch
+        .column_by_name("case_id")
+        .unwrap()
+        .as_any()
+        .downcast_ref::<StringArray>()
+        .unwrap()
+        .value(0)
+        .to_string();
+    let rr = flexlink_sweep::rerun::rerun(&out, &id).unwrap();
+    assert_eq!(rr.differences.len(), 1, "{:?}", rr.differences);
+    assert_eq!(rr.differences[0].0, "tip_deflection_max");
+    let cli =
+        flexlink_sweep::cli::Cli::try_parse_from(["sweep", "rerun", out.to_str().unwrap(), &id])
+            .unwrap();
+    assert_eq!(flexlink_sweep::cli::run(cli).unwrap(), 7);
+    std::fs::remove_dir_all(&d).unwrap();
+}

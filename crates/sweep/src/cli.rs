@@ -33,7 +33,7 @@
 //! | 4 | stopped by SIGINT (Ctrl-C): finished rows are written; rerun with `--resume` |
 //! | 5 | `simulate`: an implicit step did not converge (the history up to there is written likewise) |
 //! | 6 | stopped by SIGTERM: as 4 |
-//! | 7 | `verify`: the folder has damaged parts, duplicate case ids, several grids or stale temporaries |
+//! | 7 | `verify`: the folder has damaged parts, duplicate case ids, several grids or stale temporaries; `rerun`: the row differs |
 //! | 128 + N | a second signal N: exited at once |
 
 use crate::error::SweepError;
@@ -122,6 +122,14 @@ pub enum Command {
         /// Results folder of `sweep run`.
         dir: PathBuf,
     },
+    /// Run one row of a results folder again from the folder alone and
+    /// compare it with the stored row, bit for bit.
+    Rerun {
+        /// Results folder of `sweep run`.
+        dir: PathBuf,
+        /// The row's `case_id`.
+        case_id: String,
+    },
     /// Draw one of the paper's figures (PNG and SVG) from Parquet results.
     Plot {
         /// Figure: fig7, fig8, fig9, fig10, fig11, fig14, fig15, fig16,
@@ -196,6 +204,7 @@ pub fn run(cli: Cli) -> Result<i32, SweepError> {
             Ok(0)
         }
         Command::Verify { dir } => verify_cmd(&dir),
+        Command::Rerun { dir, case_id } => rerun_cmd(&dir, &case_id),
         Command::Plot {
             figure,
             inputs,
@@ -292,6 +301,33 @@ fn run_cmd(
 
 /// Exit code of `sweep verify` when it finds a problem.
 pub const EXIT_VERIFY_FAILED: i32 = 7;
+
+fn rerun_cmd(dir: &Path, case_id: &str) -> Result<i32, SweepError> {
+    let r = crate::rerun::rerun(dir, case_id)?;
+    for (name, old, new) in &r.differences {
+        println!("differs: {name}: stored {old}, rerun {new}");
+    }
+    let wall = r
+        .wall_times
+        .map(|(a, b)| format!("; wall time {a:.3} s stored, {b:.3} s now"))
+        .unwrap_or_default();
+    if r.differences.is_empty() {
+        println!(
+            "case {case_id}: {} columns bit-identical to {}{wall}",
+            r.compared,
+            r.part.display()
+        );
+        Ok(0)
+    } else {
+        println!(
+            "case {case_id}: {} of {} columns differ from {}{wall}",
+            r.differences.len(),
+            r.compared,
+            r.part.display()
+        );
+        Ok(EXIT_VERIFY_FAILED)
+    }
+}
 
 fn verify_cmd(dir: &Path) -> Result<i32, SweepError> {
     let r = crate::output::integrity::verify_folder(dir)?;

@@ -24,6 +24,7 @@ pub mod output;
 pub mod paper;
 pub mod plot;
 pub mod report;
+pub mod rerun;
 pub mod runner;
 pub mod signals;
 
