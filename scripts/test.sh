@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The whole test suite: Rust tests (release profile, the only profile the
 # project builds), then Python checks that read a history file and a
-# two-shard results folder back with pyarrow, as pandas and polars users do,
-# and the polars comparison snippet of docs/model.md. Installs pyarrow and polars into
-# target/pyenv. Ends with one "N passed, M failed" line.
+# two-shard results folder back with pyarrow, the folder with pyarrow,
+# pandas, polars and duckdb (the same table from each), and the polars
+# comparison snippet of docs/model.md. Installs pyarrow, pandas, polars and
+# duckdb into target/pyenv. Ends with one "N passed, M failed" line.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -17,8 +18,8 @@ cargo build --release -p flexlink-sweep --bin sweep
 if [ ! -x target/pyenv/bin/python ]; then
   python3 -m venv target/pyenv
 fi
-if ! target/pyenv/bin/python -c "import pyarrow, polars" 2>/dev/null; then
-  target/pyenv/bin/python -m pip install --quiet --disable-pip-version-check "pyarrow>=14" "polars>=1"
+if ! target/pyenv/bin/python -c "import pyarrow, polars, pandas, duckdb" 2>/dev/null; then
+  target/pyenv/bin/python -m pip install --quiet --disable-pip-version-check "pyarrow>=14" "polars>=1" "pandas>=2" "duckdb>=1"
 fi
 out=$(mktemp -d)
 trap 'rm -rf "$out" "$log"' EXIT
@@ -27,8 +28,9 @@ target/pyenv/bin/python tests/python/read_history.py "$out/history.parquet"
 ./target/release/sweep run tests/data/small_grid.toml --out "$out/grid" --shard 1/2 -q
 ./target/release/sweep run tests/data/small_grid.toml --out "$out/grid" --shard 2/2 -q
 target/pyenv/bin/python tests/python/read_grid.py "$out/grid"
+target/pyenv/bin/python tests/python/read_readers.py "$out/grid"
 ./target/release/sweep run tests/data/small_compare.toml --out "$out/compare" -q
 ./target/release/sweep plot fig10 "$out/compare" --out "$out/figures" > "$out/fig10.txt"
 target/pyenv/bin/python tests/python/compare.py "$out/compare" "$out/fig10.txt" 0.0625
-# one closing line for the whole suite (Rust tests + the three Python checks)
-echo "flexlink: $((rust_passed + 3)) passed, ${rust_failed} failed"
+# one closing line for the whole suite (Rust tests + the four Python checks)
+echo "flexlink: $((rust_passed + 4)) passed, ${rust_failed} failed"
