@@ -412,3 +412,31 @@ fn every_complete_toml_block_of_the_readme_is_accepted() {
         "{scenarios} scenario and {grids} grid blocks found"
     );
 }
+
+/// The schema docs are checked against the one declaration of each table:
+/// every column of the cases and stability tables (and every metadata key
+/// of the provenance) is named in docs/results.md, in backquotes.
+#[test]
+fn results_docs_name_every_declared_column_and_metadata_key() {
+    let doc = read("docs/results.md");
+    let mut missing = Vec::new();
+    let declared = flexlink_sweep::runner::metric_columns()
+        .into_iter()
+        .chain(flexlink_sweep::runner::stability_columns())
+        .map(|c| c.name);
+    let keys = flexlink_sweep::output::provenance::build_metadata()
+        .into_iter()
+        .map(|(k, _)| k);
+    for name in declared
+        .chain(keys)
+        .chain(["case_id".to_string(), "case_index".to_string()])
+    {
+        if !doc.contains(&format!("`{name}`")) {
+            missing.push(name);
+        }
+    }
+    assert!(
+        missing.is_empty(),
+        "docs/results.md does not name: {missing:?}"
+    );
+}
