@@ -993,23 +993,15 @@ fn long_names_are_cut_in_messages() {
     assert!(msg.len() < 4000, "a message of {} bytes", msg.len());
 }
 
-/// Rows of another model version are never resumed into: their case ids
-/// differ, and the refusal names both versions.
-#[test]
-fn a_folder_of_another_model_version_is_not_resumed_into() {
-    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-    let d = tmpdir("model-version");
-    let g = write(&d, "g.toml", &small_grid(""));
-    let out = d.join("out");
-    let (gs, os) = (g.to_str().unwrap(), out.to_str().unwrap());
-    sweep(&["run", gs, "--out", os, "-q"]).unwrap();
-    // rewrite one part as a flexlink of model version 0 would have written it
-    let part = std::fs::read_dir(&out)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .find(|p| p.extension().is_some_and(|x| x == "parquet"))
-        .unwrap();
-    let b = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(&part).unwrap()).unwrap();
+/// Rewrites part `part` (one row group) through `edit`, which may change its
+/// `flexlink.*` metadata and its rows, as an older or a tampered writer
+/// would have left it (the content hash is made anew); returns the rows
+/// written.
+fn rewrite_part(
+    part: &Path,
+    edit: impl FnOnce(&mut Vec<(String, String)>, RecordBatch) -> RecordBatch,
+) -> RecordBatch {
+    let b = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(part).unwrap()).unwrap();
     let mut meta: Vec<(String, String)> = b
         .metadata()
         .file_metadata()
@@ -1019,13 +1011,30 @@ fn a_folder_of_another_model_version_is_not_resumed_into() {
         .filter(|k| k.key.starts_with("flexlink.") && k.key != "flexlink.content_hash")
         .map(|k| (k.key.clone(), k.value.clone().unwrap_or_default()))
         .collect();
-    for (k, v) in &mut meta {
-        if k == "flexlink.model_version" {
-            *v = "0".into();
+    let batch = edit(&mut meta, b.build().unwrap().next().unwrap().unwrap());
+    flexlink_sweep::output::atomic::write_batch(part, &batch, &meta, 1 << 16).unwrap();
+    batch
+}
+
+/// Rows of another model version are never resumed into: their case ids
+/// differ, and the refusal names both versions.
+#[test]
+fn a_folder_of_another_model_version_is_not_resumed_into() {
+    let d = tmpdir("model-version");
+    let g = write(&d, "g.toml", &small_grid(""));
+    let out = d.join("out");
+    let (gs, os) = (g.to_str().unwrap(), out.to_str().unwrap());
+    sweep(&["run", gs, "--out", os, "-q"]).unwrap();
+    // rewrite one part as a flexlink of model version 0 would have written it
+    let part = flexlink_sweep::output::table::part_files(&out).unwrap()[0].clone();
+    rewrite_part(&part, |meta, batch| {
+        for (k, v) in meta.iter_mut() {
+            if k == "flexlink.model_version" {
+                *v = "0".into();
+            }
         }
-    }
-    let batch = b.build().unwrap().next().unwrap().unwrap();
-    flexlink_sweep::output::atomic::write_batch(&part, &batch, &meta, 1 << 16).unwrap();
+        batch
+    });
     let e = sweep(&["run", gs, "--out", os, "--resume", "-q"]).unwrap_err();
     let msg = e.to_string();
     assert_eq!(e.exit_code(), 2, "{msg}");
@@ -1160,28 +1169,18 @@ fn rerun_reproduces_every_row_from_the_folder_alone() {
     }
     // a stored value changed (the part rewritten with its metadata): found
     let part = flexlink_sweep::output::table::part_files(&out).unwrap()[0].clone();
-    let b = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(&part).unwrap()).unwrap();
-    let meta: Vec<(String, String)> = b
-        .metadata()
-        .file_metadata()
-        .key_value_metadata()
-        .unwrap()
-        .iter()
-        .filter(|k| k.key.starts_with("flexlink.") && k.key != "flexlink.content_hash")
-        .map(|k| (k.key.clone(), k.value.clone().unwrap_or_default()))
-        .collect();
-    let batch = b.build().unwrap().next().unwrap().unwrap();
-    let k = batch.schema().index_of("tip_deflection_max").unwrap();
-    let old = batch
-        .column(k)
-        .as_any()
-        .downcast_ref::<Float64Array>()
-        .unwrap();
-    let bumped: Float64Array = old.iter().map(|v| v.map(|x| x * (1.0 + 1e-15))).collect();
-    let mut cols = batch.columns().to_vec();
-    cols[k] = std::sync::Arc::new(bumped);
-    let batch = RecordBatch::try_new(batch.schema(), cols).unwrap();
-    flexlink_sweep::output::atomic::write_batch(&part, &batch, &meta, 1 << 16).unwrap();
+    let batch = rewrite_part(&part, |_, batch| {
+        let k = batch.schema().index_of("tip_deflection_max").unwrap();
+        let old = batch
+            .column(k)
+            .as_any()
+            .downcast_ref::<Float64Array>()
+            .unwrap();
+        let bumped: Float64Array = old.iter().map(|v| v.map(|x| x * (1.0 + 1e-15))).collect();
+        let mut cols = batch.columns().to_vec();
+        cols[k] = std::sync::Arc::new(bumped);
+        RecordBatch::try_new(batch.schema(), cols).unwrap()
+    });
     let id = batch
         .column_by_name("case_id")
         .unwrap()
