@@ -43,16 +43,7 @@ fn find_row(dir: &Path, case_id: &str) -> Result<Stored, SweepError> {
     for p in part_files(dir)? {
         let f = std::fs::File::open(&p).map_err(|e| bad(&p, e.to_string()))?;
         let b = ParquetRecordBatchReaderBuilder::try_new(f).map_err(|e| bad(&p, e.to_string()))?;
-        let meta: HashMap<String, String> = b
-            .metadata()
-            .file_metadata()
-            .key_value_metadata()
-            .map(|kv| {
-                kv.iter()
-                    .map(|k| (k.key.clone(), k.value.clone().unwrap_or_default()))
-                    .collect()
-            })
-            .unwrap_or_default();
+        let meta = crate::output::integrity::key_values(&b);
         for batch in b.build().map_err(|e| bad(&p, e.to_string()))? {
             let batch = batch.map_err(|e| bad(&p, e.to_string()))?;
             let Some(ids) = batch

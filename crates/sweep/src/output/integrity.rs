@@ -11,6 +11,7 @@
 //! stale temporary files.
 
 use crate::error::SweepError;
+use crate::grid::Fnv;
 use arrow_array::{Array, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::collections::HashMap;
@@ -19,20 +20,18 @@ use std::path::{Path, PathBuf};
 /// Key of the content hash in a file's key-value metadata.
 pub const CONTENT_HASH_KEY: &str = "flexlink.content_hash";
 
-/// FNV-1a 64, fed piece by piece.
-#[derive(Clone, Copy, Debug)]
-struct Fnv(u64);
-
-impl Fnv {
-    fn new() -> Fnv {
-        Fnv(0xcbf2_9ce4_8422_2325)
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 ^= b as u64;
-            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
+/// The key-value metadata of a Parquet file being read (absent values as
+/// empty text).
+pub fn key_values(b: &ParquetRecordBatchReaderBuilder<std::fs::File>) -> HashMap<String, String> {
+    b.metadata()
+        .file_metadata()
+        .key_value_metadata()
+        .map(|kv| {
+            kv.iter()
+                .map(|k| (k.key.clone(), k.value.clone().unwrap_or_default()))
+                .collect()
+        })
+        .unwrap_or_default()
 }
 
 /// The content hash of a table, fed batch by batch.
@@ -95,7 +94,7 @@ impl ContentHash {
         for c in &self.columns {
             h.write(&c.0.to_le_bytes());
         }
-        format!("{:016x}", h.0)
+        h.hex()
     }
 }
 
@@ -173,16 +172,7 @@ pub fn check_part(path: &Path) -> Result<PartCheck, Damage> {
     let bad = |e: &dyn std::fmt::Display| Damage::Unreadable(e.to_string());
     let f = std::fs::File::open(path).map_err(|e| bad(&e))?;
     let b = ParquetRecordBatchReaderBuilder::try_new(f).map_err(|e| bad(&e))?;
-    let metadata: HashMap<String, String> = b
-        .metadata()
-        .file_metadata()
-        .key_value_metadata()
-        .map(|kv| {
-            kv.iter()
-                .map(|k| (k.key.clone(), k.value.clone().unwrap_or_default()))
-                .collect()
-        })
-        .unwrap_or_default();
+    let metadata = key_values(&b);
     let kv: Vec<(String, String)> = metadata
         .iter()
         .map(|(k, v)| (k.clone(), v.clone()))

@@ -1,16 +1,15 @@
 //! Generic column tables for the grid outputs: a table is a list of
 //! [`Column`] declarations (name, kind, unit, doc) and rows of [`Cell`]s;
 //! [`write_part`] turns them into one Parquet part file, atomically;
-//! [`read_done_ids`] reads back the case ids of the parts in a folder, for
-//! `--resume`.
+//! [`part_files`] lists the parts of a folder (read back, for `--resume`,
+//! by [`crate::exec::resume`]).
 
 use super::atomic::write_batch;
 use crate::error::SweepError;
 use arrow_array::builder::{BooleanBuilder, Float64Builder, Int64Builder, StringBuilder};
-use arrow_array::{Array, ArrayRef, RecordBatch, StringArray};
+use arrow_array::{ArrayRef, RecordBatch};
 use arrow_schema::{DataType, Field, Schema};
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-use std::collections::{HashMap, HashSet};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -179,48 +178,4 @@ pub fn part_files(dir: &Path) -> Result<Vec<PathBuf>, SweepError> {
         .collect();
     v.sort();
     Ok(v)
-}
-
-/// Case ids already written in the parts of `dir`, refusing parts whose
-/// `flexlink.grid_hash` differs from `grid_hash`.
-pub fn read_done_ids(dir: &Path, grid_hash: &str) -> Result<HashSet<String>, SweepError> {
-    let mut done = HashSet::new();
-    for p in part_files(dir)? {
-        let bad = |m: String| SweepError::Resume {
-            path: p.display().to_string(),
-            message: m,
-        };
-        let f = std::fs::File::open(&p).map_err(|e| bad(e.to_string()))?;
-        let b = ParquetRecordBatchReaderBuilder::try_new(f)
-            .map_err(|e| bad(format!("not a readable Parquet file: {e}")))?;
-        let hash = b
-            .metadata()
-            .file_metadata()
-            .key_value_metadata()
-            .and_then(|kv| {
-                kv.iter()
-                    .find(|k| k.key == "flexlink.grid_hash")
-                    .and_then(|k| k.value.clone())
-            });
-        match hash {
-            Some(h) if h == grid_hash => {}
-            Some(h) => {
-                return Err(bad(format!(
-                    "holds results of a different grid (grid hash {h}, this grid {grid_hash}); refusing to resume into it"
-                )))
-            }
-            None => return Err(bad("is not a flexlink grid part; refusing to resume into this folder".into())),
-        }
-        for batch in b.build().map_err(|e| bad(e.to_string()))? {
-            let batch = batch.map_err(|e| bad(e.to_string()))?;
-            let col = batch
-                .column_by_name("case_id")
-                .and_then(|c| c.as_any().downcast_ref::<StringArray>().cloned())
-                .ok_or_else(|| bad("has no case_id column".into()))?;
-            for i in 0..col.len() {
-                done.insert(col.value(i).to_string());
-            }
-        }
-    }
-    Ok(done)
 }
