@@ -49,8 +49,25 @@ fn stability_cell() -> String {
         .replace("values = [2, 4]", "values = [4]")
 }
 
+/// The main table's folder of results folder `out`: `stability/` when it
+/// exists, else `cases/`.
+fn main_table(out: &Path) -> PathBuf {
+    let stability = out.join("stability");
+    if stability.is_dir() {
+        stability
+    } else {
+        out.join("cases")
+    }
+}
+
+/// Every row of the main table of results folder `out`, as column →
+/// printed value.
+fn read_rows(out: &Path) -> Vec<BTreeMap<String, String>> {
+    read_parts(&main_table(out))
+}
+
 /// Every row of the `*.parquet` parts of `dir`, as column → printed value.
-fn read_rows(dir: &Path) -> Vec<BTreeMap<String, String>> {
+fn read_parts(dir: &Path) -> Vec<BTreeMap<String, String>> {
     let mut rows = Vec::new();
     for p in flexlink_sweep::output::table::part_files(dir).unwrap() {
         let r = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(&p).unwrap()).unwrap();
@@ -167,7 +184,7 @@ fn a_small_grid_runs_in_parallel_with_the_documented_table() {
     let other: f64 = rows[5]["reference_diff_max"].parse().unwrap();
     assert!(other > 1e-6, "rigid zones change the response: {other}");
     // schema: units and docs in the field metadata, grid text in the key-value metadata
-    let p = &flexlink_sweep::output::table::part_files(&out).unwrap()[0];
+    let p = &flexlink_sweep::output::table::part_files(&main_table(&out)).unwrap()[0];
     let b = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(p).unwrap()).unwrap();
     let kv: BTreeMap<String, String> = b
         .metadata()
@@ -191,7 +208,7 @@ fn a_small_grid_runs_in_parallel_with_the_documented_table() {
         "s"
     );
     // histories: long form, one block per case
-    let h = read_rows(&out.join("_histories"));
+    let h = read_parts(&out.join("histories"));
     assert_eq!(h.len(), 6 * 101);
     assert!(h.iter().all(|r| ids.contains(&&r["case_id"])));
     std::fs::remove_dir_all(&d).unwrap();
@@ -295,7 +312,7 @@ fn killed_run_resumes_with_every_case_exactly_once() {
     let mut child = spawn_child(&g, &out);
     let start = std::time::Instant::now();
     loop {
-        let n = flexlink_sweep::output::table::part_files(&out)
+        let n = flexlink_sweep::output::table::part_files(&main_table(&out))
             .map(|v| v.len())
             .unwrap_or(0);
         if n >= 3 || start.elapsed().as_secs() > 120 {
@@ -317,7 +334,7 @@ fn killed_run_resumes_with_every_case_exactly_once() {
     ids.dedup();
     assert_eq!((n, ids.len()), (30, 30), "every case exactly once");
     // the history of each case exactly once too (one t = 0 row per case)
-    let h = read_rows(&out.join("_histories"));
+    let h = read_parts(&out.join("histories"));
     let mut starts: Vec<&String> = h
         .iter()
         .filter(|r| r["t"] == "0e0")
@@ -383,7 +400,7 @@ fn refused(text: &str, extra_args: &[&str], needles: &[&str]) {
     }
     assert!(
         !out.exists()
-            || flexlink_sweep::output::table::part_files(&out)
+            || flexlink_sweep::output::table::part_files(&main_table(&out))
                 .unwrap()
                 .is_empty()
     );
@@ -667,7 +684,7 @@ fn a_write_error_with_a_full_row_queue_ends_the_run() {
     let g = write(&d, "g.toml", &text);
     let out = d.join("out");
     let parts = |p: &Path| {
-        flexlink_sweep::output::table::part_files(p)
+        flexlink_sweep::output::table::part_files(&main_table(p))
             .map(|v| v.len())
             .unwrap_or(0)
     };
@@ -1026,7 +1043,7 @@ fn a_folder_of_another_model_version_is_not_resumed_into() {
     let (gs, os) = (g.to_str().unwrap(), out.to_str().unwrap());
     sweep(&["run", gs, "--out", os, "-q"]).unwrap();
     // rewrite one part as a flexlink of model version 0 would have written it
-    let part = flexlink_sweep::output::table::part_files(&out).unwrap()[0].clone();
+    let part = flexlink_sweep::output::table::part_files(&main_table(&out)).unwrap()[0].clone();
     rewrite_part(&part, |meta, batch| {
         for (k, v) in meta.iter_mut() {
             if k == "flexlink.model_version" {
@@ -1123,7 +1140,7 @@ fn parameter_columns_have_their_declared_type_and_unit() {
         "-q",
     ])
     .unwrap();
-    let part = flexlink_sweep::output::table::part_files(&out).unwrap()[0].clone();
+    let part = flexlink_sweep::output::table::part_files(&main_table(&out)).unwrap()[0].clone();
     let b = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(&part).unwrap()).unwrap();
     let schema = b.schema();
     let fy = schema.field_with_name("load1_fy").unwrap();
@@ -1168,7 +1185,7 @@ fn rerun_reproduces_every_row_from_the_folder_alone() {
         assert!(rr.compared > 40, "{}", rr.compared);
     }
     // a stored value changed (the part rewritten with its metadata): found
-    let part = flexlink_sweep::output::table::part_files(&out).unwrap()[0].clone();
+    let part = flexlink_sweep::output::table::part_files(&main_table(&out)).unwrap()[0].clone();
     let batch = rewrite_part(&part, |_, batch| {
         let k = batch.schema().index_of("tip_deflection_max").unwrap();
         let old = batch

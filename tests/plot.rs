@@ -91,7 +91,7 @@ fn batches(files: &[PathBuf]) -> Vec<RecordBatch> {
 
 /// Case id of the row with these formulation, rigid ratio and elements.
 fn case_id(dir: &Path, formulation: &str, ratio: f64, elements: i64) -> String {
-    let parts = flexlink_sweep::output::table::part_files(dir).unwrap();
+    let parts = flexlink_sweep::output::table::part_files(&dir.join("cases")).unwrap();
     for b in batches(&parts) {
         let ids = b.column_by_name("case_id").unwrap().as_string::<i32>();
         let f = b.column_by_name("formulation").unwrap().as_string::<i32>();
@@ -114,7 +114,7 @@ fn case_id(dir: &Path, formulation: &str, ratio: f64, elements: i64) -> String {
 
 /// (t, signal) of case `id` from the long-form histories.
 fn history(dir: &Path, id: &str, signal: &str) -> (Vec<f64>, Vec<f64>) {
-    let parts = flexlink_sweep::output::table::part_files(&dir.join("_histories")).unwrap();
+    let parts = flexlink_sweep::output::table::part_files(&dir.join("histories")).unwrap();
     let mut rows = Vec::new();
     for b in batches(&parts) {
         let ids = b.column_by_name("case_id").unwrap().as_string::<i32>();
@@ -442,7 +442,7 @@ fn bad_inputs_are_refused_with_what_is_missing() {
     refused(
         &["fig10", res.to_str().unwrap(), "--out", figs],
         2,
-        &["_histories", "histories = true"],
+        &["histories/", "histories = true"],
     );
     // only proposed cases: no twins
     let g2 = d.join("prop");
@@ -485,7 +485,7 @@ fn bad_inputs_are_refused_with_what_is_missing() {
         &["table3 needs a stability results folder"],
     );
     // a part file instead of its folder
-    let part = flexlink_sweep::output::table::part_files(&res).unwrap()[0].clone();
+    let part = flexlink_sweep::output::table::part_files(&res.join("cases")).unwrap()[0].clone();
     refused(
         &["fig9", part.to_str().unwrap(), "--out", figs],
         2,

@@ -11,8 +11,8 @@ folder, plot_output, ratio = sys.argv[1], sys.argv[2], float(sys.argv[3])
 # --- the docs/model.md snippet (with `d` and the ratio as arguments) ---
 import polars as pl
 d = folder
-cases = pl.read_parquet(f"{d}/*.parquet").select("case_id", "formulation", "rigid_ratio", "link1_elements")
-h = pl.read_parquet(f"{d}/_histories/*.parquet").select("case_id", "t", "link1_tip_deflection")
+cases = pl.read_parquet(f"{d}/cases").select("case_id", "formulation", "rigid_ratio", "link1_elements")
+h = pl.read_parquet(f"{d}/histories").select("case_id", "t", "link1_tip_deflection")
 tip = (h.join(cases, on="case_id")
         .filter(pl.col("rigid_ratio") == ratio, pl.col("link1_elements") == 4)
         .pivot(on="formulation", index="t", values="link1_tip_deflection"))

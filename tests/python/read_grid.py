@@ -6,7 +6,7 @@ import sys
 import pyarrow.dataset as ds
 
 folder = sys.argv[1]
-t = ds.dataset(folder, format="parquet").to_table()
+t = ds.dataset(folder + "/cases", format="parquet").to_table()
 assert t.num_rows == 6, t.num_rows
 ids = t.column("case_id").to_pylist()
 assert len(set(ids)) == 6, ids
@@ -29,12 +29,12 @@ assert all(r["energy_balance_relative"] < 1e-8 for r in rows)
 # provenance in the Arrow schema, where pyarrow, polars and duckdb look
 import glob
 import pyarrow.parquet as pq
-for f in sorted(glob.glob(folder + "/*.parquet")):
+for f in sorted(glob.glob(folder + "/cases/*.parquet")):
     meta = pq.read_table(f).schema.metadata
     for key in ["grid", "grid_hash", "base_scenario", "shard", "schema_version", "version",
                 "git_commit", "git_dirty", "rustc", "target", "host", "created"]:
         assert meta.get(b"flexlink." + key.encode()), (f, key)
     assert pq.read_metadata(f).metadata[b"flexlink.content_hash"], f
-h = ds.dataset(folder + "/_histories", format="parquet").to_table()
+h = ds.dataset(folder + "/histories", format="parquet").to_table()
 assert set(h.column("case_id").to_pylist()) == set(ids)
 print(f"python: {folder}: {t.num_rows} cases from two shards, {h.num_rows} history rows: 1 passed, 0 failed")

@@ -1,52 +1,89 @@
-"""Reads one `sweep run` results folder (two shards, with histories) with
-each reader a user has (pyarrow, pandas, polars, duckdb) in the forms the
-README gives, and checks that they all see the same table: every case once,
-the same values, the histories joinable on case_id, the provenance in the
-metadata."""
+"""Reads every table of `sweep run` results folders with each reader a user
+has, in every form docs/results.md gives, and checks that they all see the
+same table: every case once, the same values, histories joinable on case_id,
+the provenance in the metadata (pyarrow, polars, duckdb, pandas attrs).
+
+    python read_readers.py DIR [DIR ...]
+"""
+import math
+import os
 import sys
 
 import duckdb
 import pandas as pd
 import polars as pl
 import pyarrow.dataset as ds
+import pyarrow.parquet as pq
 
-folder = sys.argv[1]
-cols = ["case_id", "case_index", "rigid_ratio", "elements_per_link", "tip_deflection_max"]
+TABLES = ["cases", "stability", "histories"]
+KEYS = ["flexlink.grid", "flexlink.base_scenario", "flexlink.git_commit", "flexlink.model_version",
+        "flexlink.schema_version", "flexlink.table", "flexlink.shard", "flexlink.created"]
 
-arrow = ds.dataset(folder, format="parquet").to_table().select(cols).sort_by("case_index").to_pylist()
-pandas = pd.read_parquet(folder)[cols].sort_values("case_index").to_dict("records")
-polars = pl.read_parquet(folder + "/*.parquet").select(cols).sort("case_index").to_dicts()
-duck = duckdb.sql(
-    f"select {', '.join(cols)} from read_parquet('{folder}/*.parquet') order by case_index"
-).fetchall()
-duck = [dict(zip(cols, r)) for r in duck]
 
-n = len(arrow)
-assert n == 6 and len({r["case_id"] for r in arrow}) == n, arrow
-for name, rows in [("pandas", pandas), ("polars", polars), ("duckdb", duck)]:
-    assert len(rows) == n, (name, len(rows))
-    for a, b in zip(arrow, rows):
-        for c in cols:
-            assert a[c] == b[c], (name, c, a[c], b[c])
+def reads(t):
+    """Every documented read of table folder t, as a list of row dicts."""
+    return {
+        "pyarrow dataset": ds.dataset(t, format="parquet").to_table().to_pylist(),
+        "pyarrow read_table": pq.read_table(t).to_pylist(),
+        "pandas read_parquet": pd.read_parquet(t).to_dict("records"),
+        "polars read_parquet": pl.read_parquet(t).to_dicts(),
+        "polars scan_parquet glob": pl.scan_parquet(f"{t}/**/*.parquet").collect().to_dicts(),
+        "duckdb glob": duckdb.sql(f"select * from read_parquet('{t}/**/*.parquet')").df().to_dict("records"),
+    }
 
-# histories: every reader, the same rows, joinable on case_id
-h_arrow = ds.dataset(folder + "/_histories", format="parquet").to_table().num_rows
-h_pandas = len(pd.read_parquet(folder + "/_histories"))
-h_polars = pl.read_parquet(folder + "/_histories/*.parquet").height
-h_duck = duckdb.sql(
-    f"select count(*), count(distinct h.case_id) from read_parquet('{folder}/_histories/*.parquet') h "
-    f"join read_parquet('{folder}/*.parquet') c using (case_id)"
-).fetchall()[0]
-assert h_arrow == h_pandas == h_polars == h_duck[0] > 0, (h_arrow, h_pandas, h_polars, h_duck)
-assert h_duck[1] == n, h_duck
 
-# provenance through duckdb's key-value metadata reader
-keys = {
-    r[0]
-    for r in duckdb.sql(f"select key::varchar from parquet_kv_metadata('{folder}/*.parquet')").fetchall()
-}
-for k in ["flexlink.grid", "flexlink.base_scenario", "flexlink.git_commit", "flexlink.model_version",
-          "flexlink.content_hash"]:
-    assert k in keys, k
-print(f"python: {folder}: pyarrow, pandas, polars and duckdb read the same {n} cases and "
-      f"{h_arrow} history rows: 1 passed, 0 failed")
+def same(a, b):
+    none = lambda v: v is None or (isinstance(v, float) and math.isnan(v)) or v is pd.NaT
+    if none(a) or none(b):
+        return none(a) and none(b)
+    return a == b
+
+
+def check_table(t, name):
+    got = reads(t)
+    key = (lambda r: (r["case_id"], r["t"])) if name == "histories" else (lambda r: r["case_id"])
+    ref = sorted(got["pyarrow dataset"], key=key)
+    assert ref, t
+    assert len({key(r) for r in ref}) == len(ref), f"{t}: a key twice"
+    for how, rows in got.items():
+        rows = sorted(rows, key=key)
+        assert len(rows) == len(ref), (t, how, len(rows), len(ref))
+        assert set(rows[0]) == set(ref[0]), (t, how, set(rows[0]) ^ set(ref[0]))
+        for a, b in zip(ref, rows):
+            for c in ref[0]:
+                assert same(a[c], b[c]), (t, how, c, a[c], b[c])
+    return ref, len(got)
+
+
+def check_provenance(t):
+    f = os.path.join(t, sorted(p for p in os.listdir(t) if p.endswith(".parquet"))[0])
+    arrow = {k.decode() for k in pq.read_table(f).schema.metadata}
+    polars = set(pl.read_parquet_metadata(f))
+    duck = {r[0] for r in duckdb.sql(f"select key::varchar from parquet_kv_metadata('{f}')").fetchall()}
+    attrs = set(pd.read_parquet(t).attrs)
+    for who, keys in [("pyarrow", arrow), ("polars", polars), ("duckdb", duck), ("pandas attrs", attrs)]:
+        missing = [k for k in KEYS if k not in keys]
+        assert not missing, (t, who, missing)
+    assert "flexlink.content_hash" in duck, t
+
+
+checks = 0
+for folder in sys.argv[1:]:
+    present = [n for n in TABLES if os.path.isdir(os.path.join(folder, n))]
+    assert present, folder
+    seen = {}
+    for name in present:
+        t = os.path.join(folder, name)
+        seen[name], n = check_table(t, name)
+        check_provenance(t)
+        checks += n
+        print(f"python: {t}: {len(seen[name])} rows, the same from {n} reads")
+    if "histories" in seen:
+        ids = {r["case_id"] for r in seen["cases"]}
+        assert {r["case_id"] for r in seen["histories"]} == ids, folder
+        joined = duckdb.sql(
+            f"select count(*) from read_parquet('{folder}/histories/**/*.parquet') h "
+            f"join read_parquet('{folder}/cases/**/*.parquet') c using (case_id)"
+        ).fetchall()[0][0]
+        assert joined == len(seen["histories"]), (joined, len(seen["histories"]))
+print(f"python: {checks} reads of {len(sys.argv) - 1} folders agree: 1 passed, 0 failed")

@@ -1,6 +1,7 @@
 //! Reports read back from a results folder: the stability table in the
 //! layout of the paper's Table III, ours beside the paper's.
 
+use crate::output::layout::Table;
 use crate::output::table::part_files;
 use arrow_array::{Array, BooleanArray, Float64Array, Int64Array};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
@@ -28,10 +29,10 @@ pub struct StabilityCell {
     pub verified: bool,
 }
 
-/// Reads every stability cell of a folder.
+/// Reads every stability cell of results folder `dir`.
 pub fn read_stability(dir: &Path) -> Result<Vec<StabilityCell>, String> {
     let mut cells = Vec::new();
-    for p in part_files(dir).map_err(|e| e.to_string())? {
+    for p in part_files(&Table::Stability.dir(dir)).map_err(|e| e.to_string())? {
         let f = std::fs::File::open(&p).map_err(|e| format!("{}: {e}", p.display()))?;
         let r = ParquetRecordBatchReaderBuilder::try_new(f)
             .map_err(|e| format!("{}: {e}", p.display()))?;

@@ -7,6 +7,7 @@
 use crate::error::SweepError;
 use crate::exec::rows::{full_row, main_columns};
 use crate::grid::Plan;
+use crate::output::layout::Table;
 use crate::output::table::{part_files, Cell, Column};
 use crate::runner;
 use arrow_array::{Array, BooleanArray, Float64Array, Int64Array, StringArray};
@@ -40,7 +41,10 @@ fn bad(dir: &Path, m: String) -> SweepError {
 type Stored = (PathBuf, HashMap<String, Cell>, HashMap<String, String>);
 
 fn find_row(dir: &Path, case_id: &str) -> Result<Stored, SweepError> {
-    for p in part_files(dir)? {
+    crate::output::layout::refuse_old_layout(dir)?;
+    let mut parts = part_files(&Table::Cases.dir(dir))?;
+    parts.extend(part_files(&Table::Stability.dir(dir))?);
+    for p in parts {
         let f = std::fs::File::open(&p).map_err(|e| bad(&p, e.to_string()))?;
         let b = ParquetRecordBatchReaderBuilder::try_new(f).map_err(|e| bad(&p, e.to_string()))?;
         let meta = crate::output::integrity::key_values(&b);

@@ -211,9 +211,9 @@ fn generate(name: &str, work: &Path, data: &Path) -> Result<PathBuf, String> {
         "garbage_parquet" => write("garbage.parquet", b"this is not a Parquet file\n"),
         "garbage_results" => {
             let p = work.join("results");
-            std::fs::create_dir(&p).map_err(io)?;
+            std::fs::create_dir_all(p.join("cases")).map_err(io)?;
             std::fs::write(
-                p.join("part-1of1-garbage-00000.parquet"),
+                p.join("cases/part-1of1-garbage-00000.parquet"),
                 b"this is not a Parquet file\n",
             )
             .map_err(io)?;
@@ -221,11 +221,11 @@ fn generate(name: &str, work: &Path, data: &Path) -> Result<PathBuf, String> {
         }
         "results_hist_file" | "results_part_dir" => {
             let p = work.join("results");
-            std::fs::create_dir(&p).map_err(io)?;
+            std::fs::create_dir_all(p.join("cases")).map_err(io)?;
             if name == "results_hist_file" {
-                std::fs::write(p.join("_histories"), b"").map_err(io)?;
+                std::fs::write(p.join("histories"), b"").map_err(io)?;
             } else {
-                std::fs::create_dir(p.join("part-1of1-x-00000.parquet")).map_err(io)?;
+                std::fs::create_dir(p.join("cases/part-1of1-x-00000.parquet")).map_err(io)?;
             }
             Ok(p)
         }

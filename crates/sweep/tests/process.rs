@@ -215,7 +215,7 @@ fn reference(
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    (table(&out), table(&out.join("_histories")))
+    (table(&out.join("cases")), table(&out.join("histories")))
 }
 
 #[test]
@@ -263,12 +263,12 @@ fn sigkill_at_random_points_then_resume_gives_every_case_exactly_once() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    assert_eq!(table(&out), want, "cases differ from the uninterrupted run");
     assert_eq!(
-        table(&out.join("_histories")),
-        want_hist,
-        "histories differ"
+        table(&out.join("cases")),
+        want,
+        "cases differ from the uninterrupted run"
     );
+    assert_eq!(table(&out.join("histories")), want_hist, "histories differ");
     assert!(temporaries(&out).is_empty(), "{:?}", temporaries(&out));
     let v = sweep(&["verify", s(&out)]);
     assert_eq!(
@@ -313,7 +313,7 @@ fn stopped_by(sig: i32, code: i32) {
         took < Duration::from_secs(3),
         "exit took {took:?} after the signal"
     );
-    let rows = table(&out);
+    let rows = table(&out.join("cases"));
     assert_eq!(rows.len(), 4, "the 4 short cases are flushed: {err}");
     assert!(err.contains("2 running case(s) abandoned"), "{err}");
     assert!(temporaries(&out).is_empty());
@@ -501,14 +501,17 @@ fn stale_temporaries_are_removed_by_the_next_run() {
     let dir = tmp("stale");
     let g = grid(&dir, "stale", 4, 0.002, 64);
     let out = dir.join("out");
-    std::fs::create_dir_all(out.join("_histories")).unwrap();
+    std::fs::create_dir_all(out.join("histories")).unwrap();
+    std::fs::create_dir_all(out.join("cases")).unwrap();
     let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap();
     let host = host.trim();
     // a dead process of this host (pid beyond pid_max), a write of this
     // shard from another host, and one of another shard from another host
-    let dead = out.join(format!(".part-2of3-aaaa-00000.parquet.tmp-4194305@{host}"));
-    let ours = out.join("_histories/.part-1of1-bbbb-00000.parquet.tmp-77@elsewhere");
-    let theirs = out.join(".part-2of2-cccc-00000.parquet.tmp-77@elsewhere");
+    let dead = out.join(format!(
+        "cases/.part-2of3-aaaa-00000.parquet.tmp-4194305@{host}"
+    ));
+    let ours = out.join("histories/.part-1of1-bbbb-00000.parquet.tmp-77@elsewhere");
+    let theirs = out.join("cases/.part-2of2-cccc-00000.parquet.tmp-77@elsewhere");
     for p in [&dead, &ours, &theirs] {
         std::fs::write(p, vec![7u8; 1000]).unwrap();
     }
@@ -559,9 +562,12 @@ fn a_corrupted_part_is_detected_and_its_cases_run_again() {
     let out = dir.join("out");
     let o = sweep(&["run", s(&g), "--out", s(&out), "-q"]);
     assert_eq!(o.status.code(), Some(0));
-    let want = table(&out);
-    let want_hist = table(&out.join("_histories"));
-    for (damaged, dirname) in [(out.clone(), "main"), (out.join("_histories"), "histories")] {
+    let want = table(&out.join("cases"));
+    let want_hist = table(&out.join("histories"));
+    for (damaged, dirname) in [
+        (out.join("cases"), "main"),
+        (out.join("histories"), "histories"),
+    ] {
         let victim = parts(&damaged)[1].clone();
         corrupt(&victim);
         let v = sweep(&["verify", s(&out)]);
@@ -575,8 +581,12 @@ fn a_corrupted_part_is_detected_and_its_cases_run_again() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(0), "{err}");
         assert!(err.contains("set aside"), "{err}");
-        assert_eq!(table(&out), want, "{dirname}: the damaged cases ran again");
-        assert_eq!(table(&out.join("_histories")), want_hist, "{dirname}");
+        assert_eq!(
+            table(&out.join("cases")),
+            want,
+            "{dirname}: the damaged cases ran again"
+        );
+        assert_eq!(table(&out.join("histories")), want_hist, "{dirname}");
         let v = sweep(&["verify", s(&out)]);
         assert_eq!(
             v.status.code(),
@@ -586,7 +596,7 @@ fn a_corrupted_part_is_detected_and_its_cases_run_again() {
         );
     }
     // without --resume, a damaged part of this shard is refused
-    corrupt(&parts(&out)[0]);
+    corrupt(&parts(&out.join("cases"))[0]);
     let o = sweep(&["run", s(&g), "--out", s(&out), "-q"]);
     assert_eq!(o.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&dir);
@@ -601,8 +611,8 @@ fn duplicate_case_ids_are_reported_and_refused() {
         sweep(&["run", s(&g), "--out", s(&out), "-q"]).status.code(),
         Some(0)
     );
-    let p = parts(&out)[0].clone();
-    std::fs::copy(&p, out.join("part-1of1-copy-00000.parquet")).unwrap();
+    let p = parts(&out.join("cases"))[0].clone();
+    std::fs::copy(&p, out.join("cases/part-1of1-copy-00000.parquet")).unwrap();
     let v = sweep(&["verify", s(&out)]);
     let report = String::from_utf8_lossy(&v.stdout);
     assert_eq!(v.status.code(), Some(7), "{report}");
@@ -711,7 +721,7 @@ fn a_full_disk_loses_and_half_writes_nothing() {
     let out = mnt.join("out");
     let o = sweep(&["run", s(&g), "--out", s(&out), "-q"]);
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    let written = parts(&out);
+    let written = parts(&out.join("cases"));
     let temps = temporaries(&out);
     // every part that exists reads whole and checks
     let v = sweep(&["verify", s(&out)]);

@@ -31,6 +31,7 @@ pub use shard::Shard;
 use crate::error::SweepError;
 use crate::grid::{Case, Plan};
 use crate::output::integrity::remove_stale_temporaries;
+use crate::output::layout::Table;
 use crate::output::lock::{FolderLock, LockError};
 use flexlink_solver::Cancel;
 use pool::Event;
@@ -128,7 +129,7 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
     lock.claim().map_err(|e| write_err(out, e))?;
     let tag = format!("part-{}-", opts.shard.tag());
     let mut summary = Summary::default();
-    for dir in [out.clone(), out.join("_histories")] {
+    for dir in Table::ALL.map(|t| t.dir(out)) {
         summary.temporaries_removed +=
             remove_stale_temporaries(&dir, |target| target.starts_with(&tag));
     }

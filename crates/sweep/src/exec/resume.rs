@@ -15,6 +15,7 @@ use super::Shard;
 use crate::error::SweepError;
 use crate::grid::Plan;
 use crate::output::integrity::{check_part, Damage};
+use crate::output::layout::{refuse_old_layout, Table};
 use crate::output::table::part_files;
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
@@ -40,15 +41,19 @@ fn of_shard(p: &Path, shard: Shard) -> bool {
     })
 }
 
-/// Reads the parts of `out` (and `out/_histories`).
+/// Reads the parts of every table of `out` ([`Table::ALL`]).
 pub fn read(out: &Path, plan: &Plan, shard: Shard, resume: bool) -> Result<Written, SweepError> {
-    let hist_dir = out.join("_histories");
+    refuse_old_layout(out)?;
     let mut w = Written::default();
     let mut damaged_names: HashSet<std::ffi::OsString> = HashSet::new();
-    let mut tables = Vec::new();
-    for dir in [&hist_dir, &out.to_path_buf()] {
-        let mut parts = Vec::new();
-        for p in part_files(dir)? {
+    let (mut main, mut hist) = (Vec::new(), Vec::new());
+    for table in Table::ALL {
+        let parts = if table.is_main() {
+            &mut main
+        } else {
+            &mut hist
+        };
+        for p in part_files(&table.dir(out))? {
             match check_part(&p) {
                 Ok(c) => parts.push((p, c)),
                 Err(d) if resume && of_shard(&p, shard) => {
@@ -66,10 +71,7 @@ pub fn read(out: &Path, plan: &Plan, shard: Shard, resume: bool) -> Result<Writt
                 Err(d) => w.damaged_elsewhere.push((p, d)),
             }
         }
-        tables.push(parts);
     }
-    let main = tables.pop().unwrap_or_default();
-    let hist = tables.pop().unwrap_or_default();
     let mut owner: HashMap<String, PathBuf> = HashMap::new();
     for (p, c) in &main {
         same_grid(p, &c.metadata, &plan.hash)?;

@@ -1,6 +1,7 @@
 //! The sink: finished rows buffered and written as part files, the main
-//! table's `DIR/part-<i>of<n>-<run>-<seq>.parquet` and, with histories, its
-//! twin of the same name in `DIR/_histories/`. A part is written when
+//! table's `DIR/cases/part-<i>of<n>-<run>-<seq>.parquet` (or
+//! `DIR/stability/…`) and, with histories, its twin of the same name in
+//! `DIR/histories/` ([`crate::output::layout`]). A part is written when
 //! `grid.flush_rows` rows wait, when rows have waited 10 s, and at the end;
 //! each appears atomically ([`crate::output::atomic`]), the history twin
 //! first, so a main-table row is never without its history.
@@ -9,6 +10,7 @@ use super::RunOptions;
 use crate::error::SweepError;
 use crate::grid::Plan;
 use crate::output::history::utc_now;
+use crate::output::layout::Table;
 use crate::output::table::{write_part, Cell, Column};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -19,8 +21,9 @@ pub const FLUSH_INTERVAL: Duration = Duration::from_secs(10);
 /// Buffers and writes the rows of one run.
 pub struct Sink<'p> {
     plan: &'p Plan,
-    out: PathBuf,
+    main_dir: PathBuf,
     hist_dir: PathBuf,
+    table: Table,
     cols: Vec<Column>,
     hist_cols: Vec<Column>,
     keep_hist: bool,
@@ -49,8 +52,9 @@ impl<'p> Sink<'p> {
         );
         Sink {
             plan,
-            out: opts.out.clone(),
-            hist_dir: opts.out.join("_histories"),
+            main_dir: main_table(plan).dir(&opts.out),
+            hist_dir: Table::Histories.dir(&opts.out),
+            table: main_table(plan),
             cols,
             hist_cols,
             keep_hist,
@@ -91,7 +95,10 @@ impl<'p> Sink<'p> {
         }
         let name = format!("{}-{:05}.parquet", self.prefix, self.seq);
         if self.keep_hist && !self.hist_rows.is_empty() {
-            let meta = self.with_table("histories");
+            // by case id (stable: each case's rows stay in time order), so
+            // that row-group statistics let readers skip other cases
+            self.hist_rows.sort_by(|a, b| case_key(a).cmp(&case_key(b)));
+            let meta = self.with_table(Table::Histories);
             write_part(
                 &self.hist_dir.join(&name),
                 &self.hist_cols,
@@ -99,13 +106,8 @@ impl<'p> Sink<'p> {
                 &meta,
             )?;
         }
-        let table = if self.plan.is_stability() {
-            "stability"
-        } else {
-            "cases"
-        };
-        let meta = self.with_table(table);
-        write_part(&self.out.join(&name), &self.cols, &self.rows, &meta)?;
+        let meta = self.with_table(self.table);
+        write_part(&self.main_dir.join(&name), &self.cols, &self.rows, &meta)?;
         self.seq += 1;
         self.parts += 1;
         self.rows.clear();
@@ -113,11 +115,28 @@ impl<'p> Sink<'p> {
         Ok(())
     }
 
-    fn with_table(&self, table: &str) -> Vec<(String, String)> {
-        let mut m = vec![("flexlink.table".to_string(), table.to_string())];
+    fn with_table(&self, table: Table) -> Vec<(String, String)> {
+        let mut m = vec![("flexlink.table".to_string(), table.name().to_string())];
         m.extend(self.metadata.iter().cloned());
         m.push(("flexlink.created".into(), utc_now()));
         m
+    }
+}
+
+/// A history row's case id (its first cell).
+fn case_key(row: &[Cell]) -> Option<&str> {
+    match row.first() {
+        Some(Cell::Str(s)) => s.as_deref(),
+        _ => None,
+    }
+}
+
+/// The table a plan's rows go to.
+pub fn main_table(plan: &Plan) -> Table {
+    if plan.is_stability() {
+        Table::Stability
+    } else {
+        Table::Cases
     }
 }
 

@@ -68,13 +68,15 @@ pub fn write_batch(
     let mut hash = super::integrity::ContentHash::new(metadata);
     hash.add(batch).map_err(err)?;
     // the metadata also in the Arrow schema, where pyarrow, polars and
-    // duckdb users look for it (`schema.metadata`)
-    let schema = batch.schema().as_ref().clone().with_metadata(
-        metadata
-            .iter()
-            .cloned()
-            .collect::<std::collections::HashMap<String, String>>(),
+    // duckdb users look for it (`schema.metadata`), and as the JSON object
+    // pandas (2.1 and later) restores as `DataFrame.attrs`
+    let mut arrow_meta: std::collections::HashMap<String, String> =
+        metadata.iter().cloned().collect();
+    arrow_meta.insert(
+        super::provenance::PANDAS_ATTRS_KEY.to_string(),
+        super::provenance::pandas_attrs(metadata),
     );
+    let schema = batch.schema().as_ref().clone().with_metadata(arrow_meta);
     let batch = &batch
         .clone()
         .with_schema(std::sync::Arc::new(schema))

@@ -12,6 +12,7 @@
 
 use crate::error::SweepError;
 use crate::grid::Fnv;
+use crate::output::layout::Table;
 use arrow_array::{Array, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::collections::HashMap;
@@ -294,7 +295,8 @@ impl FolderReport {
     }
 }
 
-/// Checks every part of `dir` (and of `dir/_histories`).
+/// Checks every part of every table of results folder `dir`
+/// ([`Table::ALL`]).
 pub fn verify_folder(dir: &Path) -> Result<FolderReport, SweepError> {
     if !dir.is_dir() {
         return Err(SweepError::Usage(format!(
@@ -302,9 +304,11 @@ pub fn verify_folder(dir: &Path) -> Result<FolderReport, SweepError> {
             dir.display()
         )));
     }
+    crate::output::layout::refuse_old_layout(dir)?;
     let mut r = FolderReport::default();
     let mut seen: HashMap<String, Vec<PathBuf>> = HashMap::new();
-    for (sub, main) in [(dir.to_path_buf(), true), (dir.join("_histories"), false)] {
+    for table in Table::ALL {
+        let (sub, main) = (table.dir(dir), table.is_main());
         for p in crate::output::table::part_files(&sub)? {
             r.parts += 1;
             match check_part(&p) {

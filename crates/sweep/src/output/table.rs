@@ -136,8 +136,13 @@ fn arrays(columns: &[Column], rows: &[Vec<Cell>]) -> Result<Vec<ArrayRef>, Strin
     Ok(out)
 }
 
+/// Rows per row group of a part. With history parts sorted by case id, a
+/// reader filtering one `case_id` skips every row group whose min/max
+/// statistics exclude it (`benches/readers.sh` measures this).
+pub const PART_ROW_GROUP_ROWS: usize = 8_192;
+
 /// Writes `rows` as the Parquet file `path`, atomically, with key-value
-/// `metadata`.
+/// `metadata`, in row groups of [`PART_ROW_GROUP_ROWS`].
 pub fn write_part(
     path: &Path,
     columns: &[Column],
@@ -151,7 +156,7 @@ pub fn write_part(
     let schema = Arc::new(schema(columns));
     let batch = RecordBatch::try_new(schema.clone(), arrays(columns, rows).map_err(err)?)
         .map_err(|e| err(e.to_string()))?;
-    write_batch(path, &batch, metadata, super::history::ROW_GROUP_ROWS)
+    write_batch(path, &batch, metadata, PART_ROW_GROUP_ROWS)
 }
 
 /// The `*.parquet` files (not hidden) directly in `dir`, sorted.

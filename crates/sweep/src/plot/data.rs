@@ -1,10 +1,11 @@
 //! The inputs of `sweep plot`, read into [`Run`]s: a grid results folder
-//! (its cases table, `DIR/*.parquet`, and its long-form histories,
-//! `DIR/_histories/*.parquet`) or a history file of `sweep simulate` (wide,
+//! (its cases table, `DIR/cases/*.parquet`, and its long-form histories,
+//! `DIR/histories/*.parquet`; [`crate::output::layout`]) or a history file of `sweep simulate` (wide,
 //! with the scenario text in `flexlink.scenario`). A stability folder is read
 //! as [`Table`] rows for Table III.
 
 use super::PlotError;
+use crate::output::layout::Table as Layout;
 use arrow_array::cast::AsArray;
 use arrow_array::types::{Float64Type, Int64Type};
 use arrow_array::{Array, ArrayRef};
@@ -246,7 +247,7 @@ impl Source {
     pub fn history_origin(&self) -> String {
         match self {
             Source::Case { dir, case_id } => {
-                format!("{} (case {case_id})", dir.join("_histories").display())
+                format!("{} (case {case_id})", Layout::Histories.dir(dir).display())
             }
             Source::File(p) => p.display().to_string(),
         }
@@ -411,17 +412,37 @@ pub fn read_inputs(inputs: &[PathBuf], histories: bool) -> Result<Inputs, PlotEr
     Ok(out)
 }
 
-fn read_folder(dir: &Path, histories: bool, out: &mut Inputs) -> Result<(), PlotError> {
-    let parts = crate::output::table::part_files(dir).map_err(|e| PlotError::Unreadable {
-        path: dir.display().to_string(),
+/// The parts of `table` in results folder `dir`.
+fn table_parts(dir: &Path, table: Layout) -> Result<Vec<PathBuf>, PlotError> {
+    let sub = table.dir(dir);
+    crate::output::table::part_files(&sub).map_err(|e| PlotError::Unreadable {
+        path: sub.display().to_string(),
         message: e.to_string(),
+    })
+}
+
+fn read_folder(dir: &Path, histories: bool, out: &mut Inputs) -> Result<(), PlotError> {
+    crate::output::layout::refuse_old_layout(dir).map_err(|e| match e {
+        crate::error::SweepError::Resume { path, message } => {
+            PlotError::Unreadable { path, message }
+        }
+        e => PlotError::Unreadable {
+            path: dir.display().to_string(),
+            message: e.to_string(),
+        },
     })?;
+    let mut parts = table_parts(dir, Layout::Stability)?;
+    let mut origin = Layout::Stability.dir(dir);
+    if parts.is_empty() {
+        parts = table_parts(dir, Layout::Cases)?;
+        origin = Layout::Cases.dir(dir);
+    }
     if parts.is_empty() {
         return Err(PlotError::NoCasesTable {
             dir: dir.display().to_string(),
         });
     }
-    let table = read_table(dir, &parts)?;
+    let table = read_table(&origin, &parts)?;
     let kind = table
         .metadata
         .get("flexlink.table")
@@ -502,17 +523,8 @@ fn read_folder(dir: &Path, histories: bool, out: &mut Inputs) -> Result<(), Plot
         });
     }
     if histories {
-        let hdir = dir.join("_histories");
-        if !hdir.is_dir() {
-            return Err(PlotError::NoHistories {
-                dir: dir.display().to_string(),
-            });
-        }
-        let hparts =
-            crate::output::table::part_files(&hdir).map_err(|e| PlotError::Unreadable {
-                path: hdir.display().to_string(),
-                message: e.to_string(),
-            })?;
+        let hdir = Layout::Histories.dir(dir);
+        let hparts = table_parts(dir, Layout::Histories)?;
         if hparts.is_empty() {
             return Err(PlotError::NoHistories {
                 dir: dir.display().to_string(),

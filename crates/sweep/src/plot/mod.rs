@@ -37,13 +37,17 @@ pub enum PlotError {
         path: String,
     },
     /// A folder without the parts of a cases (or stability) table.
-    #[error("{dir}: no cases table (no part-*.parquet files of a grid run in this folder)")]
+    #[error(
+        "{dir}: no cases table (no part-*.parquet files in its cases/ or stability/ subfolder)"
+    )]
     NoCasesTable {
         /// The folder.
         dir: String,
     },
     /// A grid folder without histories.
-    #[error("{dir}: no _histories folder with history parts; run the grid with histories = true")]
+    #[error(
+        "{dir}: no history parts in its histories/ subfolder; run the grid with histories = true"
+    )]
     NoHistories {
         /// The folder.
         dir: String,
