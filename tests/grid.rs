@@ -1110,10 +1110,12 @@ fn columns_are_snake_case_and_stability_tables_have_the_resolved_fields() {
         "link1_ea",
         "simulation_time_step",
         "dt_predicted",
-        "ea",
+        "rigid_ratio",
+        "elements_per_link",
     ] {
         assert!(rows[0].contains_key(c), "{c}: {:?}", rows[0].keys());
     }
+    assert_eq!(rows[0]["tip_signal"], "link1_tip_deflection");
     std::fs::remove_dir_all(&d).unwrap();
 }
 
@@ -1213,5 +1215,57 @@ fn rerun_reproduces_every_row_from_the_folder_alone() {
         flexlink_sweep::cli::Cli::try_parse_from(["sweep", "rerun", out.to_str().unwrap(), &id])
             .unwrap();
     assert_eq!(flexlink_sweep::cli::run(cli).unwrap(), 7);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// A stability grid works for any scenario: Example 3's three-link chain
+/// (its prescribed motions make it nonlinear, so the verified limit need
+/// not bracket the linearized prediction) is bracketed to 1 %, names the last link's tip as the signal it
+/// reports, and that tip's largest deflection is the one `simulate` gives
+/// at `dt_stable`.
+#[test]
+fn a_stability_grid_of_a_chain_names_its_tip_signal() {
+    let d = tmpdir("stab-chain");
+    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/example3.toml");
+    let text = format!(
+        "[grid]\nname = \"chain\"\nbase = {:?}\n\n[overrides]\nend_time = 0.003\n\n\
+         [[axis]]\nparameter = \"ea\"\nvalues = [1.8e8]\n\n[stability]\n",
+        base.to_str().unwrap()
+    );
+    let g = write(&d, "g.toml", &text);
+    let out = d.join("out");
+    sweep(&[
+        "run",
+        g.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ])
+    .unwrap();
+    let rows = read_rows(&out);
+    assert_eq!(rows.len(), 1);
+    let r = &rows[0];
+    assert_eq!(r["tip_signal"], "link3_tip_deflection");
+    let f = |k: &str| r[k].parse::<f64>().unwrap();
+    let (p, s, u) = (f("dt_predicted"), f("dt_stable"), f("dt_unstable"));
+    assert!(s < u && u / s - 1.0 <= 0.011, "{s} {u}");
+    assert!((s / p - 1.0).abs() < 0.15, "prediction {p}, verified {s}");
+    assert_eq!(r["verified"], "true");
+    let mut sc = flexlink_solver::Scenario::from_file(&base).unwrap();
+    sc.simulation.end_time = 0.003;
+    sc.simulation.time_step = s;
+    for l in &mut sc.link {
+        l.ea = 1.8e8;
+    }
+    let m = flexlink_solver::Model::build(&sc, "example3.toml").unwrap();
+    let (outcome, h) = flexlink_solver::simulate(&m);
+    assert!(matches!(
+        outcome,
+        flexlink_solver::Outcome::Completed { .. }
+    ));
+    let tip = h.column("link3_tip_deflection").unwrap();
+    let max = tip.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    assert!(max > 0.0);
+    assert_eq!(f("tip_deflection_max"), max);
     std::fs::remove_dir_all(&d).unwrap();
 }

@@ -440,3 +440,49 @@ fn results_docs_name_every_declared_column_and_metadata_key() {
         "docs/results.md does not name: {missing:?}"
     );
 }
+
+/// The column tables of docs/results.md are generated from the columns'
+/// declarations (`output::table::markdown`): each block between
+/// `<!-- generated: NAME -->` and `<!-- end generated -->` must equal the
+/// generated table. `FLEXLINK_BLESS=1` rewrites the blocks.
+#[test]
+fn results_docs_column_tables_are_the_declared_schemas() {
+    use flexlink_sweep::output::table::markdown;
+    let path = root().join("docs/results.md");
+    let mut doc = read("docs/results.md");
+    let tables = [
+        (
+            "cases metrics",
+            markdown(&flexlink_sweep::runner::metric_columns()),
+        ),
+        (
+            "stability",
+            markdown(&flexlink_sweep::runner::stability_columns()),
+        ),
+    ];
+    let mut stale = Vec::new();
+    for (name, want) in tables {
+        let open = format!("<!-- generated: {name} -->\n");
+        let start = doc
+            .find(&open)
+            .unwrap_or_else(|| panic!("docs/results.md has no `{}` block", open.trim()))
+            + open.len();
+        let end = start
+            + doc[start..]
+                .find("<!-- end generated -->")
+                .expect("an end marker");
+        if doc[start..end] != want {
+            stale.push(name);
+            doc.replace_range(start..end, &want);
+        }
+    }
+    if !stale.is_empty() && std::env::var_os("FLEXLINK_BLESS").is_some() {
+        std::fs::write(&path, &doc).unwrap();
+        return;
+    }
+    assert!(
+        stale.is_empty(),
+        "docs/results.md: the {stale:?} column tables differ from the declarations; \
+         FLEXLINK_BLESS=1 cargo test --release --test integration readme rewrites them"
+    );
+}

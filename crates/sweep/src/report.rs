@@ -49,15 +49,29 @@ pub fn read_stability(dir: &Path) -> Result<Vec<StabilityCell>, String> {
                     .cloned()
                     .ok_or_else(|| format!("{n} is not Float64"))
             };
-            let (ratio, ea, pred, st, un, pap) = (
-                f64c("rigid_ratio")?,
-                f64c("ea")?,
+            // link 1's rigid ratio, EA and mesh: the grid's parameters when
+            // it has them, else the resolved scenario's fields
+            let either = |a: &str, b: &str| f64c(a).or_else(|_| f64c(b));
+            let (ea, pred, st, un, pap) = (
+                either("ea", "link1_ea")?,
                 f64c("dt_predicted")?,
                 f64c("dt_stable")?,
                 f64c("dt_unstable")?,
                 f64c("dt_paper")?,
             );
-            let el = need("elements_per_link")?
+            let ratio: Vec<f64> = match f64c("rigid_ratio") {
+                Ok(r) => r.values().to_vec(),
+                Err(_) => {
+                    let (left, length) = (f64c("link1_rigid_left")?, f64c("link1_length")?);
+                    left.values()
+                        .iter()
+                        .zip(length.values())
+                        .map(|(l, n)| l / n)
+                        .collect()
+                }
+            };
+            let el = need("elements_per_link")
+                .or_else(|_| need("link1_elements"))?
                 .as_any()
                 .downcast_ref::<Int64Array>()
                 .cloned()
@@ -71,7 +85,7 @@ pub fn read_stability(dir: &Path) -> Result<Vec<StabilityCell>, String> {
                 |a: &Float64Array, i: usize| if a.is_null(i) { None } else { Some(a.value(i)) };
             for i in 0..b.num_rows() {
                 cells.push(StabilityCell {
-                    ratio: ratio.value(i),
+                    ratio: ratio[i],
                     elements: el.value(i),
                     ea: ea.value(i),
                     predicted: opt(&pred, i),

@@ -7,7 +7,6 @@ use crate::grid::{Plan, Resolved, StabilitySection};
 use crate::output::table::{Cell, Column, Kind};
 use crate::paper;
 use flexlink_solver::scenario::{Profile, Support};
-use flexlink_solver::simulate::run_model_until;
 use flexlink_solver::{simulate_until, Cancel, History, Model, Outcome};
 use std::time::Instant;
 use toml::Value;
@@ -105,18 +104,16 @@ pub fn stability_columns() -> Vec<Column> {
     use Kind::*;
     vec![
         Column::new(
-            "rigid_ratio",
-            F64,
-            "",
-            "rigid zone at each end of link 1 / its length",
-        ),
-        Column::new("elements_per_link", I64, "", "elements of link 1"),
-        Column::new("ea", F64, "N", "EA of link 1"),
-        Column::new(
             "end_time",
             F64,
             "s",
             "simulated time of every verification run",
+        ),
+        Column::new(
+            "tip_signal",
+            Str,
+            "",
+            "the signal tip_deflection_max is of: the last link's tip deflection",
         ),
         Column::new(
             "dt_predicted",
@@ -149,7 +146,13 @@ pub fn stability_columns() -> Vec<Column> {
             "s",
             "smallest step verified to blow up (null: not verified)",
         ),
-        Column::new("runs", I64, "", "simulation runs of the search"),
+        Column::new(
+            "tip_deflection_max",
+            F64,
+            "m",
+            "largest |tip_signal| of the bounded run at dt_stable (null: none bounded)",
+        ),
+        Column::new("runs", I64, "1", "simulation runs of the search"),
         Column::new(
             "verified",
             Bool,
@@ -165,7 +168,7 @@ pub fn stability_columns() -> Vec<Column> {
         Column::new(
             "ratio_to_paper",
             F64,
-            "",
+            "1",
             "dt_stable / dt_paper (dt_predicted / dt_paper when not verified)",
         ),
         Column::new("wall_time", F64, "s", "wall-clock time of the cell"),
@@ -383,20 +386,39 @@ pub fn run_case(
     Some((row, hist, status))
 }
 
-/// Whether `model` run with step `dt` stays bounded over its end time
-/// (`None`: cancelled before the end).
-pub fn bounded(model: &Model, dt: f64, cancel: &Cancel) -> Option<bool> {
+/// Whether `model` run with step `dt` stays bounded over its end time, and
+/// if it does the largest |tip deflection| of its last link at the samples
+/// (`None`: cancelled before the end). A run blows up when a translational
+/// coordinate leaves its start by more than the scenario's blow-up bound or
+/// a value is not finite ([`flexlink_solver::simulate`]).
+pub fn bounded(model: &Model, dt: f64, cancel: &Cancel) -> Option<Option<f64>> {
     let mut m = model.clone();
     m.settings.dt = dt;
     m.settings.n_steps = ((m.scenario.simulation.end_time / dt) - 1e-9)
         .ceil()
         .max(1.0) as u64;
-    let n = m.settings.n_steps;
-    match run_model_until(&m, n, u64::MAX, cancel, |_, _| {}).0 {
-        Outcome::Completed { .. } => Some(true),
+    let (outcome, h) = simulate_until(&m, cancel);
+    match outcome {
+        Outcome::Completed { .. } => {
+            let tip = h.column(&tip_signal(&m)).unwrap_or(&[]);
+            Some(Some(tip.iter().fold(0.0f64, |a, v| a.max(v.abs()))))
+        }
         Outcome::Cancelled { .. } => None,
-        Outcome::Unstable { .. } | Outcome::NotConverged { .. } => Some(false),
+        Outcome::Unstable { .. } | Outcome::NotConverged { .. } => Some(None),
     }
+}
+
+/// The paper's Table III step for a scenario of its kind (one link, equal
+/// rigid zones at both ends), if the table has its rigid ratio and mesh.
+fn table3_value(sc: &flexlink_solver::Scenario) -> Option<f64> {
+    let [link] = sc.link.as_slice() else {
+        return None;
+    };
+    if (link.rigid_left - link.rigid_right).abs() >= 1e-12 {
+        return None;
+    }
+    let ratio = link.rigid_left / link.length;
+    paper::table3((ratio * 1e6).round() / 1e6, link.elements)
 }
 
 /// Searches one stability cell: cells in [`stability_columns`] order;
@@ -408,24 +430,20 @@ pub fn run_stability(
 ) -> Option<(Vec<Cell>, Status)> {
     let start = Instant::now();
     let m = &case.model;
-    let link = &case.scenario.link[0];
     let end = case.scenario.simulation.end_time;
-    let ratio = link.rigid_left / link.length;
     let paper = match cfg.paper.as_deref() {
-        Some("table3") if (link.rigid_left - link.rigid_right).abs() < 1e-12 => {
-            paper::table3((ratio * 1e6).round() / 1e6, link.elements)
-        }
+        Some("table3") => table3_value(&case.scenario),
         _ => None,
     };
+    let signal = Cell::Str(Some(tip_signal(m)));
     let pred = flexlink_solver::stability::predict(m);
     let (pred, status) = match pred {
         Ok(p) => (p, Status::Completed),
         Err(_) => {
             let row = vec![
-                Cell::F64(Some(ratio)),
-                Cell::I64(Some(link.elements as i64)),
-                Cell::F64(Some(link.ea)),
                 Cell::F64(Some(end)),
+                signal,
+                Cell::F64(None),
                 Cell::F64(None),
                 Cell::F64(None),
                 Cell::F64(None),
@@ -445,6 +463,7 @@ pub fn run_stability(
     let h = pred.dt;
     let mut runs = 0u32;
     let (mut lo, mut hi): (Option<f64>, Option<f64>) = (None, None);
+    let mut tip_at_lo: Option<f64> = None;
     let attempt = h.is_finite() && h > 0.0 && end / h <= cfg.max_verify_steps;
     let mut note = if attempt {
         String::new()
@@ -452,12 +471,15 @@ pub fn run_stability(
         "predicted only: verification exceeds max_verify_steps".to_string()
     };
     if attempt {
-        let test = |dt: f64, lo: &mut Option<f64>, hi: &mut Option<f64>, runs: &mut u32| {
+        let mut test = |dt: f64, lo: &mut Option<f64>, hi: &mut Option<f64>, runs: &mut u32| {
             *runs += 1;
-            if bounded(m, dt, cancel)? {
-                *lo = Some(lo.map_or(dt, |l: f64| l.max(dt)));
-            } else {
-                *hi = Some(hi.map_or(dt, |u: f64| u.min(dt)));
+            match bounded(m, dt, cancel)? {
+                Some(tip) => {
+                    if lo.is_none_or(|l| dt > l) {
+                        (*lo, tip_at_lo) = (Some(dt), Some(tip));
+                    }
+                }
+                None => *hi = Some(hi.map_or(dt, |u: f64| u.min(dt))),
             }
             Some(())
         };
@@ -514,16 +536,15 @@ pub fn run_stability(
         }
     });
     let row = vec![
-        Cell::F64(Some(ratio)),
-        Cell::I64(Some(link.elements as i64)),
-        Cell::F64(Some(link.ea)),
         Cell::F64(Some(end)),
+        signal,
         Cell::F64(Some(h)),
         Cell::F64(Some(pred.limiting_eigenvalue.0)),
         Cell::F64(Some(pred.limiting_eigenvalue.1)),
         Cell::F64(Some(pred.spectral_radius)),
         Cell::F64(lo),
         Cell::F64(hi),
+        Cell::F64(tip_at_lo),
         Cell::I64(Some(runs as i64)),
         Cell::Bool(Some(verified)),
         Cell::F64(paper),

@@ -68,10 +68,9 @@ fn parse(text: &str) -> Result<GridFile, GridProblem> {
 }
 
 /// The base scenario: its TOML tree (what the cases' parameters are applied
-/// to) and the scenario it is.
+/// to), validated.
 pub(super) struct Base {
     tree: Value,
-    scenario: Scenario,
 }
 
 /// Reads the base scenario (`grid.base` or `[scenario]`) and validates it
@@ -104,7 +103,7 @@ fn resolve_base(grid: &GridFile, file: &str, dir: &Path) -> Result<Base, GridPro
                 message: clip_message(&e.to_string()),
             })?;
     Model::build(&scenario, &origin).map_err(GridProblem::BaseInvalid)?;
-    Ok(Base { tree, scenario })
+    Ok(Base { tree })
 }
 
 /// The axes: each axis's entries (the (parameter, value) pairs each of its
@@ -199,7 +198,7 @@ fn checks(grid: &GridFile, base: &Base, axes: &Axes, problems: &mut Problems) {
         }
     }
     if let Some(st) = &grid.stability {
-        check_stability(st, base, axes, problems);
+        check_stability(st, axes, problems);
     }
     if grid.grid.flush_rows == 0 {
         problems.push(GridProblem::FlushRows);
@@ -207,7 +206,7 @@ fn checks(grid: &GridFile, base: &Base, axes: &Axes, problems: &mut Problems) {
 }
 
 /// The `[stability]` settings, and the rules of stability grids.
-fn check_stability(st: &StabilitySection, base: &Base, axes: &Axes, problems: &mut Problems) {
+fn check_stability(st: &StabilitySection, axes: &Axes, problems: &mut Problems) {
     let mut rule = |m: &str| problems.push(GridProblem::Stability(m.to_string()));
     if !(st.epsilon > 0.0 && st.epsilon < 0.5) {
         rule("stability.epsilon: must be in (0, 0.5)");
@@ -235,9 +234,6 @@ fn check_stability(st: &StabilitySection, base: &Base, axes: &Axes, problems: &m
         .any(|n| n == "time_step" || n == "simulation.time_step")
     {
         rule("a stability grid searches the time step: it cannot be an axis");
-    }
-    if base.scenario.link.len() != 1 {
-        rule("a stability grid describes one link (Table III's cantilever); the base scenario has several");
     }
 }
 

@@ -51,6 +51,31 @@ impl Column {
     }
 }
 
+/// The columns as a Markdown table (column, type, unit, meaning): the
+/// column tables of docs/results.md are this, checked by a test.
+pub fn markdown(columns: &[Column]) -> String {
+    let mut s = String::from("| column | type | unit | meaning |\n|---|---|---|---|\n");
+    for c in columns {
+        let kind = match c.kind {
+            Kind::F64 => "float64",
+            Kind::I64 => "int64",
+            Kind::Str => "string",
+            Kind::Bool => "bool",
+        };
+        let unit = if c.unit.is_empty() {
+            String::new()
+        } else {
+            format!("`{}`", c.unit)
+        };
+        s.push_str(&format!(
+            "| `{}` | {kind} | {unit} | {} |\n",
+            c.name,
+            c.doc.replace('|', "\\|")
+        ));
+    }
+    s
+}
+
 /// A value in a row (all columns are nullable).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Cell {
