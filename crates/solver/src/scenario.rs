@@ -51,6 +51,16 @@ pub const MAX_INPUT_BYTES: u64 = 4 << 20;
 /// to reads as empty (and is refused as a scenario) instead of hanging;
 /// a pipe with a writer (`/dev/stdin`, `<(…)`) is read to its end.
 pub fn read_input(path: &std::path::Path) -> Result<String, crate::error::InputError> {
+    let bytes = read_input_bytes(path)?;
+    String::from_utf8(bytes).map_err(|e| crate::error::InputError::NotUtf8 {
+        offset: e.utf8_error().valid_up_to(),
+    })
+}
+
+/// Reads an input file's bytes as [`read_input`] does (at most
+/// [`MAX_INPUT_BYTES`], a named pipe without a writer reads as empty), for
+/// inputs that are not text (a grid's Parquet cases file).
+pub fn read_input_bytes(path: &std::path::Path) -> Result<Vec<u8>, crate::error::InputError> {
     use crate::error::InputError;
     use std::io::Read;
     let io = |e: std::io::Error| InputError::Io(e.to_string());
@@ -74,9 +84,7 @@ pub fn read_input(path: &std::path::Path) -> Result<String, crate::error::InputE
             limit: MAX_INPUT_BYTES,
         });
     }
-    String::from_utf8(bytes).map_err(|e| InputError::NotUtf8 {
-        offset: e.utf8_error().valid_up_to(),
-    })
+    Ok(bytes)
 }
 
 /// Opens `path` for reading with `O_NONBLOCK` (no effect on regular files;

@@ -20,17 +20,37 @@
 //! parameters = ["ea", "time_step"]
 //! values = [[1.8e7, 1e-6], [1.8e9, 1e-8]]
 //!
+//! [[axis]]                      # generated values (see [`design`])
+//! parameter = "beta"
+//! values = { logspace = [1e-5, 1e-3, 3] }   # endpoint values, like numpy.geomspace
+//!
+//! [sampling]                    # a seeded design, one more axis after the others (see [`sampling`])
+//! kind = "latin_hypercube"      # or "random", "sobol"
+//! n = 16
+//! seed = 7
+//! [[sampling.parameter]]
+//! name = "alpha"
+//! min = 0.0
+//! max = 0.2
+//!
 //! [[case]]                      # explicit cases, run after the product
 //! rigid_ratio = 0.05
+//!
+//! [cases]                       # more explicit cases, one per row (see [`cases_file`])
+//! file = "points.csv"
 //! ```
 //!
 //! Parameter names are described in [`params`]. Every case gets a stable id,
 //! the FNV-1a hash of its resolved scenario, so results join and resume.
+//! docs/grids.md is the user's description of the format.
 
 mod assign;
+pub mod cases_file;
+pub mod design;
 pub mod params;
 mod pipeline;
 pub mod problem;
+pub mod sampling;
 
 use crate::error::SweepError;
 use assign::Assignments;
@@ -58,6 +78,12 @@ pub struct GridFile {
     /// Explicit cases.
     #[serde(default)]
     pub case: Vec<toml::Table>,
+    /// A sampling design: its points are one more axis, after the others.
+    #[serde(default)]
+    pub sampling: Option<sampling::SamplingSection>,
+    /// Explicit cases from a CSV or Parquet file, after the `[[case]]` tables.
+    #[serde(default)]
+    pub cases: Option<cases_file::CasesSection>,
     /// Stability search (Table III); when present every case is a cell whose
     /// largest stable step is searched.
     #[serde(default)]
@@ -106,8 +132,10 @@ pub struct Axis {
     /// Zipped parameters.
     #[serde(default)]
     pub parameters: Option<Vec<String>>,
-    /// Values (rows of values for a zipped axis).
-    pub values: Vec<Value>,
+    /// Values: a list (of rows of values for a zipped axis), or for one
+    /// parameter `{ linspace = [a, b, n] }` or `{ logspace = [a, b, n] }`
+    /// ([`design`]).
+    pub values: Value,
 }
 
 /// `[stability]`: the Table III search.

@@ -6,6 +6,7 @@
 
 use super::params::{self, ParamError};
 use super::problem::{GridProblem, Problems};
+use super::assign::Block;
 use super::{valid_name, Assignments, Case, Fnv, GridFile, Plan, StabilitySection, MAX_CASES};
 use crate::error::SweepError;
 use flexlink_solver::error::{clip, clip_message};
@@ -24,7 +25,7 @@ pub(super) fn build(text: &str, file: &str, dir: &Path) -> Result<Plan, SweepErr
     let grid = parse(text).map_err(|p| fail(p.into()))?;
     let base = resolve_base(&grid, file, dir).map_err(|p| fail(p.into()))?;
     let mut problems = Problems::default();
-    let axes = axes(&grid, &mut problems);
+    let axes = axes(&grid, dir, &mut problems);
     checks(&grid, &base, &axes, &mut problems);
     problems.check(file)?;
     let expanded = expand(&grid, &base, axes, file).map_err(fail)?;
@@ -107,74 +108,150 @@ fn resolve_base(grid: &GridFile, file: &str, dir: &Path) -> Result<Base, GridPro
     Ok(Base { tree, scenario })
 }
 
-/// The axes: each axis's entries (the (parameter, value) pairs each of its
-/// values sets) and the grid's parameter names in column order (the axes'
-/// then the explicit cases').
+/// The axes and explicit cases: each axis's rows (a `[[axis]]`, then the
+/// `[sampling]` design), the explicit blocks (each `[[case]]`, then the
+/// `[cases]` file's rows) and the grid's parameter names in column order.
 pub(super) struct Axes {
-    entries: Vec<Vec<Vec<(String, Value)>>>,
+    entries: Vec<Block>,
+    /// Each axis's name in problems: `axis[k]` or `sampling`.
+    labels: Vec<String>,
+    explicit: Vec<Block>,
+    /// Each explicit block's name in problems: `case[k]` or `cases.file`.
+    explicit_labels: Vec<String>,
     param_names: Vec<String>,
 }
 
-fn axes(grid: &GridFile, problems: &mut Problems) -> Axes {
-    let mut entries_of = Vec::new();
-    let mut param_names: Vec<String> = Vec::new();
+/// Every axis, the sampling design and the cases file, read and checked.
+/// Nothing is generated when the grid would have more than
+/// [`MAX_CASES`] cases.
+fn axes(grid: &GridFile, dir: &Path, problems: &mut Problems) -> Axes {
+    let mut out = Axes {
+        entries: Vec::new(),
+        labels: Vec::new(),
+        explicit: Vec::new(),
+        explicit_labels: Vec::new(),
+        param_names: Vec::new(),
+    };
+    if let Some(total) = too_many(grid) {
+        problems.push(GridProblem::TooManyCases { total });
+        return out;
+    }
     for (k, ax) in grid.axis.iter().enumerate() {
         let axis = format!("axis[{}]", k + 1);
-        let names: Vec<String> = match (&ax.parameter, &ax.parameters) {
-            (Some(p), None) => vec![p.clone()],
-            (None, Some(ps)) if !ps.is_empty() => ps.clone(),
-            _ => {
-                problems.push(GridProblem::AxisWithoutParameter { axis });
-                continue;
-            }
-        };
-        if ax.values.is_empty() {
-            let names = clip(&names.join(", "), MAX_LABEL);
-            problems.push(GridProblem::AxisWithoutValues { axis, names });
+        if let Some(block) = axis_block(&axis, ax, problems) {
+            out.add_axis(&axis, block, problems);
+        }
+    }
+    if let Some(s) = &grid.sampling {
+        match super::sampling::design(s) {
+            Ok(block) => out.add_axis("sampling", block, problems),
+            Err(ms) => ms
+                .into_iter()
+                .for_each(|m| problems.push(GridProblem::Sampling(m))),
+        }
+    }
+    for (i, c) in grid.case.iter().enumerate() {
+        let block = Block::one(c.iter().map(|(k, v)| (k.clone(), v.clone())));
+        out.add_explicit(format!("case[{}]", i + 1), block);
+    }
+    if let Some(c) = &grid.cases {
+        match super::cases_file::read(c, dir) {
+            Ok(block) => out.add_explicit("cases.file".into(), block),
+            Err((path, ms)) => ms
+                .into_iter()
+                .for_each(|message| problems.push(GridProblem::CasesFile { path: path.clone(), message })),
+        }
+    }
+    out
+}
+
+/// The case count before any value is generated, when it is over
+/// [`MAX_CASES`]: the product of the axes' and the design's sizes, plus the
+/// `[[case]]` tables.
+fn too_many(grid: &GridFile) -> Option<f64> {
+    let sizes = grid
+        .axis
+        .iter()
+        .map(|a| super::design::count(&a.values).unwrap_or(0) as f64)
+        .chain(grid.sampling.as_ref().map(|s| s.n.max(0) as f64));
+    let total = sizes.product::<f64>() + grid.case.len() as f64;
+    (total > MAX_CASES as f64).then_some(total)
+}
+
+/// One `[[axis]]`'s rows, or its problems.
+fn axis_block(axis: &str, ax: &super::Axis, problems: &mut Problems) -> Option<Block> {
+    let names: Vec<String> = match (&ax.parameter, &ax.parameters) {
+        (Some(p), None) => vec![p.clone()],
+        (None, Some(ps)) if !ps.is_empty() => ps.clone(),
+        _ => {
+            let axis = axis.to_string();
+            problems.push(GridProblem::AxisWithoutParameter { axis });
+            return None;
+        }
+    };
+    let label = clip(&names.join(", "), MAX_LABEL);
+    let single = (names.len() == 1 && ax.parameters.is_none()).then(|| names[0].as_str());
+    let values = match super::design::axis_values(single, &ax.values) {
+        Ok(v) => v,
+        Err(message) => {
+            let (axis, names) = (axis.to_string(), label);
+            problems.push(GridProblem::AxisValues { axis, names, message });
+            return None;
+        }
+    };
+    if values.is_empty() {
+        let (axis, names) = (axis.to_string(), label);
+        problems.push(GridProblem::AxisWithoutValues { axis, names });
+        return None;
+    }
+    let mut rows = Vec::with_capacity(values.len());
+    for (i, v) in values.into_iter().enumerate() {
+        if names.len() == 1 {
+            rows.push(vec![v]);
             continue;
         }
-        let mut entries = Vec::new();
-        for (i, v) in ax.values.iter().enumerate() {
-            if names.len() == 1 {
-                entries.push(vec![(names[0].clone(), v.clone())]);
-                continue;
-            }
-            match v.as_array() {
-                Some(row) if row.len() == names.len() => {
-                    entries.push(names.iter().cloned().zip(row.iter().cloned()).collect())
-                }
-                _ => problems.push(GridProblem::AxisRow {
-                    axis: axis.clone(),
-                    value: i + 1,
-                    width: names.len(),
-                }),
-            }
+        match v {
+            Value::Array(row) if row.len() == names.len() => rows.push(row),
+            _ => problems.push(GridProblem::AxisRow {
+                axis: axis.to_string(),
+                value: i + 1,
+                width: names.len(),
+            }),
         }
-        for n in &names {
-            if param_names.contains(n) {
-                let (axis, name) = (axis.clone(), clip(n, 100));
+    }
+    Some(Block { names, rows })
+}
+
+impl Axes {
+    /// Adds an axis (`label` names it in problems); a parameter may be on
+    /// one axis only.
+    fn add_axis(&mut self, label: &str, block: Block, problems: &mut Problems) {
+        for n in &block.names {
+            if self.param_names.contains(n) {
+                let (axis, name) = (label.to_string(), clip(n, 100));
                 problems.push(GridProblem::AxisTwice { axis, name });
             }
-            param_names.push(n.clone());
+            self.param_names.push(n.clone());
         }
-        entries_of.push(entries);
+        self.entries.push(block);
+        self.labels.push(label.to_string());
     }
-    for c in &grid.case {
-        for n in c.keys() {
-            if !param_names.contains(n) {
-                param_names.push(n.clone());
+
+    /// Adds a block of explicit cases, named `label` in problems.
+    fn add_explicit(&mut self, label: String, block: Block) {
+        for n in &block.names {
+            if !self.param_names.contains(n) {
+                self.param_names.push(n.clone());
             }
         }
-    }
-    Axes {
-        entries: entries_of,
-        param_names,
+        self.explicit.push(block);
+        self.explicit_labels.push(label);
     }
 }
 
 /// The rules that need no case: the name, every parameter name (applied
 /// alone to the base), the stability settings, `flush_rows`.
-fn checks(grid: &GridFile, base: &Base, axes: &Axes, problems: &mut Problems) {
+fn checks<'a>(grid: &'a GridFile, base: &Base, axes: &'a Axes, problems: &mut Problems) {
     if !valid_name(&grid.grid.name) {
         let given = format!("\"{}\"", clip(&grid.grid.name, 60).escape_debug());
         problems.push(GridProblem::Name { given });
@@ -183,16 +260,15 @@ fn checks(grid: &GridFile, base: &Base, axes: &Axes, problems: &mut Problems) {
         .overrides
         .iter()
         .map(|(n, v)| ("overrides".into(), n, v));
-    let axis_names = axes.entries.iter().enumerate().flat_map(|(k, entries)| {
-        let first = entries.first().map(Vec::as_slice).unwrap_or_default();
-        first
+    let first_rows = |blocks: &'a [Block], labels: &'a [String]| {
+        blocks
             .iter()
-            .map(move |(n, v)| (format!("axis[{}]", k + 1), n, v))
-    });
-    let case_names = grid.case.iter().enumerate().flat_map(|(i, c)| {
-        c.iter()
-            .map(move |(n, v)| (format!("case[{}]", i + 1), n, v))
-    });
+            .zip(labels)
+            .filter(|(b, _)| !b.rows.is_empty())
+            .flat_map(|(b, label)| b.pairs(0).map(move |(n, v)| (label.clone(), n, v)))
+    };
+    let axis_names = first_rows(&axes.entries, &axes.labels);
+    let case_names = first_rows(&axes.explicit, &axes.explicit_labels);
     for (label, name, value) in overrides.chain(axis_names).chain(case_names) {
         if let Some(p) = check_parameter(&base.tree, label, name, value) {
             problems.push(p);
@@ -285,12 +361,16 @@ pub(super) struct Expanded {
 /// explicit cases; refuses the grid if any case is invalid, if two cases
 /// are the same scenario, or if there is none.
 fn expand(grid: &GridFile, base: &Base, axes: Axes, file: &str) -> Result<Expanded, Problems> {
-    let product = if axes.entries.is_empty() && !grid.case.is_empty() {
+    let explicit = axes.explicit.iter().map(|b| b.rows.len()).sum::<usize>();
+    let product = if axes.entries.is_empty() && explicit > 0 {
         0.0
     } else {
-        axes.entries.iter().map(|e| e.len() as f64).product::<f64>()
+        axes.entries
+            .iter()
+            .map(|e| e.rows.len() as f64)
+            .product::<f64>()
     };
-    let total = product + grid.case.len() as f64;
+    let total = product + explicit as f64;
     if total > MAX_CASES as f64 {
         return Err(GridProblem::TooManyCases { total }.into());
     }
@@ -299,7 +379,7 @@ fn expand(grid: &GridFile, base: &Base, axes: Axes, file: &str) -> Result<Expand
         .iter()
         .map(|(k, v)| (k.clone(), v.clone()))
         .collect();
-    let assignments = Assignments::new(axes.entries, &grid.case);
+    let assignments = Assignments::new(axes.entries, axes.explicit);
     let mut e = Expanded {
         param_names: axes.param_names,
         overrides,

@@ -75,6 +75,28 @@ pub enum GridProblem {
         /// Its parameters.
         names: String,
     },
+    /// An axis's `values` that is neither a list nor a well-formed
+    /// linspace/logspace, or generates values its parameter cannot take.
+    #[error("{axis} ({names}): {message}")]
+    AxisValues {
+        /// `axis[k]`.
+        axis: String,
+        /// Its parameters.
+        names: String,
+        /// Why (the rule, and what was given).
+        message: String,
+    },
+    /// A `[sampling]` setting that breaks a rule (the message names it).
+    #[error("{0}")]
+    Sampling(String),
+    /// The `[cases]` file cannot be read or has a bad header, row or cell.
+    #[error("cases.file {path}: {message}")]
+    CasesFile {
+        /// The file, as resolved from the grid file's folder.
+        path: String,
+        /// Why, with the line or row and column where there is one.
+        message: String,
+    },
     /// A zipped axis's value that is not a row of one value per parameter.
     #[error("{axis}: value {value} must be a list of {width} values (one per parameter)")]
     AxisRow {
