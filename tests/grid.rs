@@ -807,6 +807,7 @@ const PINNED_IDS: &str = "
 compare-example1.toml 6d438ecfe9abea32
 compare-example2.toml 6cdf77b419be87d8
 compare-example3.toml c9ad3fc3c28010a2
+design-example1.toml ddf7141a547e900d
 example1-conventional.toml 63fd3fcb6c9610ae
 example1.toml 59de45a30fc3c3c2
 example2-beta.toml c8f51fc10b16886c

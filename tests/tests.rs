@@ -6,6 +6,7 @@ mod chains;
 mod cli;
 mod common;
 mod continuum;
+mod designs;
 mod conventional;
 mod dynamics;
 mod element;

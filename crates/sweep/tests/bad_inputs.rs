@@ -188,6 +188,26 @@ fn generate(name: &str, work: &Path, data: &Path) -> Result<PathBuf, String> {
                 b"[grid]\nname = \"fifo-base\"\nbase = \"fifo.toml\"\n",
             )
         }
+        "grid_big_cases" | "grid_fifo_cases" => {
+            let cases = if name == "grid_big_cases" {
+                let mut t = String::from("ea\n");
+                while t.len() < 5 << 20 {
+                    t.push_str("18000000.0\n");
+                }
+                write("big_cases.csv", t.as_bytes())?
+            } else {
+                let fifo = generate("fifo", work, data)?;
+                let p = work.join("fifo_cases.csv");
+                std::fs::rename(&fifo, &p).map_err(io)?;
+                p
+            };
+            let grid = format!(
+                "{}\n[cases]\nfile = \"{}\"\n",
+                grid_head(data, "cases-file"),
+                cases.file_name().and_then(|f| f.to_str()).unwrap_or_default()
+            );
+            write(&format!("{name}.toml"), grid.as_bytes())
+        }
         "non_utf8" => {
             let mut b = b"# caf\xe9 (Latin-1)\n".to_vec();
             b.extend_from_slice(base_text(data).as_bytes());
