@@ -21,8 +21,7 @@ fn grid(body: &str) -> String {
 }
 
 fn plan(body: &str) -> Plan {
-    Plan::from_str(&grid(body), "designs.toml", Path::new("."))
-        .unwrap_or_else(|e| panic!("{e}"))
+    Plan::from_str(&grid(body), "designs.toml", Path::new(".")).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// The grid error of `body` (in folder `dir`) as text, which names the
@@ -74,7 +73,10 @@ fn linspace_and_logspace_give_the_hand_computed_values() {
     let beta: Vec<f64> = p.cases.iter().map(|c| float(&p, c, "beta")).collect();
     assert_eq!(beta.len(), 3);
     assert_eq!((beta[0], beta[2]), (1e-5, 1e-3));
-    assert!((beta[1] - 1e-4).abs() <= 1e-4 * 8.0 * f64::EPSILON, "{beta:?}");
+    assert!(
+        (beta[1] - 1e-4).abs() <= 1e-4 * 8.0 * f64::EPSILON,
+        "{beta:?}"
+    );
 
     // n = 1 gives [a]; an integer parameter gets integers
     let p = plan(&axis("ea", "{ linspace = [1.8e7, 3.6e7, 1] }"));
@@ -84,7 +86,12 @@ fn linspace_and_logspace_give_the_hand_computed_values() {
     let e: Vec<i64> = p
         .cases
         .iter()
-        .map(|c| p.param(c, "elements_per_link").unwrap().as_integer().unwrap())
+        .map(|c| {
+            p.param(c, "elements_per_link")
+                .unwrap()
+                .as_integer()
+                .unwrap()
+        })
         .collect();
     assert_eq!(e, [2, 4, 6, 8]);
     assert_eq!(p.resolve(&p.cases[3]).model.mesh.elements.len(), 8);
@@ -254,9 +261,15 @@ fn sampling_is_the_last_axis_of_the_product() {
     let p = plan(&body);
     assert_eq!(p.cases.len(), 7);
     assert_eq!(p.param_names, ["elements_per_link", "rigid_ratio"]);
-    let e = |i: usize| p.param(&p.cases[i], "elements_per_link").and_then(Value::as_integer);
+    let e = |i: usize| {
+        p.param(&p.cases[i], "elements_per_link")
+            .and_then(Value::as_integer)
+    };
     let r = |i: usize| float(&p, &p.cases[i], "rigid_ratio");
-    assert_eq!((0..6).map(e).collect::<Vec<_>>(), [2, 2, 2, 4, 4, 4].map(Some));
+    assert_eq!(
+        (0..6).map(e).collect::<Vec<_>>(),
+        [2, 2, 2, 4, 4, 4].map(Some)
+    );
     for i in 0..3 {
         assert_eq!(r(i), r(i + 3));
     }
@@ -268,7 +281,10 @@ fn sampling_is_the_last_axis_of_the_product() {
         axis("rigid_ratio", "[0.0]"),
         sampling("random", 3, 1, &range("rigid_ratio", 0.0, 0.0625, ""))
     ));
-    assert!(e.contains("sampling: parameter `rigid_ratio` appears in more than one axis"), "{e}");
+    assert!(
+        e.contains("sampling: parameter `rigid_ratio` appears in more than one axis"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -316,12 +332,23 @@ fn cases_files_give_the_cases_of_the_same_tables() {
         assert_eq!(ids(&p), ids(&tables), "{file}");
         assert_eq!(p.param_names, ["rigid_ratio", "elements_per_link", "ea"]);
         let c = &p.cases[0];
-        assert_eq!(p.param(c, "rigid_ratio"), Some(&Value::Float(0.0)), "{file}");
-        assert_eq!(p.param(c, "elements_per_link"), Some(&Value::Integer(2)), "{file}");
+        assert_eq!(
+            p.param(c, "rigid_ratio"),
+            Some(&Value::Float(0.0)),
+            "{file}"
+        );
+        assert_eq!(
+            p.param(c, "elements_per_link"),
+            Some(&Value::Integer(2)),
+            "{file}"
+        );
         assert_eq!(p.resolve(&p.cases[2]).model.mesh.elements.len(), 6);
     }
     // with an axis: the file's rows come after the product, as [[case]] do
-    let body = format!("{}[cases]\nfile = \"points.csv\"\n", axis("alpha", "[0.1, 0.2]"));
+    let body = format!(
+        "{}[cases]\nfile = \"points.csv\"\n",
+        axis("alpha", "[0.1, 0.2]")
+    );
     let p = Plan::from_str(&grid(&body), "designs.toml", &d).unwrap();
     assert_eq!(p.cases.len(), 5);
     assert_eq!(p.param(&p.cases[2], "alpha"), None);
@@ -333,9 +360,18 @@ fn cases_files_give_the_cases_of_the_same_tables() {
 fn write_parquet(path: &Path) {
     use arrow_array::{ArrayRef, Float64Array, Int64Array, RecordBatch};
     let cols: Vec<(&str, ArrayRef)> = vec![
-        ("rigid_ratio", Arc::new(Float64Array::from(vec![0.0, 0.03125, 0.0625]))),
-        ("elements_per_link", Arc::new(Int64Array::from(vec![2, 4, 6]))),
-        ("ea", Arc::new(Int64Array::from(vec![18_000_000, 36_000_000, 20_000_000]))),
+        (
+            "rigid_ratio",
+            Arc::new(Float64Array::from(vec![0.0, 0.03125, 0.0625])),
+        ),
+        (
+            "elements_per_link",
+            Arc::new(Int64Array::from(vec![2, 4, 6])),
+        ),
+        (
+            "ea",
+            Arc::new(Int64Array::from(vec![18_000_000, 36_000_000, 20_000_000])),
+        ),
     ];
     let batch = RecordBatch::try_from_iter(cols).unwrap();
     let f = std::fs::File::create(path).unwrap();
@@ -414,12 +450,22 @@ fn bad_cases_files_name_the_file_the_place_and_the_rule() {
 /// exit code and stdout.
 fn child(args: &[&str]) -> (i32, String) {
     let out = std::process::Command::new(std::env::current_exe().unwrap())
-        .args(["--ignored", "--exact", "cli::child_sweep", "--nocapture", "--test-threads", "1"])
+        .args([
+            "--ignored",
+            "--exact",
+            "cli::child_sweep",
+            "--nocapture",
+            "--test-threads",
+            "1",
+        ])
         .env("FLEXLINK_CLI_ARGS", args.join("\n"))
         .stdin(std::process::Stdio::null())
         .output()
         .unwrap();
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into_owned())
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+    )
 }
 
 /// `sweep check` counts the cases of each kind of design, and the shipped
@@ -427,7 +473,11 @@ fn child(args: &[&str]) -> (i32, String) {
 #[test]
 fn check_prints_the_case_count_of_designs() {
     let d = tmpdir("check");
-    write(&d, "points.csv", "rigid_ratio,elements_per_link\n0.0,2\n0.01,3\n");
+    write(
+        &d,
+        "points.csv",
+        "rigid_ratio,elements_per_link\n0.0,2\n0.01,3\n",
+    );
     let body = format!(
         "{}{}[cases]\nfile = \"points.csv\"\n",
         axis("ea", "{ logspace = [1e7, 4e7, 3] }"),
@@ -442,6 +492,9 @@ fn check_prints_the_case_count_of_designs() {
     let example = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/design-example1.toml");
     let (code, out) = child(&["check", example.to_str().unwrap(), "--threads", "1"]);
     assert_eq!(code, 0, "{out}");
-    assert!(out.contains("valid grid \"design-example1\"; 8 cases"), "{out}");
+    assert!(
+        out.contains("valid grid \"design-example1\"; 8 cases"),
+        "{out}"
+    );
     std::fs::remove_dir_all(&d).unwrap();
 }

@@ -204,7 +204,10 @@ fn generate(name: &str, work: &Path, data: &Path) -> Result<PathBuf, String> {
             let grid = format!(
                 "{}\n[cases]\nfile = \"{}\"\n",
                 grid_head(data, "cases-file"),
-                cases.file_name().and_then(|f| f.to_str()).unwrap_or_default()
+                cases
+                    .file_name()
+                    .and_then(|f| f.to_str())
+                    .unwrap_or_default()
             );
             write(&format!("{name}.toml"), grid.as_bytes())
         }

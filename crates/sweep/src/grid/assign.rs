@@ -135,8 +135,14 @@ mod tests {
     #[test]
     fn cases_are_the_product_then_the_explicit_rows() {
         let a = Assignments::new(
-            vec![block(&["a"], &[&[1], &[2]]), block(&["b", "c"], &[&[3, 4], &[5, 6], &[7, 8]])],
-            vec![block(&["d"], &[&[9]]), block(&["e", "f"], &[&[10, 11], &[12, 13]])],
+            vec![
+                block(&["a"], &[&[1], &[2]]),
+                block(&["b", "c"], &[&[3, 4], &[5, 6], &[7, 8]]),
+            ],
+            vec![
+                block(&["d"], &[&[9]]),
+                block(&["e", "f"], &[&[10, 11], &[12, 13]]),
+            ],
         );
         assert_eq!(a.len(), 9);
         let got: Vec<String> = (0..9).map(|i| show(&a, i)).collect();

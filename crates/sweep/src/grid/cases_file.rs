@@ -70,7 +70,9 @@ pub(super) fn read(section: &CasesSection, dir: &Path) -> Result<Block, (String,
     };
     let block = block.map_err(|ps| (shown.clone(), ps))?;
     if block.rows.is_empty() {
-        return Err(fail("has no rows: give one case per row below the header".into()));
+        return Err(fail(
+            "has no rows: give one case per row below the header".into(),
+        ));
     }
     Ok(block)
 }
@@ -180,17 +182,28 @@ fn csv_error(e: &csv::Error) -> String {
 
 /// One CSV cell as a value of `kind`.
 fn csv_cell(cell: &str, kind: Kind) -> Result<Value, String> {
-    let got = || format!("(got \"{}\")", flexlink_solver::error::clip(cell, 60).escape_debug());
+    let got = || {
+        format!(
+            "(got \"{}\")",
+            flexlink_solver::error::clip(cell, 60).escape_debug()
+        )
+    };
     if cell.is_empty() {
         return Err("empty cell (every case gives every column a value)".into());
     }
     match kind {
         Kind::Float => match cell.parse::<f64>() {
             Ok(x) if x.is_finite() => Ok(Value::Float(x)),
-            _ => Err(format!("must be a finite number, the parameter is a float {}", got())),
+            _ => Err(format!(
+                "must be a finite number, the parameter is a float {}",
+                got()
+            )),
         },
         Kind::Integer => cell.parse::<i64>().map(Value::Integer).map_err(|_| {
-            format!("must be a whole number such as 4, the parameter is an integer {}", got())
+            format!(
+                "must be a whole number such as 4, the parameter is an integer {}",
+                got()
+            )
         }),
         Kind::Text => Ok(Value::String(cell.to_string())),
         Kind::Bool => match cell {
@@ -294,13 +307,11 @@ fn parquet_cell(col: &dyn Array, i: usize, kind: Kind) -> Result<Value, String> 
         )
     };
     match kind {
-        Kind::Float => float_cell(col, i)
-            .ok_or_else(wrong)
-            .and_then(|x| {
-                x.is_finite()
-                    .then_some(Value::Float(x))
-                    .ok_or_else(|| format!("must be a finite number (got {x})"))
-            }),
+        Kind::Float => float_cell(col, i).ok_or_else(wrong).and_then(|x| {
+            x.is_finite()
+                .then_some(Value::Float(x))
+                .ok_or_else(|| format!("must be a finite number (got {x})"))
+        }),
         Kind::Integer => integer_cell(col, i)
             .ok_or_else(wrong)?
             .map(Value::Integer)
@@ -337,7 +348,9 @@ fn integer_cell(col: &dyn Array, i: usize) -> Option<Option<i64>> {
             })*
         };
     }
-    try_type!(Int64Type, Int32Type, Int16Type, Int8Type, UInt32Type, UInt16Type, UInt8Type, UInt64Type);
+    try_type!(
+        Int64Type, Int32Type, Int16Type, Int8Type, UInt32Type, UInt16Type, UInt8Type, UInt64Type
+    );
     None
 }
 

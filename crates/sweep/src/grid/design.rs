@@ -179,11 +179,17 @@ mod tests {
         let v = spaced(1e-6, 1e-3, 4, true);
         assert_eq!((v[0], v[3]), (1e-6, 1e-3));
         for (got, want) in v.iter().zip([1e-6, 1e-5, 1e-4, 1e-3]) {
-            assert!((got - want).abs() <= 8.0 * f64::EPSILON * want, "{got} vs {want}");
+            assert!(
+                (got - want).abs() <= 8.0 * f64::EPSILON * want,
+                "{got} vs {want}"
+            );
         }
         let v = spaced(1.0, 16.0, 5, true);
         for (got, want) in v.iter().zip([1.0, 2.0, 4.0, 8.0, 16.0]) {
-            assert!((got - want).abs() <= 8.0 * f64::EPSILON * want, "{got} vs {want}");
+            assert!(
+                (got - want).abs() <= 8.0 * f64::EPSILON * want,
+                "{got} vs {want}"
+            );
         }
         assert_eq!(spaced(5.0, 1.0, 1, true), [5.0]);
     }
@@ -210,8 +216,8 @@ mod tests {
         .unwrap_err();
         assert!(e.contains("gives 3.5, not a whole number"), "{e}");
         assert!(e.contains("integer parameter"), "{e}");
-        let e = axis_values(Some("formulation"), &toml_value("{ linspace = [0, 1, 2] }"))
-            .unwrap_err();
+        let e =
+            axis_values(Some("formulation"), &toml_value("{ linspace = [0, 1, 2] }")).unwrap_err();
         assert!(e.contains("takes text values"), "{e}");
         // floats stay floats, even from integer endpoints
         let f = axis_values(Some("ea"), &toml_value("{ linspace = [1, 3, 3] }")).unwrap();
@@ -222,16 +228,31 @@ mod tests {
     fn malformed_specs_are_refused_with_the_rule() {
         let err = |s: &str| axis_values(Some("ea"), &toml_value(s)).unwrap_err();
         for (spec, needle) in [
-            ("{ linspace = [0, 1] }", "values.linspace: must be [a, b, n]"),
+            (
+                "{ linspace = [0, 1] }",
+                "values.linspace: must be [a, b, n]",
+            ),
             ("{ linspace = [0, 1, 0] }", "n a whole number ≥ 1"),
             ("{ linspace = [0, 1, 2.0] }", "values.linspace: must be"),
             ("{ linspace = [0, \"x\", 2] }", "values.linspace: must be"),
             ("{ linspace = [0, nan, 2] }", "values.linspace: must be"),
-            ("{ linspace = [0, 1, 2000000] }", "n must be at most 1000000"),
-            ("{ logspace = [0, 1, 3] }", "not exponents: like numpy.geomspace"),
+            (
+                "{ linspace = [0, 1, 2000000] }",
+                "n must be at most 1000000",
+            ),
+            (
+                "{ logspace = [0, 1, 3] }",
+                "not exponents: like numpy.geomspace",
+            ),
             ("{ logspace = [1, -1, 3] }", "got a = 1.0, b = -1.0"),
-            ("{ geomspace = [1, 2, 3] }", "values: must be a list, { linspace"),
-            ("{ linspace = [0, 1, 2], logspace = [1, 2, 2] }", "values: must be a list"),
+            (
+                "{ geomspace = [1, 2, 3] }",
+                "values: must be a list, { linspace",
+            ),
+            (
+                "{ linspace = [0, 1, 2], logspace = [1, 2, 2] }",
+                "values: must be a list",
+            ),
             ("5", "values: must be a list"),
         ] {
             let e = err(spec);

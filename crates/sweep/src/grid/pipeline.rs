@@ -4,9 +4,9 @@
 //! needs or the typed problems it found ([`GridProblem`]); nothing is
 //! computed for a case before the grid file and its base scenario pass.
 
+use super::assign::Block;
 use super::params::{self, ParamError};
 use super::problem::{GridProblem, Problems};
-use super::assign::Block;
 use super::{valid_name, Assignments, Case, Fnv, GridFile, Plan, StabilitySection, MAX_CASES};
 use crate::error::SweepError;
 use flexlink_solver::error::{clip, clip_message};
@@ -157,9 +157,12 @@ fn axes(grid: &GridFile, dir: &Path, problems: &mut Problems) -> Axes {
     if let Some(c) = &grid.cases {
         match super::cases_file::read(c, dir) {
             Ok(block) => out.add_explicit("cases.file".into(), block),
-            Err((path, ms)) => ms
-                .into_iter()
-                .for_each(|message| problems.push(GridProblem::CasesFile { path: path.clone(), message })),
+            Err((path, ms)) => ms.into_iter().for_each(|message| {
+                problems.push(GridProblem::CasesFile {
+                    path: path.clone(),
+                    message,
+                })
+            }),
         }
     }
     out
@@ -195,7 +198,11 @@ fn axis_block(axis: &str, ax: &super::Axis, problems: &mut Problems) -> Option<B
         Ok(v) => v,
         Err(message) => {
             let (axis, names) = (axis.to_string(), label);
-            problems.push(GridProblem::AxisValues { axis, names, message });
+            problems.push(GridProblem::AxisValues {
+                axis,
+                names,
+                message,
+            });
             return None;
         }
     };

@@ -124,7 +124,9 @@ pub(super) fn design(s: &SamplingSection) -> Result<Block, Vec<String>> {
     }
     let maps = maps(s, kind, &mut problems);
     match kind {
-        Some(kind) if problems.is_empty() => Ok(points(kind, s.n as usize, s.seed as u32, s, &maps)),
+        Some(kind) if problems.is_empty() => {
+            Ok(points(kind, s.n as usize, s.seed as u32, s, &maps))
+        }
         _ => Err(problems),
     }
 }
@@ -132,9 +134,7 @@ pub(super) fn design(s: &SamplingSection) -> Result<Block, Vec<String>> {
 /// Each parameter's map, checking names, ranges and scales.
 fn maps(s: &SamplingSection, kind: Option<Design>, problems: &mut Vec<String>) -> Vec<Map> {
     if s.parameter.is_empty() {
-        problems.push(
-            "sampling: give at least one [[sampling.parameter]] (name, min, max)".into(),
-        );
+        problems.push("sampling: give at least one [[sampling.parameter]] (name, min, max)".into());
     }
     if kind == Some(Design::Sobol) && s.parameter.len() > MAX_SOBOL_PARAMETERS {
         problems.push(format!(
@@ -184,9 +184,7 @@ fn map_of(p: &SampledParameter) -> Result<Map, String> {
             if min > 0.0 {
                 Ok(Map::Log(min, max))
             } else {
-                Err(format!(
-                    "scale = \"log\" needs min > 0 (got min = {min:?})"
-                ))
+                Err(format!("scale = \"log\" needs min > 0 (got min = {min:?})"))
             }
         }
         None | Some(Kind::Float) => Ok(Map::Linear(min, max)),
@@ -262,9 +260,7 @@ impl Map {
     fn value(self, u: f64) -> Value {
         match self {
             Map::Linear(a, b) => Value::Float((a + (b - a) * u).clamp(a, b)),
-            Map::Log(a, b) => {
-                Value::Float((a.ln() + (b.ln() - a.ln()) * u).exp().clamp(a, b))
-            }
+            Map::Log(a, b) => Value::Float((a.ln() + (b.ln() - a.ln()) * u).exp().clamp(a, b)),
             Map::Integers(a, b) => {
                 let span = (b - a + 1) as f64;
                 Value::Integer((a + (u * span).floor() as i64).min(b))
@@ -277,7 +273,12 @@ impl Map {
 mod tests {
     use super::*;
 
-    fn section(kind: &str, n: i64, seed: i64, params: &[(&str, f64, f64, Option<&str>)]) -> SamplingSection {
+    fn section(
+        kind: &str,
+        n: i64,
+        seed: i64,
+        params: &[(&str, f64, f64, Option<&str>)],
+    ) -> SamplingSection {
         SamplingSection {
             kind: kind.into(),
             n,
@@ -340,7 +341,11 @@ mod tests {
                     let (x, y) = (u[i * d], u[i * d + 1]);
                     count[(x * na as f64) as usize * nb + (y * nb as f64) as usize] += 1;
                 }
-                assert!(count.iter().all(|&c| c == 1), "k {k} box 2^-{a} × 2^-{}", k - a);
+                assert!(
+                    count.iter().all(|&c| c == 1),
+                    "k {k} box 2^-{a} × 2^-{}",
+                    k - a
+                );
             }
         }
     }
