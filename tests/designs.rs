@@ -498,3 +498,62 @@ fn check_prints_the_case_count_of_designs() {
     );
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// A sampled grid's rows are rerun from the folder alone (the design is
+/// drawn again from the stored grid text); a cases-file grid's need the
+/// file beside the folder's parts, and without it the rerun names the path.
+#[test]
+fn rerun_draws_the_design_again_and_names_a_missing_cases_file() {
+    let d = tmpdir("rerun");
+    write(
+        &d,
+        "points.csv",
+        "rigid_ratio,elements_per_link\n0.0,2\n0.01,3\n",
+    );
+    let sampled = sampling(
+        "latin_hypercube",
+        3,
+        5,
+        &range("rigid_ratio", 0.0, 0.05, ""),
+    );
+    for (name, body) in [
+        ("sampled", sampled),
+        ("file", "[cases]\nfile = \"points.csv\"\n".into()),
+    ] {
+        let g = write(
+            &d,
+            &format!("{name}.toml"),
+            &grid(&body).replace("0.01\n", "0.001\n"),
+        );
+        let out = d.join(name);
+        let code = crate::common::sweep(&[
+            "run",
+            g.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "-q",
+        ]);
+        assert_eq!(code.unwrap(), 0);
+        let plan = Plan::from_file(&g).unwrap();
+        let id = &plan.cases[1].id;
+        match flexlink_sweep::rerun::rerun(&out, id) {
+            Ok(rr) => {
+                assert_eq!(name, "sampled");
+                assert!(rr.differences.is_empty(), "{:?}", rr.differences);
+            }
+            Err(e) => {
+                assert_eq!(name, "file");
+                let path = out.join("points.csv").display().to_string();
+                assert!(
+                    e.to_string()
+                        .contains(&format!("cases.file {path}: cannot read")),
+                    "{e}"
+                );
+                std::fs::copy(d.join("points.csv"), out.join("points.csv")).unwrap();
+                let rr = flexlink_sweep::rerun::rerun(&out, id).unwrap();
+                assert!(rr.differences.is_empty(), "{:?}", rr.differences);
+            }
+        }
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
