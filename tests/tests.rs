@@ -7,6 +7,7 @@ mod cli;
 mod common;
 mod continuum;
 mod conventional;
+mod designs;
 mod dynamics;
 mod element;
 mod grid;
