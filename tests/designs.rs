@@ -500,16 +500,14 @@ fn check_prints_the_case_count_of_designs() {
 }
 
 /// A sampled grid's rows are rerun from the folder alone (the design is
-/// drawn again from the stored grid text); a cases-file grid's need the
-/// file beside the folder's parts, and without it the rerun names the path.
+/// drawn again from the stored grid text), and so are a cases-file grid's:
+/// the folder keeps the file as `inputs/cases.csv`, so the rerun works with
+/// the original file gone.
 #[test]
-fn rerun_draws_the_design_again_and_names_a_missing_cases_file() {
+fn rerun_draws_the_design_again_and_reads_the_kept_cases_file() {
     let d = tmpdir("rerun");
-    write(
-        &d,
-        "points.csv",
-        "rigid_ratio,elements_per_link\n0.0,2\n0.01,3\n",
-    );
+    let csv = "rigid_ratio,elements_per_link\n0.0,2\n0.01,3\n";
+    write(&d, "points.csv", csv);
     let sampled = sampling(
         "latin_hypercube",
         3,
@@ -535,25 +533,17 @@ fn rerun_draws_the_design_again_and_names_a_missing_cases_file() {
         ]);
         assert_eq!(code.unwrap(), 0);
         let plan = Plan::from_file(&g).unwrap();
-        let id = &plan.cases[1].id;
-        match flexlink_sweep::rerun::rerun(&out, id) {
-            Ok(rr) => {
-                assert_eq!(name, "sampled");
-                assert!(rr.differences.is_empty(), "{:?}", rr.differences);
-            }
-            Err(e) => {
-                assert_eq!(name, "file");
-                let path = out.join("points.csv").display().to_string();
-                assert!(
-                    e.to_string()
-                        .contains(&format!("cases.file {path}: cannot read")),
-                    "{e}"
-                );
-                std::fs::copy(d.join("points.csv"), out.join("points.csv")).unwrap();
-                let rr = flexlink_sweep::rerun::rerun(&out, id).unwrap();
-                assert!(rr.differences.is_empty(), "{:?}", rr.differences);
-            }
+        let id = plan.cases[1].id.clone();
+        if name == "file" {
+            assert_eq!(
+                std::fs::read_to_string(out.join("inputs/cases.csv")).unwrap(),
+                csv
+            );
+            std::fs::remove_file(d.join("points.csv")).unwrap();
         }
+        let rr = flexlink_sweep::rerun::rerun(&out, &id).unwrap();
+        assert!(rr.differences.is_empty(), "{name}: {:?}", rr.differences);
+        assert!(rr.compared > 10, "{name}: {}", rr.compared);
     }
     std::fs::remove_dir_all(&d).unwrap();
 }

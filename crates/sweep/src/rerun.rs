@@ -107,6 +107,13 @@ fn plan_of(dir: &Path, meta: &HashMap<String, String>) -> Result<Plan, SweepErro
         g.remove("base");
     }
     grid.insert("scenario".into(), toml::Value::Table(base));
+    // the folder's copy of the cases file, read relative to the folder
+    if let (Some(kept), Some(c)) = (
+        meta.get("flexlink.cases_file"),
+        grid.get_mut("cases").and_then(|c| c.as_table_mut()),
+    ) {
+        c.insert("file".into(), toml::Value::String(kept.clone()));
+    }
     let text = toml::to_string(&grid).map_err(|e| bad(dir, e.to_string()))?;
     let file = format!("{} (from {})", get("flexlink.grid_path")?, dir.display());
     let plan = Plan::from_str(&text, &file, dir)?;

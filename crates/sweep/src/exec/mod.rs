@@ -109,6 +109,27 @@ fn prepare(out: &Path, shard: Shard) -> Result<FolderLock, SweepError> {
     })
 }
 
+/// Keeps the grid's `[cases]` file in the folder (`DIR/inputs/cases.<ext>`,
+/// written atomically unless it is there already), so that every row can be
+/// run again from the folder alone (`sweep rerun`).
+fn keep_inputs(plan: &Plan, out: &Path) -> Result<(), SweepError> {
+    let Some(input) = &plan.cases_input else {
+        return Ok(());
+    };
+    let path = out.join(input.stored_name());
+    if std::fs::read(&path).is_ok_and(|b| b == input.bytes) {
+        return Ok(());
+    }
+    crate::output::atomic::write_atomically(
+        &path,
+        |e| write_err(&path, e),
+        |mut f| {
+            std::io::Write::write_all(&mut f, &input.bytes).map_err(|e| write_err(&path, e))?;
+            Ok(f)
+        },
+    )
+}
+
 /// Runs the cases of `plan` selected by `opts`.
 pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
     let out = &opts.out;
@@ -127,6 +148,7 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
         }
     };
     lock.claim().map_err(|e| write_err(out, e))?;
+    keep_inputs(plan, out)?;
     let tag = format!("part-{}-", opts.shard.tag());
     let mut summary = Summary::default();
     for dir in Table::ALL.map(|t| t.dir(out)) {

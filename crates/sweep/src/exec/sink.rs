@@ -141,6 +141,10 @@ pub fn main_table(plan: &Plan) -> Table {
 }
 
 fn metadata(plan: &Plan, opts: &RunOptions) -> Vec<(String, String)> {
+    let cases_file = plan
+        .cases_input
+        .as_ref()
+        .map(|c| ("flexlink.cases_file".to_string(), c.stored_name()));
     vec![
         ("flexlink.grid".into(), plan.text.clone()),
         ("flexlink.grid_path".into(), plan.file.clone()),
@@ -148,4 +152,7 @@ fn metadata(plan: &Plan, opts: &RunOptions) -> Vec<(String, String)> {
         ("flexlink.base_scenario".into(), plan.base_text()),
         ("flexlink.shard".into(), opts.shard.to_string()),
     ]
+    .into_iter()
+    .chain(cases_file)
+    .collect()
 }

@@ -45,10 +45,30 @@ pub struct CasesSection {
     pub file: String,
 }
 
+/// A cases file as read: what a results folder keeps of it
+/// (`DIR/inputs/cases.<ext>`), so that `sweep rerun` needs nothing else.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CasesInput {
+    /// `csv` or `parquet`.
+    pub ext: &'static str,
+    /// The file's bytes (at most [`flexlink_solver::scenario::MAX_INPUT_BYTES`]).
+    pub bytes: Vec<u8>,
+}
+
+impl CasesInput {
+    /// Its path in a results folder, relative to the folder.
+    pub fn stored_name(&self) -> String {
+        format!("inputs/cases.{}", self.ext)
+    }
+}
+
 /// Reads the cases file `section.file` (relative to `dir`): one block of
-/// rows in column order; or its problems, each a message (the caller
-/// prefixes the file's path).
-pub(super) fn read(section: &CasesSection, dir: &Path) -> Result<Block, (String, Vec<String>)> {
+/// rows in column order and the file as read; or its problems, each a
+/// message (the caller prefixes the file's path).
+pub(super) fn read(
+    section: &CasesSection,
+    dir: &Path,
+) -> Result<(Block, CasesInput), (String, Vec<String>)> {
     let path = dir.join(&section.file);
     let shown = path.display().to_string();
     let fail = |m: String| (shown.clone(), vec![m]);
@@ -63,6 +83,10 @@ pub(super) fn read(section: &CasesSection, dir: &Path) -> Result<Block, (String,
             other => format!("refused: {other}"),
         })
     })?;
+    let input = CasesInput {
+        ext: if parquet { "parquet" } else { "csv" },
+        bytes: bytes.clone(),
+    };
     let block = if parquet {
         read_parquet(bytes)
     } else {
@@ -74,7 +98,7 @@ pub(super) fn read(section: &CasesSection, dir: &Path) -> Result<Block, (String,
             "has no rows: give one case per row below the header".into(),
         ));
     }
-    Ok(block)
+    Ok((block, input))
 }
 
 /// The kind of each column, or why a column name is refused.

@@ -231,6 +231,8 @@ pub struct Plan {
     pub reference_of: Vec<u32>,
     /// Compared signal.
     pub compare: String,
+    /// The `[cases]` file as read, which a results folder keeps.
+    pub cases_input: Option<cases_file::CasesInput>,
 }
 
 /// Whether `name` is a valid [`GridSection::name`].

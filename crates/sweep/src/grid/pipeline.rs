@@ -28,6 +28,7 @@ pub(super) fn build(text: &str, file: &str, dir: &Path) -> Result<Plan, SweepErr
     let axes = axes(&grid, dir, &mut problems);
     checks(&grid, &base, &axes, &mut problems);
     problems.check(file)?;
+    let cases_input = axes.cases_input.clone();
     let expanded = expand(&grid, &base, axes, file).map_err(fail)?;
     let compare = compare(&grid, &expanded).map_err(|p| fail(p.into()))?;
     let reference_of = reference(&grid, &expanded).map_err(|p| fail(p.into()))?;
@@ -53,6 +54,7 @@ pub(super) fn build(text: &str, file: &str, dir: &Path) -> Result<Plan, SweepErr
         assignments,
         reference_of,
         compare,
+        cases_input,
     })
 }
 
@@ -118,6 +120,8 @@ pub(super) struct Axes {
     /// Each explicit block's name in problems: `case[k]` or `cases.file`.
     explicit_labels: Vec<String>,
     param_names: Vec<String>,
+    /// The `[cases]` file as read.
+    cases_input: Option<super::cases_file::CasesInput>,
 }
 
 /// Every axis, the sampling design and the cases file, read and checked.
@@ -130,6 +134,7 @@ fn axes(grid: &GridFile, dir: &Path, problems: &mut Problems) -> Axes {
         explicit: Vec::new(),
         explicit_labels: Vec::new(),
         param_names: Vec::new(),
+        cases_input: None,
     };
     if let Some(total) = too_many(grid) {
         problems.push(GridProblem::TooManyCases { total });
@@ -155,7 +160,10 @@ fn axes(grid: &GridFile, dir: &Path, problems: &mut Problems) -> Axes {
     }
     if let Some(c) = &grid.cases {
         match super::cases_file::read(c, dir) {
-            Ok(block) => out.add_explicit("cases.file".into(), block),
+            Ok((block, input)) => {
+                out.add_explicit("cases.file".into(), block);
+                out.cases_input = Some(input);
+            }
             Err((path, ms)) => ms.into_iter().for_each(|message| {
                 problems.push(GridProblem::CasesFile {
                     path: path.clone(),
