@@ -58,3 +58,15 @@ impl SweepError {
         }
     }
 }
+
+impl From<flexlink_results::FolderError> for SweepError {
+    /// A folder in an older layout is refused input (exit 2); one that
+    /// cannot be listed is an output failure (exit 1).
+    fn from(e: flexlink_results::FolderError) -> SweepError {
+        use flexlink_results::FolderError::*;
+        match e {
+            OldLayout { path, message } => SweepError::Resume { path, message },
+            Io { path, message } => SweepError::Write { path, message },
+        }
+    }
+}

@@ -10,10 +10,9 @@
 //! The handler only stores to atomics, calls `unlink` and `_exit`, all
 //! async-signal-safe.
 
+use flexlink_results::atomic::TEMPORARY;
 use flexlink_solver::Cancel;
-use std::ffi::CString;
-use std::path::Path;
-use std::sync::atomic::{AtomicBool, AtomicI32, AtomicPtr, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 use std::sync::{Arc, OnceLock};
 
 /// Exit code after a SIGINT (Ctrl-C): finished rows are written; run again
@@ -27,8 +26,6 @@ pub const EXIT_TERMINATED: i32 = 6;
 static RECEIVED: AtomicI32 = AtomicI32::new(0);
 /// The process's cancel flag (shared by [`token`]'s clones).
 static FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
-/// The temporary file being written (a leaked C string), or null.
-static TEMPORARY: AtomicPtr<libc::c_char> = AtomicPtr::new(std::ptr::null_mut());
 
 /// A signal that stops a command.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -109,34 +106,5 @@ pub fn received() -> Option<Stop> {
         libc::SIGINT => Some(Stop::Interrupt),
         libc::SIGTERM => Some(Stop::Terminate),
         _ => None,
-    }
-}
-
-/// While it lives, a second signal removes `path` before exiting (the
-/// temporary file of an atomic write, [`crate::output::atomic`]). The path's
-/// C string is never freed (the handler may read it at any time): about a
-/// hundred bytes per file written.
-pub struct TemporaryGuard(*mut libc::c_char);
-
-impl TemporaryGuard {
-    /// Registers `path` (paths with a NUL byte are not registered).
-    pub fn new(path: &Path) -> TemporaryGuard {
-        use std::os::unix::ffi::OsStrExt;
-        let p = CString::new(path.as_os_str().as_bytes())
-            .map(CString::into_raw)
-            .unwrap_or(std::ptr::null_mut());
-        TEMPORARY.store(p, Ordering::SeqCst);
-        TemporaryGuard(p)
-    }
-}
-
-impl Drop for TemporaryGuard {
-    fn drop(&mut self) {
-        let _ = TEMPORARY.compare_exchange(
-            self.0,
-            std::ptr::null_mut(),
-            Ordering::SeqCst,
-            Ordering::SeqCst,
-        );
     }
 }

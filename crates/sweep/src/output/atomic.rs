@@ -1,45 +1,8 @@
-//! Files that appear whole or not at all: write to a temporary file in the
-//! target's directory, flush and sync, then rename over the target.
+//! The one Parquet writer of the history and table outputs, on top of the
+//! atomic-write protocol of [`flexlink_results::atomic`] (re-exported here).
 
-use std::fs::File;
-use std::io;
-use std::path::{Path, PathBuf};
-
-/// Writes `path` through `write`; on any error the temporary file is removed
-/// and `path` is left untouched. `io_err` turns I/O failures into `E`.
-pub fn write_atomically<E>(
-    path: &Path,
-    io_err: impl Fn(io::Error) -> E,
-    write: impl FnOnce(File) -> Result<File, E>,
-) -> Result<(), E> {
-    let tmp = temp_path(path);
-    // a second signal removes the temporary file before exiting
-    let _guard = crate::signals::TemporaryGuard::new(&tmp);
-    let result = (|| {
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(&io_err)?;
-        }
-        let file = File::create(&tmp).map_err(&io_err)?;
-        let file = write(file)?;
-        file.sync_all().map_err(&io_err)?;
-        drop(file);
-        std::fs::rename(&tmp, path).map_err(&io_err)?;
-        Ok(())
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
-}
-
-/// `.NAME.tmp-PID@HOST` beside `path` ([`super::integrity::temp_name`]).
-fn temp_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(super::integrity::temp_name(&name))
-}
+pub use flexlink_results::atomic::{temp_name, write_atomically};
+use std::path::Path;
 
 /// Writes one Arrow record batch to the Parquet file `path` atomically
 /// (Snappy, row groups of at most `row_group_rows` rows, key-value

@@ -205,26 +205,8 @@ pub fn check_part(path: &Path) -> Result<PartCheck, Damage> {
     }
 }
 
-/// The temporary-file name of an atomic write of `target`:
-/// `.NAME.tmp-PID@HOST`.
-pub fn temp_name(target: &str) -> String {
-    format!(
-        ".{target}.tmp-{}@{}",
-        std::process::id(),
-        crate::output::lock::host_name()
-    )
-}
-
-/// The (target name, pid, host) of a temporary-file name, if it is one.
-fn parse_temp(name: &str) -> Option<(&str, u32, Option<&str>)> {
-    let rest = name.strip_prefix('.')?;
-    let (target, tail) = rest.rsplit_once(".tmp-")?;
-    let (pid, host) = match tail.split_once('@') {
-        Some((p, h)) => (p, Some(h)),
-        None => (tail, None),
-    };
-    Some((target, pid.parse().ok()?, host))
-}
+use flexlink_results::atomic::parse_temp;
+pub use flexlink_results::atomic::temp_name;
 
 /// Whether process `pid` is alive on this host.
 fn alive(pid: u32) -> bool {
@@ -237,7 +219,7 @@ fn alive(pid: u32) -> bool {
 /// host whose process is dead, and those whose target name `ours` claims
 /// (the parts of a shard whose lock this process holds).
 pub fn stale_temporaries(dir: &Path, ours: impl Fn(&str) -> bool) -> Vec<PathBuf> {
-    let host = crate::output::lock::host_name();
+    let host = flexlink_results::atomic::host_name();
     let Ok(rd) = std::fs::read_dir(dir) else {
         return Vec::new();
     };

@@ -77,14 +77,7 @@ fn gcd(a: usize, b: usize) -> usize {
     }
 }
 
-/// This host's name (from the kernel; "unknown" if it cannot be read).
-pub fn host_name() -> String {
-    std::fs::read_to_string("/proc/sys/kernel/hostname")
-        .map(|s| s.trim().to_string())
-        .ok()
-        .filter(|s| !s.is_empty())
-        .unwrap_or_else(|| "unknown".into())
-}
+pub use flexlink_results::atomic::host_name;
 
 fn io_err(path: &Path, e: impl std::fmt::Display) -> LockError {
     LockError::Io {

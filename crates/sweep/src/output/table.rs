@@ -184,28 +184,8 @@ pub fn write_part(
     write_batch(path, &batch, metadata, PART_ROW_GROUP_ROWS)
 }
 
-/// The `*.parquet` files (not hidden) directly in `dir`, sorted.
+/// The `*.parquet` files (not hidden) directly in `dir`, sorted
+/// ([`flexlink_results::layout::part_files`]).
 pub fn part_files(dir: &Path) -> Result<Vec<PathBuf>, SweepError> {
-    let rd = match std::fs::read_dir(dir) {
-        Ok(r) => r,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-        Err(e) => {
-            return Err(SweepError::Write {
-                path: dir.display().to_string(),
-                message: e.to_string(),
-            })
-        }
-    };
-    let mut v: Vec<PathBuf> = rd
-        .filter_map(|e| e.ok())
-        .map(|e| e.path())
-        .filter(|p| {
-            p.extension().is_some_and(|x| x == "parquet")
-                && !p
-                    .file_name()
-                    .is_some_and(|n| n.to_string_lossy().starts_with('.'))
-        })
-        .collect();
-    v.sort();
-    Ok(v)
+    Ok(flexlink_results::layout::part_files(dir)?)
 }

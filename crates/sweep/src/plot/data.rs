@@ -10,6 +10,7 @@ use arrow_array::cast::AsArray;
 use arrow_array::types::{Float64Type, Int64Type};
 use arrow_array::{Array, ArrayRef};
 use arrow_schema::DataType;
+use flexlink_results::FolderError;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -423,13 +424,9 @@ fn table_parts(dir: &Path, table: Layout) -> Result<Vec<PathBuf>, PlotError> {
 
 fn read_folder(dir: &Path, histories: bool, out: &mut Inputs) -> Result<(), PlotError> {
     crate::output::layout::refuse_old_layout(dir).map_err(|e| match e {
-        crate::error::SweepError::Resume { path, message } => {
+        FolderError::OldLayout { path, message } | FolderError::Io { path, message } => {
             PlotError::Unreadable { path, message }
         }
-        e => PlotError::Unreadable {
-            path: dir.display().to_string(),
-            message: e.to_string(),
-        },
     })?;
     let mut parts = table_parts(dir, Layout::Stability)?;
     let mut origin = Layout::Stability.dir(dir);
