@@ -5,6 +5,12 @@ use clap::Parser;
 fn main() {
     #[cfg(all(target_arch = "x86_64", target_os = "linux", target_feature = "avx"))]
     require_avx();
+    // a closed pipe ends the process quietly, as for other Unix tools
+    // (`sweep params | head`), instead of a panic in `println!`
+    // SAFETY: called before any thread starts; SIG_DFL is a valid handler.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = flexlink_sweep::cli::Cli::parse();
     match flexlink_sweep::cli::run(cli) {
         Ok(code) => std::process::exit(code),
