@@ -21,6 +21,8 @@
 //!
 //! * `sweep verify DIR` — checks a results folder: every part's checksum,
 //!   duplicate case ids, parts of several grids, stale temporary files.
+//! * `sweep compact DIR [--rows N]` — rewrites each table's parts as a few
+//!   large ones, atomically ([`crate::output::compact`]).
 //!
 //! Exit codes ([`crate::signals`] for the signals):
 //!
@@ -122,6 +124,15 @@ pub enum Command {
         /// Results folder of `sweep run`.
         dir: PathBuf,
     },
+    /// Rewrite each table of a results folder as a few large parts (alone:
+    /// refused while a run writes into it; atomic for readers).
+    Compact {
+        /// Results folder of `sweep run`.
+        dir: PathBuf,
+        /// Rows per compacted part (at least 1).
+        #[arg(long, default_value_t = crate::output::compact::DEFAULT_ROWS_PER_PART)]
+        rows: usize,
+    },
     /// Run one row of a results folder again from the folder alone and
     /// compare it with the stored row, bit for bit.
     Rerun {
@@ -204,6 +215,25 @@ pub fn run(cli: Cli) -> Result<i32, SweepError> {
             Ok(0)
         }
         Command::Verify { dir } => verify_cmd(&dir),
+        Command::Compact { dir, rows } => {
+            let done = crate::output::compact::compact_folder(&dir, rows)?;
+            for c in &done {
+                println!(
+                    "{}: {} part(s) -> {}, {} row(s)",
+                    c.table.dir(&dir).display(),
+                    c.parts_before,
+                    c.parts_after,
+                    c.rows
+                );
+            }
+            if done.is_empty() {
+                println!(
+                    "{}: nothing to compact (every table has at most one part)",
+                    dir.display()
+                );
+            }
+            Ok(0)
+        }
         Command::Rerun { dir, case_id } => rerun_cmd(&dir, &case_id),
         Command::Plot {
             figure,

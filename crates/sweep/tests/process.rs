@@ -759,3 +759,91 @@ fn a_closed_stdout_pipe_ends_the_command_without_a_panic() {
         out.status
     );
 }
+
+/// `sweep compact` rewrites a folder of 2 shards × many one-row parts as
+/// parts of at most `--rows` rows: every row and value the same, the folder
+/// clean, a resume with nothing left to run, a row rerun bit for bit; and it
+/// is refused while a run writes into the folder or when a part is damaged.
+#[test]
+fn compaction_keeps_every_row_and_runs_alone_on_a_clean_folder() {
+    let dir = tmp("compact");
+    let g = grid(&dir, "compact", 10, 0.002, 1);
+    let out = dir.join("out");
+    for shard in ["1/2", "2/2"] {
+        let o = sweep(&["run", s(&g), "--out", s(&out), "-q", "--shard", shard]);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    let (cases, hist) = (out.join("cases"), out.join("histories"));
+    let (want, want_hist) = (table(&cases), table(&hist));
+    let hist_rows = want_hist.len();
+    assert_eq!((parts(&cases).len(), want.len()), (10, 10));
+    let o = sweep(&["compact", s(&out), "--rows", "4"]);
+    let report = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{report}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(report.contains("10 part(s) -> 3, 10 row(s)"), "{report}");
+    assert_eq!(parts(&cases).len(), 3);
+    assert_eq!(parts(&hist).len(), hist_rows.div_ceil(4));
+    assert_eq!(table(&cases), want, "the cases' rows are unchanged");
+    assert_eq!(table(&hist), want_hist, "the histories are unchanged");
+    assert!(temporaries(&out).is_empty());
+    let hidden: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().contains(".compact-"))
+        .collect();
+    assert!(hidden.is_empty(), "{hidden:?}");
+    assert_eq!(sweep(&["verify", s(&out)]).status.code(), Some(0));
+    let o = sweep(&["run", s(&g), "--out", s(&out), "--resume"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("0 cases to do"), "{err}");
+    let id = want.keys().next().unwrap().trim().to_string();
+    let o = sweep(&["rerun", s(&out), &id]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // refused while a run writes into the folder
+    let busy = dir.join("busy");
+    let long = grid(&dir, "long", 4, 300.0, 1);
+    let runner = spawn(&["run", s(&long), "--out", s(&busy), "-q", "--threads", "1"]);
+    let start = Instant::now();
+    while !busy.join(".lock-1of1").exists() {
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "the run did not start"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    let o = sweep(&["compact", s(&busy)]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("another sweep run"), "{err}");
+    signal(&runner, libc::SIGTERM);
+    let (code, err) = wait(runner, Duration::from_secs(20));
+    assert_eq!(code, 6, "{err}");
+    // refused on a damaged part, which stays as it was
+    let victim = parts(&cases)[0].clone();
+    corrupt(&victim);
+    let before = std::fs::read(&victim).unwrap();
+    let o = sweep(&["compact", s(&out)]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("is not clean"), "{err}");
+    assert_eq!(std::fs::read(&victim).unwrap(), before);
+    assert_eq!(parts(&cases).len(), 3);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -4,6 +4,7 @@
 //! * [`table`] — generic column tables and part files (`sweep run`);
 //! * [`atomic`] — the Parquet writer, on the atomic-write protocol of
 //!   [`flexlink_results::atomic`] (temporary file, then rename);
+//! * [`compact`] — `sweep compact`: many small parts into a few large ones;
 //! * [`integrity`] — content hashes, `sweep verify`, stale temporaries;
 //! * [`layout`] — a results folder's subfolders, one per table
 //!   ([`flexlink_results::layout`]);
@@ -11,6 +12,7 @@
 //! * [`provenance`] — the build's and the host's metadata.
 
 pub mod atomic;
+pub mod compact;
 pub mod history;
 pub mod integrity;
 pub use flexlink_results::layout;
