@@ -1270,3 +1270,48 @@ fn a_stability_grid_of_a_chain_names_its_tip_signal() {
     assert_eq!(f("tip_deflection_max"), max);
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// `--shard i/n` balances predicted cost, not case counts: on a grid whose
+/// cases cost from 1 to 6 times as much as the cheapest (2 to 12 elements),
+/// the largest shard is within Graham's bound of the mean and below the
+/// split by index; every case is in exactly one shard, and the split is the
+/// same whenever it is computed.
+#[test]
+fn shards_balance_predicted_cost_and_cover_every_case_once() {
+    use flexlink_sweep::exec::shard::Split;
+    use flexlink_sweep::exec::Shard;
+    let d = tmpdir("balanced");
+    let text = small_grid("").replace("values = [2, 4]", "values = [2, 4, 12]");
+    let g = write(&d, "g.toml", &text);
+    let plan = flexlink_sweep::grid::Plan::from_file(&g).unwrap();
+    let costs: Vec<f64> = plan.cases.iter().map(|c| plan.predicted_cost(c)).collect();
+    let split = Split::of(&plan, 3);
+    assert_eq!(split, Split::of(&plan, 3));
+    let mut seen = vec![0; plan.cases.len()];
+    for i in 1..=3 {
+        let shard = Shard { index: i, count: 3 };
+        for c in &plan.cases {
+            if split.contains(shard, c.index) {
+                seen[c.index] += 1;
+            }
+        }
+    }
+    assert!(seen.iter().all(|&n| n == 1), "{seen:?}");
+    // the 64-element cases dominate: with LPT the largest shard is as small
+    // as the largest single case allows, or 4/3 of the mean
+    let total: f64 = costs.iter().sum();
+    let biggest = costs.iter().cloned().fold(0.0, f64::max);
+    let bound = (biggest / (total / 3.0)).max(4.0 / 3.0);
+    let by_index = Split::by_index(plan.cases.len(), 3).imbalance(&costs);
+    eprintln!(
+        "imbalance {} (by index {by_index}), bound {bound}",
+        split.imbalance(&costs)
+    );
+    assert!(
+        split.imbalance(&costs) <= bound * 1.1,
+        "{}",
+        split.imbalance(&costs)
+    );
+    assert!(split.imbalance(&costs) < by_index);
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -104,7 +104,8 @@ pub enum Command {
         /// Worker threads; default all cores.
         #[arg(long)]
         threads: Option<usize>,
-        /// Run shard i of n (1 ≤ i ≤ n): the cases whose index ≡ i − 1 (mod n).
+        /// Run shard i of n (1 ≤ i ≤ n) of the grid's split into n shards of
+        /// about equal predicted cost (the same in every task).
         #[arg(long, default_value = "1/1")]
         shard: String,
         /// Skip cases already written in the output folder.
@@ -615,28 +616,6 @@ fn measure(plan: &crate::grid::Plan, case: &crate::grid::Case) -> Option<(f64, u
     (steps > 0).then(|| (wall / (steps as f64 * dof), steps))
 }
 
-/// Cost of one verification run of a stability cell: the RK4 steps at its
-/// predicted stable step over its end time × reduced DOF (0 when the cell
-/// is predicted only, or has no prediction).
-fn verification_cost(
-    plan: &crate::grid::Plan,
-    case: &crate::grid::Case,
-    st: &crate::grid::StabilitySection,
-) -> f64 {
-    let r = plan.resolve(case);
-    match flexlink_solver::stability::predict(&r.model) {
-        Ok(p) if p.dt > 0.0 => {
-            let steps = r.scenario.simulation.end_time / p.dt;
-            if steps <= st.max_verify_steps {
-                steps * r.model.n_red() as f64
-            } else {
-                0.0
-            }
-        }
-        _ => 0.0,
-    }
-}
-
 fn check_grid(
     plan: &crate::grid::Plan,
     shard: Option<crate::exec::Shard>,
@@ -655,12 +634,25 @@ fn check_grid(
         if n == 1 { "" } else { "s" }
     );
     let selected: Vec<&crate::grid::Case> = match shard {
-        Some(s) => plan.cases.iter().filter(|c| s.contains(c.index)).collect(),
+        Some(s) => {
+            let split = crate::exec::shard::Split::of(plan, s.count);
+            let costs: Vec<f64> = plan.cases.iter().map(|c| plan.predicted_cost(c)).collect();
+            println!(
+                "shard {}/{}: {} case(s); the split's largest shard / mean shard predicted cost: {:.3} \
+                 (by case index it would be {:.3})",
+                s.index,
+                s.count,
+                split.owner.iter().filter(|&&o| o as usize + 1 == s.index).count(),
+                split.imbalance(&costs),
+                crate::exec::shard::Split::by_index(plan.cases.len(), s.count).imbalance(&costs)
+            );
+            plan.cases
+                .iter()
+                .filter(|c| split.contains(s, c.index))
+                .collect()
+        }
         None => plan.cases.iter().collect(),
     };
-    if let Some(s) = shard {
-        println!("shard {}/{}: {} case(s)", s.index, s.count, selected.len());
-    }
     if plan.param_names.is_empty() {
         println!("parameters: none (the base scenario only)");
     } else {
@@ -691,10 +683,7 @@ fn check_grid(
         "all"
     };
     let cost: f64 = if let Some(st) = &plan.grid.stability {
-        let cost: f64 = selected
-            .iter()
-            .map(|c| verification_cost(plan, c, st))
-            .sum();
+        let cost: f64 = selected.iter().map(|c| plan.verification_cost(c, st)).sum();
         println!(
             "predicted cost: {cost:.3e} step·DOF per verification run, summed over {of} cells \
              (end_time / predicted stable step × reduced DOF; cells predicted only, beyond \

@@ -185,10 +185,11 @@ fn accept<'p>(
     opts: &RunOptions,
 ) -> Result<(resume::Written, Vec<&'p Case>, usize), SweepError> {
     let written = resume::read(&opts.out, plan, opts.shard, opts.resume)?;
+    let split = shard::Split::of(plan, opts.shard.count);
     let shard_cases: Vec<&Case> = plan
         .cases
         .iter()
-        .filter(|c| opts.shard.contains(c.index))
+        .filter(|c| split.contains(opts.shard, c.index))
         .collect();
     let already = shard_cases
         .iter()

@@ -317,6 +317,34 @@ impl Plan {
         self.assignments.value(case.index, name)
     }
 
+    /// Cost of one verification run of a stability cell: the RK4 steps at
+    /// its predicted stable step over its end time × reduced DOF (0 when
+    /// the cell is predicted only, or has no prediction).
+    pub fn verification_cost(&self, case: &Case, st: &StabilitySection) -> f64 {
+        let r = self.resolve(case);
+        match flexlink_solver::stability::predict(&r.model) {
+            Ok(p) if p.dt > 0.0 => {
+                let steps = r.scenario.simulation.end_time / p.dt;
+                if steps <= st.max_verify_steps {
+                    steps * r.model.n_red() as f64
+                } else {
+                    0.0
+                }
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// The predicted cost of a case (step·DOF): its steps × reduced DOF; for
+    /// a stability cell its two verification runs (bisection, when the
+    /// verification fails, is not foreseen).
+    pub fn predicted_cost(&self, case: &Case) -> f64 {
+        match &self.grid.stability {
+            Some(st) => 2.0 * self.verification_cost(case, st),
+            None => case.cost,
+        }
+    }
+
     /// Whether this is a stability (Table III) grid.
     pub fn is_stability(&self) -> bool {
         self.grid.stability.is_some()

@@ -62,19 +62,11 @@ fn shard_of(name: &str) -> Option<Shard> {
     format!("{i}/{n}").parse().ok()
 }
 
-/// Whether two shards share a case: indices c ≡ i−1 (mod n) and
-/// c ≡ j−1 (mod m) exist together exactly when i−1 ≡ j−1 (mod gcd(n, m)).
+/// Whether two shards may share a case: two shards of one split never do,
+/// shards of two different splits may (each split balances the grid's cost
+/// its own way), so they are taken to overlap.
 pub fn overlap(a: Shard, b: Shard) -> bool {
-    let g = gcd(a.count, b.count);
-    (a.index - 1) % g == (b.index - 1) % g
-}
-
-fn gcd(a: usize, b: usize) -> usize {
-    if b == 0 {
-        a
-    } else {
-        gcd(b, a % b)
-    }
+    a.count != b.count || a.index == b.index
 }
 
 pub use flexlink_results::atomic::host_name;
@@ -209,16 +201,13 @@ mod tests {
     }
 
     #[test]
-    fn overlap_is_the_chinese_remainder_condition() {
-        // brute force over the case indices of a few shard pairs
-        for (n, m) in [(1, 1), (1, 3), (2, 4), (3, 4), (4, 6), (5, 5)] {
-            for i in 1..=n {
-                for j in 1..=m {
-                    let shared = (0..n * m).any(|c| c % n == i - 1 && c % m == j - 1);
-                    assert_eq!(overlap(s(i, n), s(j, m)), shared, "{i}/{n} {j}/{m}");
-                }
-            }
-        }
+    fn shards_overlap_unless_they_are_two_of_one_split() {
+        assert!(!overlap(s(1, 2), s(2, 2)));
+        assert!(!overlap(s(3, 4), s(1, 4)));
+        assert!(overlap(s(2, 4), s(2, 4)));
+        assert!(overlap(s(1, 2), s(3, 4)));
+        assert!(overlap(s(1, 2), s(2, 4)));
+        assert!(overlap(s(1, 1), s(5, 7)));
     }
 
     #[test]
