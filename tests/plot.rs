@@ -189,7 +189,11 @@ fn comparison_figures_from_a_grid_print_the_numbers_of_the_histories() {
         svg.contains("Lr/Lbm = 0 %") && svg.contains("Lr/Lbm = 6.25 %"),
         "legend"
     );
-    assert!(svg.contains("t (s)") && svg.contains("(mm)"), "axis labels");
+    // 2 ms of response: times in ms, differences of a few µm
+    assert!(
+        svg.contains("t (ms)") && svg.contains("(µm)"),
+        "axis labels"
+    );
     assert_eq!(r.stats.len(), 2);
     for (ratio, label) in [(0.0, "Lr/Lbm = 0 %"), (0.0625, "Lr/Lbm = 6.25 %")] {
         let (tp, p) = history(
@@ -327,7 +331,7 @@ fn fig14_from_history_files_labels_the_damping_cases() {
     let figs = d.join("figs");
     let r = plot("fig14", &files, &figs).unwrap();
     let svg = check_files(&r, &figs, "fig14");
-    for needle in ["α = 0.1, β = 1.6e-4", "β only", "undamped", "θ hub (rad)"] {
+    for needle in ["α = 0.1, β = 1.6e-4", "β only", "undamped", "θ hub (µrad)"] {
         assert!(svg.contains(needle), "fig14: no {needle:?}");
     }
     // Example 2 hub and tip figures from history files, proposed vs conventional
