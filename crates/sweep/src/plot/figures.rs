@@ -16,6 +16,7 @@
 //!   they share them).
 
 use super::data::{Inputs, Run, Source, Table, Val};
+use super::render::{quantity, significant};
 use super::PlotError;
 use std::collections::BTreeMap;
 
@@ -128,7 +129,9 @@ pub struct Stat {
 pub struct Figure {
     /// File stem (the figure name).
     pub name: String,
-    /// Title above the panels.
+    /// Title above the panels; its second line (after `\n`), if any, is the
+    /// headline: the figure's key number, computed from the plotted data
+    /// and printed below the title.
     pub title: String,
     /// Panels, top to bottom.
     pub panels: Vec<Panel>,
@@ -483,12 +486,74 @@ fn time_panel(caption: Option<&str>, y_label: &str, lines: Vec<Line>) -> Panel {
     }
 }
 
-/// `f` with its comparison rows: what they compare and against what.
+/// `f` with its comparison rows (what they compare and against what) and
+/// their headline.
 fn compared(mut f: Figure, what: String, reference: String, stats: Vec<Stat>) -> Figure {
     f.stats_what = what;
     f.stats_reference = reference;
     f.stats = stats;
+    let h = stats_headline(&f);
+    headlined(f, h)
+}
+
+/// `f` with `headline` as the second line of its title.
+fn headlined(mut f: Figure, headline: Option<String>) -> Figure {
+    if let Some(h) = headline {
+        f.title = format!("{}\n{h}", f.title);
+    }
     f
+}
+
+/// The comparison row with the largest ratio (the paper's measure), or
+/// with the largest difference when no ratio is defined, as "at most
+/// 0.0169 %: max |proposed − conventional| = 3.784 µm of max |conventional|
+/// = 22.42 mm (Lr/Lbm = 3.125 %)".
+fn stats_headline(f: &Figure) -> Option<String> {
+    let finite = |r: &&Stat| r.percent.is_finite();
+    let row = match f
+        .stats
+        .iter()
+        .filter(finite)
+        .max_by(|a, b| a.percent.total_cmp(&b.percent))
+    {
+        Some(r) => r,
+        None => {
+            let r = f
+                .stats
+                .iter()
+                .max_by(|a, b| a.max_abs_diff.total_cmp(&b.max_abs_diff))?;
+            return Some(format!(
+                "max |{}| = {} ({})",
+                f.stats_what,
+                quantity(r.max_abs_diff, &r.unit),
+                r.line
+            ));
+        }
+    };
+    Some(format!(
+        "at most {} %: max |{}| = {} of max |{}| = {} ({})",
+        significant(row.percent, 4),
+        f.stats_what,
+        quantity(row.max_abs_diff, &row.unit),
+        f.stats_reference,
+        quantity(row.max_abs_reference, &row.unit),
+        row.line
+    ))
+}
+
+/// The largest |y| over the labelled lines of `p` (in `unit`), as
+/// "largest |what|: 24.67 mm (Lr/Lbm = 0 %)".
+fn peak_headline(p: &Panel, what: &str, unit: &str) -> Option<String> {
+    let mut best: Option<(f64, &str)> = None;
+    for l in &p.lines {
+        let Some(label) = &l.label else { continue };
+        for q in l.points.iter().filter(|q| q.1.is_finite()) {
+            if best.is_none_or(|b| q.1.abs() > b.0) {
+                best = Some((q.1.abs(), label));
+            }
+        }
+    }
+    best.map(|(v, label)| format!("largest |{what}|: {} ({label})", quantity(v, unit)))
 }
 
 fn figure(name: &str, title: String, panels: Vec<Panel>) -> Figure {
@@ -543,14 +608,17 @@ fn response(
     let (n, mut runs) = pick_elements(name, runs, 4)?;
     sort_by_ratio(&mut runs);
     let lines = ratio_lines(name, &runs, TIP, MM)?;
-    Ok(figure(
+    let panel = time_panel(None, "tip deflection (mm)", lines);
+    let h = peak_headline(&panel, "tip deflection", "mm");
+    let f = figure(
         name,
         format!(
             "Fig. {fig_no} — {formulation}, tip deflection, {}",
             elements_text(n)
         ),
-        vec![time_panel(None, "tip deflection (mm)", lines)],
-    ))
+        vec![panel],
+    );
+    Ok(headlined(f, h))
 }
 
 /// Differences of `signal` over pairs (a, b): one line per pair.
@@ -835,11 +903,15 @@ fn fig14(inputs: &Inputs) -> Result<Figure, PlotError> {
         }
         panels.push(p);
     }
-    Ok(figure(
+    let h = panels
+        .first()
+        .and_then(|p| peak_headline(p, "θ hub", "rad"));
+    let f = figure(
         name,
         "Fig. 14 — equivalent rigid system (eq. 15), per damping case".into(),
         panels,
-    ))
+    );
+    Ok(headlined(f, h))
 }
 
 fn fig15(inputs: &Inputs) -> Result<Figure, PlotError> {
@@ -849,7 +921,9 @@ fn fig15(inputs: &Inputs) -> Result<Figure, PlotError> {
     sort_by_ratio(&mut runs);
     let hub = ratio_lines(name, &runs, HUB, 1.0)?;
     let tip = ratio_lines(name, &runs, TIP, MM)?;
-    Ok(figure(
+    let tip = time_panel(Some("(b) tip deflection"), "tip deflection (mm)", tip);
+    let h = peak_headline(&tip, "tip deflection", "mm");
+    let f = figure(
         name,
         format!(
             "Fig. 15 — conventional, response for different rigid part lengths, {}",
@@ -862,9 +936,10 @@ fn fig15(inputs: &Inputs) -> Result<Figure, PlotError> {
                 a.legend = Legend::LowerRight;
                 a
             },
-            time_panel(Some("(b) tip deflection"), "tip deflection (mm)", tip),
+            tip,
         ],
-    ))
+    );
+    Ok(headlined(f, h))
 }
 
 fn fig16(inputs: &Inputs) -> Result<Figure, PlotError> {
@@ -989,18 +1064,18 @@ fn ex3_ee(inputs: &Inputs) -> Result<Figure, PlotError> {
     let mut a = time_panel(Some("(a) end-effector path"), "y (m)", path);
     a.x_label = "x (m)".into();
     a.equal_axes = true;
-    Ok(figure(
+    let b = time_panel(
+        Some("(b) distance from the rigid-link end effector"),
+        "end-effector deviation (m)",
+        dev,
+    );
+    let h = peak_headline(&b, "end-effector deviation", "m");
+    let f = figure(
         name,
         "Example 3 — end effector: flexible and rigid-link manipulators".into(),
-        vec![
-            a,
-            time_panel(
-                Some("(b) distance from the rigid-link end effector"),
-                "end-effector deviation (m)",
-                dev,
-            ),
-        ],
-    ))
+        vec![a, b],
+    );
+    Ok(headlined(f, h))
 }
 
 fn ex3_frames(inputs: &Inputs) -> Result<Figure, PlotError> {
@@ -1129,7 +1204,19 @@ fn ex3_frames(inputs: &Inputs) -> Result<Figure, PlotError> {
             style: Style::ThinDashed,
         });
     }
-    Ok(figure(
+    let h = lines
+        .iter()
+        .rev()
+        .find(|l| l.style == Style::Solid)
+        .and_then(|l| Some((l.label.as_deref()?, *l.points.last()?)))
+        .map(|(label, (x, y))| {
+            format!(
+                "end effector at {label}: x = {}, y = {}",
+                quantity(x, "m"),
+                quantity(y, "m")
+            )
+        });
+    let f = figure(
         name,
         format!(
             "Example 3 — configurations at {frames} times, {}",
@@ -1144,7 +1231,8 @@ fn ex3_frames(inputs: &Inputs) -> Result<Figure, PlotError> {
             equal_axes: true,
             legend: Legend::UpperRight,
         }],
-    ))
+    );
+    Ok(headlined(f, h))
 }
 
 fn table3(inputs: &Inputs) -> Result<Figure, PlotError> {
@@ -1217,11 +1305,43 @@ fn table3(inputs: &Inputs) -> Result<Figure, PlotError> {
     p.x_label = "Lr/Lbm (%)".into();
     p.log_y = true;
     p.legend = Legend::LowerLeft;
-    Ok(figure(
+    let f = figure(
         name,
         "Table III — largest stable RK4 step vs rigid part length (● verified, ○ predicted, × paper)".into(),
         vec![p],
-    ))
+    );
+    Ok(headlined(f, Some(table3_headline(&cells))))
+}
+
+/// Our stable step over the paper's, across the cells with both: "ours /
+/// paper: 0.998 to 1.29; farthest from 1: 1.29 (4 elements, Lr/Lbm =
+/// 6.25 %)" (farthest in the ratio's logarithm).
+fn table3_headline(cells: &Cells) -> String {
+    let mut ratios = Vec::new();
+    for (n, v) in cells {
+        for c in v {
+            if let (Some(ours), Some(paper)) = (c.1, c.3) {
+                ratios.push((ours / paper, *n, c.0));
+            }
+        }
+    }
+    let Some(worst) = ratios
+        .iter()
+        .copied()
+        .max_by(|a, b| a.0.ln().abs().total_cmp(&b.0.ln().abs()))
+    else {
+        return "no cell has the paper's step to compare with".into();
+    };
+    let lo = ratios.iter().fold(f64::INFINITY, |m, r| m.min(r.0));
+    let hi = ratios.iter().fold(0.0f64, |m, r| m.max(r.0));
+    format!(
+        "ours / paper: {} to {}; farthest from 1: {} ({}, Lr/Lbm = {} %)",
+        significant(lo, 4),
+        significant(hi, 4),
+        significant(worst.0, 4),
+        elements_text(Some(worst.1)),
+        fmt_num(worst.2)
+    )
 }
 
 /// Work–precision: each completed case's error against the reference
@@ -1231,7 +1351,7 @@ fn table3(inputs: &Inputs) -> Result<Figure, PlotError> {
 /// (error 0) and runs that blew up or did not converge are left out.
 fn work_precision(inputs: &Inputs) -> Result<Figure, PlotError> {
     let name = "work-precision";
-    let mut groups: BTreeMap<(String, String, String), Vec<(f64, f64)>> = BTreeMap::new();
+    let mut groups = Groups::new();
     for r in &inputs.runs {
         let m = |k: &str| r.metrics.get(k);
         let (Some(wall), Some(err)) = (
@@ -1270,6 +1390,7 @@ fn work_precision(inputs: &Inputs) -> Result<Figure, PlotError> {
             message: "needs grid folders whose cases have wall_time and reference_diff_max (a grid with a reference, e.g. sweeps/work-precision.toml)".into(),
         });
     }
+    let h = work_headline(&groups);
     let lines = groups
         .into_iter()
         .enumerate()
@@ -1292,13 +1413,38 @@ fn work_precision(inputs: &Inputs) -> Result<Figure, PlotError> {
     p.x_label = "log10 of the wall time (s)".into();
     p.log_y = true;
     p.legend = Legend::UpperRight;
-    Ok(figure(
+    let f = figure(
         name,
         "Work–precision: error against the reference vs wall time".into(),
         vec![p],
+    );
+    Ok(headlined(f, h))
+}
+
+/// Work–precision groups: (folder, EA, integrator) → (log10 wall time, error).
+type Groups = BTreeMap<(String, String, String), Vec<(f64, f64)>>;
+
+/// The most accurate case: "smallest error: 1.2e-9, in 3.4 ms (folder, EA
+/// 1.8e7 N, gen-alpha)".
+fn work_headline(groups: &Groups) -> Option<String> {
+    let ((folder, ea, integrator), (lw, err)) = groups
+        .iter()
+        .flat_map(|(k, v)| v.iter().map(move |p| (k, *p)))
+        .min_by(|a, b| a.1 .1.total_cmp(&b.1 .1))?;
+    let what: Vec<&str> = [folder, ea, integrator]
+        .iter()
+        .map(|s| s.as_str())
+        .filter(|s| !s.is_empty())
+        .collect();
+    Some(format!(
+        "smallest error: {err:.3e}, in {} ({})",
+        quantity(10f64.powf(lw), "s"),
+        what.join(", ")
     ))
 }
 
+/// Table III cells: element count → (rigid ratio %, our step, verified,
+/// the paper's step).
 type Cells = BTreeMap<i64, Vec<(f64, Option<f64>, bool, Option<f64>)>>;
 
 fn read_stability(name: &str, t: &Table, cells: &mut Cells) -> Result<(), PlotError> {

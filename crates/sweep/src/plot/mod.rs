@@ -6,8 +6,9 @@
 //! runs; [`figures`] selects and pairs the runs each figure needs (a
 //! proposed case with its conventional twin: equal on every parameter but
 //! the formulation) and computes the plotted curves and the comparison
-//! numbers (max |proposed − conventional| / max |conventional|); [`render`]
-//! draws a figure with plotters (embedded DejaVu Sans, no system fonts) and
+//! numbers (max |proposed − conventional| / max |conventional|) and each
+//! figure's headline number; [`render`] draws a figure with plotters
+//! (DejaVu Sans: embedded for the PNG, referenced by name in the SVG) and
 //! writes both files atomically. Bad input is a [`PlotError`] naming what is
 //! missing, never a panic.
 
