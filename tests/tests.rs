@@ -9,6 +9,7 @@ mod continuum;
 mod conventional;
 mod dynamics;
 mod element;
+mod figures;
 mod grid;
 mod implicit;
 mod integrate;
