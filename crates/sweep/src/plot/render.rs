@@ -533,7 +533,10 @@ fn log_range(v: impl Iterator<Item = f64>, grow: f64) -> (f64, f64) {
         return (1e-9, 1.0);
     }
     let (l, h) = ((lo / 1.2).log10().floor(), (hi * 2.0).log10().ceil());
-    (10f64.powf(l), 10f64.powf((h + (h - l) * grow).ceil()))
+    let h = (h + (h - l) * grow).ceil();
+    // a hair below the lowest decade: plotters' first label is at
+    // 10^ceil(ln(start)/ln 10), which rounding can put a decade higher
+    (10f64.powf(l) * (1.0 - 1e-9), 10f64.powf(h))
 }
 
 /// The layout of panel `p`: rescaled units, ranges, legend place.
@@ -760,7 +763,8 @@ where
         .y_desc(p.y_label.as_str())
         .x_label_formatter(&fx)
         .y_label_formatter(&fy)
-        .y_labels(if p.log_y { 20 } else { 10 })
+        // on a log axis: 1 to 9 of each decade for up to three decades
+        .y_labels(if p.log_y { 30 } else { 10 })
         .label_style((FONT_FAMILY, 14 * k))
         .axis_desc_style((FONT_FAMILY, 16 * k))
         .set_all_tick_mark_size(5 * k)
