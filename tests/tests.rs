@@ -10,6 +10,7 @@ mod conventional;
 mod designs;
 mod dynamics;
 mod element;
+mod figures;
 mod grid;
 mod implicit;
 mod integrate;
