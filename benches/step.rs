@@ -120,7 +120,7 @@ fn main() {
 /// linear axes (a straight line is linear growth), and all three solvers on
 /// a logarithmic axis.
 fn draw(curves: &[Vec<(f64, f64)>; 3], dir: &std::path::Path) {
-    use flexlink_sweep::plot::figures::{Figure, Legend, Line, Marker, Panel, Style};
+    use flexlink_paper::plot::figures::{Figure, Legend, Line, Marker, Panel, Style};
     let names = ["faer dense LLᵀ", "band Cholesky", "block-tridiagonal LDLᵀ"];
     let colors = [(200, 60, 40), (40, 110, 200), (20, 20, 20)];
     let lines = |which: &[usize]| -> Vec<Line> {
@@ -165,7 +165,7 @@ fn draw(curves: &[Vec<(f64, f64)>; 3], dir: &std::path::Path) {
         stats_reference: String::new(),
         stats: Vec::new(),
     };
-    match flexlink_sweep::plot::render::write(&fig, dir) {
+    match flexlink_paper::plot::render::write(&fig, dir) {
         Ok(paths) => {
             for p in paths {
                 println!("wrote {}", p.display());

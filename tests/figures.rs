@@ -7,9 +7,9 @@
 use arrow_array::cast::AsArray;
 use arrow_array::types::Float64Type;
 use arrow_array::{Array, RecordBatch};
-use flexlink_sweep::plot::figures::{Figure, Legend, Line, Panel, Style};
-use flexlink_sweep::plot::render::{self, quantity, scale_unit};
-use flexlink_sweep::plot::{plot, Report};
+use flexlink_paper::plot::figures::{Figure, Legend, Line, Panel, Style};
+use flexlink_paper::plot::render::{self, quantity, scale_unit};
+use flexlink_paper::plot::{plot, Report};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::path::{Path, PathBuf};
 
@@ -420,7 +420,7 @@ fn svg_text_names_the_embedded_font_first_and_a_generic_family_last() {
     );
     let (svg, _) = render_fig(&fig, &d);
     let font = std::fs::read(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/sweep/assets/DejaVuSans.ttf"),
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/paper/assets/DejaVuSans.ttf"),
     )
     .unwrap();
     let family = ttf_family(&font);

@@ -17,7 +17,7 @@
 //!   [`crate::exec::progress`]).
 //! * `sweep plot FIGURE INPUT... [--out DIR]` — draws one of the paper's
 //!   figures from results folders or history files as `DIR/FIGURE.png` and
-//!   `.svg` (default `results/figures`; see [`crate::plot`]).
+//!   `.svg` (default `results/figures`; see [`flexlink_paper::plot`]).
 //!
 //! * `sweep verify DIR` — checks a results folder: every part's checksum,
 //!   duplicate case ids, parts of several grids, stale temporary files.
@@ -242,7 +242,7 @@ pub fn run(cli: Cli) -> Result<i32, SweepError> {
             out,
         } => {
             let out = out.unwrap_or_else(|| PathBuf::from("results").join("figures"));
-            let report = crate::plot::plot(&figure, &inputs, &out)?;
+            let report = flexlink_paper::plot::plot(&figure, &inputs, &out)?;
             print!("{}", report.text);
             for f in &report.files {
                 eprintln!("{figure} -> {}", f.display());
@@ -312,7 +312,7 @@ fn run_cmd(
             out.display()
         );
         if plan.is_stability() {
-            match crate::report::stability_table(&out) {
+            match flexlink_paper::report::stability_table(&out) {
                 Ok(t) => println!("{t}"),
                 Err(e) => eprintln!("cannot print the stability table: {e}"),
             }

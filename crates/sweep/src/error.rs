@@ -33,7 +33,7 @@ pub enum SweepError {
     Usage(String),
     /// A figure could not be made (`sweep plot`).
     #[error(transparent)]
-    Plot(#[from] crate::plot::PlotError),
+    Plot(#[from] flexlink_paper::plot::PlotError),
     /// Writing an output file failed.
     #[error("{path}: cannot write output: {message}")]
     Write {

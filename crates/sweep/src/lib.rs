@@ -7,8 +7,8 @@
 //! * [`grid`] → [`runner`] → [`exec`] → [`output`]: a grid file expanded into
 //!   cases, each case run (simulation metrics or a stability search), the
 //!   cases run in parallel and streamed into Parquet parts;
-//! * [`paper`] — the paper's Table III, for comparison;
-//! * [`plot`] — `sweep plot`: the paper's figures from the Parquet results;
+//! * `sweep plot` and the Table III report are [`flexlink_paper`]'s, which
+//!   reads results folders through [`flexlink_results`];
 //! * [`output`] — Parquet tables: each table's schema is declared once
 //!   ([`output::history::history_schema`]) and used by the writer, the reader
 //!   in tests and the README; files appear atomically (temporary file, then
@@ -21,9 +21,6 @@ pub mod error;
 pub mod exec;
 pub mod grid;
 pub mod output;
-pub mod paper;
-pub mod plot;
-pub mod report;
 pub mod rerun;
 pub mod runner;
 pub mod signals;

@@ -5,7 +5,7 @@
 
 use crate::grid::{Plan, Resolved, StabilitySection};
 use crate::output::table::{Cell, Column, Kind};
-use crate::paper;
+use flexlink_paper::values as paper;
 use flexlink_solver::scenario::{Profile, Support};
 use flexlink_solver::{simulate_until, Cancel, History, Model, Outcome};
 use std::time::Instant;

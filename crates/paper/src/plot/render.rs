@@ -1,7 +1,7 @@
 //! Drawing a [`Figure`] with plotters, as SVG (text kept as `<text>`) and
 //! as PNG (an RGB buffer encoded with `png`), each written atomically.
 //!
-//! * Font: DejaVu Sans, embedded (`crates/sweep/assets/DejaVuSans.ttf`, its
+//! * Font: DejaVu Sans, embedded (`crates/paper/assets/DejaVuSans.ttf`, its
 //!   licence beside it): the PNG is drawn with it on any machine, and the
 //!   layout of both files is measured with it. The SVG references it by name
 //!   ([`FONT_FAMILY`]) rather than embedding it (see there).
@@ -19,7 +19,7 @@
 
 use super::figures::{Figure, Legend, Line, Marker, Panel, Style};
 use super::PlotError;
-use crate::output::atomic::write_atomically;
+use flexlink_results::atomic::write_atomically;
 use plotters::coord::ranged1d::{Ranged, ValueFormatter};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;

@@ -1,9 +1,8 @@
 //! Reports read back from a results folder: the stability table in the
 //! layout of the paper's Table III, ours beside the paper's.
 
-use crate::output::layout::Table;
-use crate::output::table::part_files;
 use arrow_array::{Array, BooleanArray, Float64Array, Int64Array};
+use flexlink_results::layout::{part_files, Table};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::collections::BTreeMap;
 use std::path::Path;

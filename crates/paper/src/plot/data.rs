@@ -1,15 +1,15 @@
 //! The inputs of `sweep plot`, read into [`Run`]s: a grid results folder
 //! (its cases table, `DIR/cases/*.parquet`, and its long-form histories,
-//! `DIR/histories/*.parquet`; [`crate::output::layout`]) or a history file of `sweep simulate` (wide,
+//! `DIR/histories/*.parquet`; [`flexlink_results::layout`]) or a history file of `sweep simulate` (wide,
 //! with the scenario text in `flexlink.scenario`). A stability folder is read
 //! as [`Table`] rows for Table III.
 
 use super::PlotError;
-use crate::output::layout::Table as Layout;
 use arrow_array::cast::AsArray;
 use arrow_array::types::{Float64Type, Int64Type};
 use arrow_array::{Array, ArrayRef};
 use arrow_schema::DataType;
+use flexlink_results::layout::Table as Layout;
 use flexlink_results::FolderError;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::collections::BTreeMap;
@@ -416,14 +416,14 @@ pub fn read_inputs(inputs: &[PathBuf], histories: bool) -> Result<Inputs, PlotEr
 /// The parts of `table` in results folder `dir`.
 fn table_parts(dir: &Path, table: Layout) -> Result<Vec<PathBuf>, PlotError> {
     let sub = table.dir(dir);
-    crate::output::table::part_files(&sub).map_err(|e| PlotError::Unreadable {
+    flexlink_results::layout::part_files(&sub).map_err(|e| PlotError::Unreadable {
         path: sub.display().to_string(),
         message: e.to_string(),
     })
 }
 
 fn read_folder(dir: &Path, histories: bool, out: &mut Inputs) -> Result<(), PlotError> {
-    crate::output::layout::refuse_old_layout(dir).map_err(|e| match e {
+    flexlink_results::layout::refuse_old_layout(dir).map_err(|e| match e {
         FolderError::OldLayout { path, message } | FolderError::Io { path, message } => {
             PlotError::Unreadable { path, message }
         }
