@@ -1180,6 +1180,13 @@ fn rerun_reproduces_every_row_from_the_folder_alone() {
     .unwrap();
     std::fs::remove_file(&g).unwrap();
     std::fs::remove_file(d.join("base.toml")).unwrap();
+    // the folder elsewhere, as if copied to another machine
+    let out = {
+        let moved = d.join("elsewhere/copied");
+        std::fs::create_dir_all(moved.parent().unwrap()).unwrap();
+        std::fs::rename(&out, &moved).unwrap();
+        moved
+    };
     let rows = read_rows(&out);
     assert_eq!(rows.len(), 6);
     for r in &rows {
