@@ -62,9 +62,9 @@ if ! have_all; then
   apt_log=$(mktemp)
   export DEBIAN_FRONTEND=noninteractive
   pkgs="slurmctld slurmd slurm-client munge"
-  if ! apt-get install -y -qq -o Dpkg::Use-Pty=0 $pkgs > "$apt_log" 2>&1; then
+  if ! apt-get install -y -qq --no-install-recommends -o Dpkg::Use-Pty=0 $pkgs > "$apt_log" 2>&1; then
     apt-get update -qq >> "$apt_log" 2>&1
-    if ! apt-get install -y -qq -o Dpkg::Use-Pty=0 $pkgs >> "$apt_log" 2>&1; then
+    if ! apt-get install -y -qq --no-install-recommends -o Dpkg::Use-Pty=0 $pkgs >> "$apt_log" 2>&1; then
       tail -n 20 "$apt_log" >&2
       rm -f "$apt_log"
       cannot "apt-get install $pkgs failed"
