@@ -3,7 +3,8 @@
 # project builds), then Python checks that read a history file and a
 # two-shard results folder back with pyarrow, the folder with pyarrow,
 # pandas, polars and duckdb (the same table from each), and the polars
-# comparison snippet of docs/model.md. Installs pyarrow, pandas, polars and
+# comparison snippet of docs/model.md; then the SLURM workflow end to end on
+# a local SLURM (scripts/slurm-test.sh). Installs pyarrow, pandas, polars and
 # duckdb into target/pyenv. Ends with one "N passed, M failed" line.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -33,5 +34,23 @@ target/pyenv/bin/python tests/python/read_readers.py "$out/grid" "$out/stab"
 ./target/release/sweep run tests/data/small_compare.toml --out "$out/compare" -q
 ./target/release/sweep plot fig10 "$out/compare" --out "$out/figures" > "$out/fig10.txt"
 target/pyenv/bin/python tests/python/compare.py "$out/compare" "$out/fig10.txt" 0.0625
-# one closing line for the whole suite (Rust tests + the four Python checks)
-echo "flexlink: $((rust_passed + 4)) passed, ${rust_failed} failed"
+# the SLURM workflow end to end on a local one-node SLURM (root and apt
+# needed; exit 77 when SLURM cannot be started here, which is said plainly)
+slurm_log=$(mktemp)
+trap 'rm -rf "$out" "$log" "$slurm_log"' EXIT
+set +e
+bash scripts/slurm-test.sh 2>&1 | tee "$slurm_log"
+slurm_code=${PIPESTATUS[0]}
+set -e
+slurm_passed=$(awk '/^slurm: [0-9]+ passed/ {print $2}' "$slurm_log" | tail -1)
+slurm_failed=$(awk '/^slurm: [0-9]+ passed/ {print $4}' "$slurm_log" | tail -1)
+if [ "$slurm_code" -eq 77 ]; then
+  echo "slurm: not run: SLURM cannot be started on this machine (see above)"
+  slurm_passed=0 slurm_failed=0
+elif [ -z "$slurm_passed" ]; then
+  slurm_passed=0 slurm_failed=1
+fi
+# one closing line for the whole suite (Rust tests + the four Python checks
+# + the SLURM checks)
+echo "flexlink: $((rust_passed + 4 + slurm_passed)) passed, $((rust_failed + slurm_failed)) failed"
+[ "$((rust_failed + slurm_failed))" -eq 0 ]
