@@ -45,6 +45,14 @@ pub enum SweepError {
 }
 
 impl SweepError {
+    /// An output at `path` that could not be written, and why.
+    pub fn write(path: &std::path::Path, e: impl std::fmt::Display) -> SweepError {
+        SweepError::Write {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        }
+    }
+
     /// Process exit code: 2 for refused input, 1 for other failures.
     pub fn exit_code(&self) -> i32 {
         match self {

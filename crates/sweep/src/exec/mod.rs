@@ -90,22 +90,15 @@ pub struct Summary {
     pub temporaries_removed: usize,
 }
 
-fn write_err(p: &Path, e: impl std::fmt::Display) -> SweepError {
-    SweepError::Write {
-        path: p.display().to_string(),
-        message: e.to_string(),
-    }
-}
-
 /// Creates `out`, checks that it can be written, and takes its lock.
 fn prepare(out: &Path, shard: Shard) -> Result<FolderLock, SweepError> {
-    std::fs::create_dir_all(out).map_err(|e| write_err(out, e))?;
+    std::fs::create_dir_all(out).map_err(|e| SweepError::write(out, e))?;
     let probe = out.join(format!(".write-test-{}", std::process::id()));
-    std::fs::write(&probe, b"").map_err(|e| write_err(out, e))?;
+    std::fs::write(&probe, b"").map_err(|e| SweepError::write(out, e))?;
     let _ = std::fs::remove_file(&probe);
     FolderLock::acquire(out, shard).map_err(|e| match e {
         LockError::Held { .. } => SweepError::Locked(e.to_string()),
-        LockError::Io { .. } => write_err(out, e),
+        LockError::Io { .. } => SweepError::write(out, e),
     })
 }
 
@@ -122,9 +115,10 @@ fn keep_inputs(plan: &Plan, out: &Path) -> Result<(), SweepError> {
     }
     crate::output::atomic::write_atomically(
         &path,
-        |e| write_err(&path, e),
+        |e| SweepError::write(&path, e),
         |mut f| {
-            std::io::Write::write_all(&mut f, &input.bytes).map_err(|e| write_err(&path, e))?;
+            std::io::Write::write_all(&mut f, &input.bytes)
+                .map_err(|e| SweepError::write(&path, e))?;
             Ok(f)
         },
     )
@@ -147,7 +141,7 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
             return Err(e);
         }
     };
-    lock.claim().map_err(|e| write_err(out, e))?;
+    lock.claim().map_err(|e| SweepError::write(out, e))?;
     keep_inputs(plan, out)?;
     let tag = format!("part-{}-", opts.shard.tag());
     let mut summary = Summary::default();

@@ -46,13 +46,6 @@ pub struct Compacted {
     pub rows: usize,
 }
 
-fn write_err(p: &Path, e: impl std::fmt::Display) -> SweepError {
-    SweepError::Write {
-        path: p.display().to_string(),
-        message: e.to_string(),
-    }
-}
-
 /// Compacts every table of results folder `dir` into parts of at most
 /// `rows_per_part` rows; tables of one part or none are left alone.
 pub fn compact_folder(dir: &Path, rows_per_part: usize) -> Result<Vec<Compacted>, SweepError> {
@@ -68,7 +61,7 @@ pub fn compact_folder(dir: &Path, rows_per_part: usize) -> Result<Vec<Compacted>
     }
     let lock = FolderLock::acquire(dir, Shard::ALL).map_err(|e| match e {
         LockError::Held { .. } => SweepError::Locked(e.to_string()),
-        LockError::Io { .. } => write_err(dir, e),
+        LockError::Io { .. } => SweepError::write(dir, e),
     })?;
     let report = match verify_folder(dir) {
         Ok(r) => r,
@@ -115,7 +108,7 @@ fn compact_table(
     }
     let staging = dir.join(format!(".{}.compact-{}", table.name(), std::process::id()));
     remove_old_staging(dir, table);
-    std::fs::create_dir_all(&staging).map_err(|e| write_err(&staging, e))?;
+    std::fs::create_dir_all(&staging).map_err(|e| SweepError::write(&staging, e))?;
     let (rows, written) = match rewrite(&parts, &staging, rows_per_part) {
         Ok(r) => r,
         Err(e) => {
@@ -125,7 +118,7 @@ fn compact_table(
     };
     exchange(&staging, &live)?;
     // `staging` now holds the old parts
-    std::fs::remove_dir_all(&staging).map_err(|e| write_err(&staging, e))?;
+    std::fs::remove_dir_all(&staging).map_err(|e| SweepError::write(&staging, e))?;
     Ok(Some(Compacted {
         table,
         parts_before: parts.len(),
@@ -162,7 +155,7 @@ fn rewrite(
         }
         let schema = pending[0].schema();
         let batch = arrow_select::concat::concat_batches(&schema, pending.iter())
-            .map_err(|e| write_err(out, e))?;
+            .map_err(|e| SweepError::write(out, e))?;
         let path = out.join(format!("part-compact-{token}-{:05}.parquet", *seq));
         write_batch(&path, &batch, &metadata, super::table::PART_ROW_GROUP_ROWS)?;
         *seq += 1;
@@ -191,7 +184,7 @@ fn rewrite(
 /// The batches of part `p`, with the schema's metadata dropped (the parts'
 /// differ; the compacted part gets its own).
 fn read_batches(p: &Path) -> Result<Vec<RecordBatch>, SweepError> {
-    let bad = |e: String| write_err(p, e);
+    let bad = |e: String| SweepError::write(p, e);
     let f = std::fs::File::open(p).map_err(|e| bad(e.to_string()))?;
     let reader = ParquetRecordBatchReaderBuilder::try_new(f)
         .map_err(|e| bad(e.to_string()))?
@@ -218,8 +211,8 @@ fn read_batches(p: &Path) -> Result<Vec<RecordBatch>, SweepError> {
 fn shared_metadata(parts: &[PathBuf]) -> Result<Vec<(String, String)>, SweepError> {
     let mut values: BTreeMap<String, Vec<String>> = BTreeMap::new();
     for p in parts {
-        let f = std::fs::File::open(p).map_err(|e| write_err(p, e))?;
-        let b = ParquetRecordBatchReaderBuilder::try_new(f).map_err(|e| write_err(p, e))?;
+        let f = std::fs::File::open(p).map_err(|e| SweepError::write(p, e))?;
+        let b = ParquetRecordBatchReaderBuilder::try_new(f).map_err(|e| SweepError::write(p, e))?;
         for (k, v) in key_values(&b) {
             if k.starts_with("flexlink.") && k != CONTENT_HASH_KEY && k != "flexlink.created" {
                 let vs = values.entry(k).or_default();
@@ -248,8 +241,9 @@ fn shared_metadata(parts: &[PathBuf]) -> Result<Vec<(String, String)>, SweepErro
 /// `RENAME_EXCHANGE`).
 fn exchange(a: &Path, b: &Path) -> Result<(), SweepError> {
     use std::os::unix::ffi::OsStrExt;
-    let c =
-        |p: &Path| std::ffi::CString::new(p.as_os_str().as_bytes()).map_err(|e| write_err(p, e));
+    let c = |p: &Path| {
+        std::ffi::CString::new(p.as_os_str().as_bytes()).map_err(|e| SweepError::write(p, e))
+    };
     let (ca, cb) = (c(a)?, c(b)?);
     // SAFETY: both are valid NUL-terminated paths; renameat2 only reads them.
     let r = unsafe {
@@ -262,7 +256,7 @@ fn exchange(a: &Path, b: &Path) -> Result<(), SweepError> {
         )
     };
     if r != 0 {
-        return Err(write_err(
+        return Err(SweepError::write(
             b,
             format!(
                 "cannot exchange with {}: {}",
