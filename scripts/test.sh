@@ -30,7 +30,7 @@ target/pyenv/bin/python tests/python/read_history.py "$out/history.parquet"
 ./target/release/sweep run tests/data/small_grid.toml --out "$out/grid" --shard 2/2 -q
 target/pyenv/bin/python tests/python/read_grid.py "$out/grid"
 ./target/release/sweep run tests/data/small_stability.toml --out "$out/stab" -q > /dev/null
-target/pyenv/bin/python tests/python/read_readers.py "$out/grid" "$out/stab"
+target/pyenv/bin/python tests/python/read_readers.py "$out/grid=6" "$out/stab=2"
 ./target/release/sweep run tests/data/small_compare.toml --out "$out/compare" -q
 ./target/release/sweep plot fig10 "$out/compare" --out "$out/figures" > "$out/fig10.txt"
 target/pyenv/bin/python tests/python/compare.py "$out/compare" "$out/fig10.txt" 0.0625

@@ -1227,6 +1227,8 @@ fn rerun_reproduces_every_row_from_the_folder_alone() {
 }
 
 /// A stability grid works for any scenario: Example 3's three-link chain
+/// (sampled every 1e-4 s over 3 ms, at a base step, 2e-6 s, other than the
+/// verified one)
 /// (its prescribed motions make it nonlinear, so the verified limit need
 /// not bracket the linearized prediction) is bracketed to 1 %, names the last link's tip as the signal it
 /// reports, and that tip's largest deflection is the one `simulate` gives
@@ -1236,7 +1238,7 @@ fn a_stability_grid_of_a_chain_names_its_tip_signal() {
     let d = tmpdir("stab-chain");
     let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/example3.toml");
     let text = format!(
-        "[grid]\nname = \"chain\"\nbase = {:?}\n\n[overrides]\nend_time = 0.003\n\n\
+        "[grid]\nname = \"chain\"\nbase = {:?}\n\n[overrides]\nend_time = 0.003\nsample_interval = 1e-4\n\n\
          [[axis]]\nparameter = \"ea\"\nvalues = [1.8e8]\n\n[stability]\n",
         base.to_str().unwrap()
     );
@@ -1261,6 +1263,7 @@ fn a_stability_grid_of_a_chain_names_its_tip_signal() {
     assert_eq!(r["verified"], "true");
     let mut sc = flexlink_solver::Scenario::from_file(&base).unwrap();
     sc.simulation.end_time = 0.003;
+    sc.simulation.sample_interval = Some(1e-4);
     sc.simulation.time_step = s;
     for l in &mut sc.link {
         l.ea = 1.8e8;
@@ -1304,8 +1307,8 @@ fn shards_balance_predicted_cost_and_cover_every_case_once() {
         }
     }
     assert!(seen.iter().all(|&n| n == 1), "{seen:?}");
-    // the 64-element cases dominate: with LPT the largest shard is as small
-    // as the largest single case allows, or 4/3 of the mean
+    // with LPT the largest shard is within 4/3 of the best split's, which is
+    // at least the mean and at least the largest single case
     let total: f64 = costs.iter().sum();
     let biggest = costs.iter().cloned().fold(0.0, f64::max);
     let bound = (biggest / (total / 3.0)).max(4.0 / 3.0);
@@ -1320,5 +1323,60 @@ fn shards_balance_predicted_cost_and_cover_every_case_once() {
         split.imbalance(&costs)
     );
     assert!(split.imbalance(&costs) < by_index);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// A task that split the grid otherwise than this one (another processor
+/// could round a prediction into another bucket) would put a case in two
+/// shards or none: its parts carry another `flexlink.split`, which
+/// `--resume` refuses and `sweep verify` reports.
+#[test]
+fn parts_of_another_split_are_refused_and_reported() {
+    let d = tmpdir("split");
+    let g = write(&d, "g.toml", &small_grid(""));
+    let out = d.join("out");
+    let (gs, os) = (g.to_str().unwrap(), out.to_str().unwrap());
+    sweep(&["run", gs, "--out", os, "-q", "--shard", "1/2"]).unwrap();
+    // every part of shard 1 (cases and histories) as a task with another
+    // split would have written it
+    let mut parts = flexlink_sweep::output::table::part_files(&main_table(&out)).unwrap();
+    parts.extend(flexlink_sweep::output::table::part_files(&out.join("histories")).unwrap());
+    for part in &parts {
+        rewrite_part(part, |meta, batch| {
+            let split = meta
+                .iter_mut()
+                .find(|(k, _)| k == "flexlink.split")
+                .unwrap();
+            assert!(split.1.starts_with("2:"), "{}", split.1);
+            split.1 = "2:0000000000000000".into();
+            batch
+        });
+    }
+    let e = sweep(&["run", gs, "--out", os, "-q", "--shard", "2/2"]).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("split the grid into 2 shards otherwise"),
+        "{e}"
+    );
+    let r = flexlink_sweep::output::integrity::verify_folder(&out).unwrap();
+    assert!(r.clean(), "one split only so far: {:?}", r.splits);
+    // a part of the other shard, as that task would write it, beside the
+    // altered one: mixed
+    let other = d.join("other");
+    sweep(&[
+        "run",
+        gs,
+        "--out",
+        other.to_str().unwrap(),
+        "-q",
+        "--shard",
+        "2/2",
+    ])
+    .unwrap();
+    for p in flexlink_sweep::output::table::part_files(&main_table(&other)).unwrap() {
+        std::fs::copy(&p, main_table(&out).join(p.file_name().unwrap())).unwrap();
+    }
+    let r = flexlink_sweep::output::integrity::verify_folder(&out).unwrap();
+    assert!(r.mixed_splits() && !r.clean(), "{:?}", r.splits);
     std::fs::remove_dir_all(&d).unwrap();
 }

@@ -3,7 +3,9 @@ has, in every form docs/results.md gives, and checks that they all see the
 same table: every case once, the same values, histories joinable on case_id,
 the provenance in the metadata (pyarrow, polars, duckdb, pandas attrs).
 
-    python read_readers.py DIR [DIR ...]
+    python read_readers.py DIR=CASES [DIR=CASES ...]
+
+CASES is the number of cases (or stability cells) the folder must hold.
 """
 import math
 import os
@@ -68,7 +70,8 @@ def check_provenance(t):
 
 
 checks = 0
-for folder in sys.argv[1:]:
+for arg in sys.argv[1:]:
+    folder, expected = arg.rsplit("=", 1)
     present = [n for n in TABLES if os.path.isdir(os.path.join(folder, n))]
     assert present, folder
     seen = {}
@@ -78,6 +81,8 @@ for folder in sys.argv[1:]:
         check_provenance(t)
         checks += n
         print(f"python: {t}: {len(seen[name])} rows, the same from {n} reads")
+        if name != "histories":
+            assert len(seen[name]) == int(expected), (t, len(seen[name]), expected)
     if "histories" in seen:
         ids = {r["case_id"] for r in seen["cases"]}
         assert {r["case_id"] for r in seen["histories"]} == ids, folder

@@ -9,7 +9,8 @@
 //! DIR/.lock-<i>of<n>                                 the writers' locks
 //! ```
 //!
-//! A history part has the name of the main-table part written with it.
+//! A history part has the name of the main-table part written with it (not
+//! after `sweep compact`, which rewrites each table on its own).
 
 use crate::FolderError;
 use std::path::{Path, PathBuf};

@@ -376,6 +376,13 @@ fn verify_cmd(dir: &Path) -> Result<i32, SweepError> {
             r.grids.join(", ")
         );
     }
+    if r.mixed_splits() {
+        println!(
+            "mixed: parts of tasks that split the grid differently (splits {}): cases may be \
+             missing or doubled",
+            r.splits.join(", ")
+        );
+    }
     for p in &r.temporaries {
         println!("stale temporary: {}", p.display());
     }
@@ -633,10 +640,11 @@ fn check_grid(
         },
         if n == 1 { "" } else { "s" }
     );
+    // each case's predicted cost, once (a stability cell's is a prediction)
+    let costs = crate::exec::shard::predicted_costs(plan);
     let selected: Vec<&crate::grid::Case> = match shard {
         Some(s) => {
-            let split = crate::exec::shard::Split::of(plan, s.count);
-            let costs: Vec<f64> = plan.cases.iter().map(|c| plan.predicted_cost(c)).collect();
+            let split = crate::exec::shard::Split::of_costs(&costs, s.count);
             println!(
                 "shard {}/{}: {} case(s); the split's largest shard / mean shard predicted cost: {:.3} \
                  (by case index it would be {:.3})",
@@ -683,7 +691,8 @@ fn check_grid(
         "all"
     };
     let cost: f64 = if let Some(st) = &plan.grid.stability {
-        let cost: f64 = selected.iter().map(|c| plan.verification_cost(c, st)).sum();
+        // a cell's predicted cost is its two verification runs
+        let cost: f64 = selected.iter().map(|c| costs[c.index] / 2.0).sum();
         println!(
             "predicted cost: {cost:.3e} step·DOF per verification run, summed over {of} cells \
              (end_time / predicted stable step × reduced DOF; cells predicted only, beyond \
@@ -692,7 +701,7 @@ fn check_grid(
         );
         cost
     } else {
-        let cost: f64 = selected.iter().map(|c| c.cost).sum();
+        let cost: f64 = selected.iter().map(|c| costs[c.index]).sum();
         println!(
             "predicted cost: {cost:.3e} step·DOF (RK4/implicit steps × reduced DOF, summed over {of} cases)"
         );

@@ -393,15 +393,20 @@ pub fn run_case(
 /// a value is not finite ([`flexlink_solver::simulate`]).
 pub fn bounded(model: &Model, dt: f64, cancel: &Cancel) -> Option<Option<f64>> {
     let mut m = model.clone();
+    let sim = &m.scenario.simulation;
+    // the scenario's sample interval at this step (as `Model::build` does)
+    let interval = sim.sample_interval.unwrap_or(sim.end_time / 500.0);
+    m.settings.n_steps = ((sim.end_time / dt) - 1e-9).ceil().max(1.0) as u64;
+    m.settings.sample_every = ((interval / dt).round() as u64).max(1);
     m.settings.dt = dt;
-    m.settings.n_steps = ((m.scenario.simulation.end_time / dt) - 1e-9)
-        .ceil()
-        .max(1.0) as u64;
     let (outcome, h) = simulate_until(&m, cancel);
     match outcome {
         Outcome::Completed { .. } => {
-            let tip = h.column(&tip_signal(&m)).unwrap_or(&[]);
-            Some(Some(tip.iter().fold(0.0f64, |a, v| a.max(v.abs()))))
+            // every model has its last link's tip signal; NaN if not
+            let max = h.column(&tip_signal(&m)).map_or(f64::NAN, |tip| {
+                tip.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+            });
+            Some(Some(max))
         }
         Outcome::Cancelled { .. } => None,
         Outcome::Unstable { .. } | Outcome::NotConverged { .. } => Some(None),

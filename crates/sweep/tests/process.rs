@@ -799,7 +799,7 @@ fn compaction_keeps_every_row_and_runs_alone_on_a_clean_folder() {
     let hidden: Vec<_> = std::fs::read_dir(&out)
         .unwrap()
         .flatten()
-        .filter(|e| e.file_name().to_string_lossy().contains(".compact-"))
+        .filter(|e| e.file_name().to_string_lossy().contains(".compact.tmp-"))
         .collect();
     assert!(hidden.is_empty(), "{hidden:?}");
     assert_eq!(sweep(&["verify", s(&out)]).status.code(), Some(0));
@@ -845,5 +845,30 @@ fn compaction_keeps_every_row_and_runs_alone_on_a_clean_folder() {
     assert!(err.contains("is not clean"), "{err}");
     assert_eq!(std::fs::read(&victim).unwrap(), before);
     assert_eq!(parts(&cases).len(), 3);
+    // a resume of the whole grid owns the compacted parts: the damaged one
+    // is set aside and its cases run again
+    let o = sweep(&["run", s(&g), "--out", s(&out), "--resume", "-q"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(table(&cases), want, "the damaged part's cases ran again");
+    assert_eq!(
+        table(&hist),
+        want_hist,
+        "histories neither lost nor doubled"
+    );
+    let mut aside = victim.clone().into_os_string();
+    aside.push(".damaged");
+    assert!(Path::new(&aside).exists());
+    // and a folder holding a set-aside part is not compacted (the exchange
+    // would remove it)
+    let o = sweep(&["compact", s(&out)]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("not parts"), "{err}");
+    assert!(Path::new(&aside).exists());
     let _ = std::fs::remove_dir_all(&dir);
 }

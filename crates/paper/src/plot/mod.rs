@@ -2,7 +2,7 @@
 //! our Parquet results, each as `DIR/<figure>.png` and `DIR/<figure>.svg`.
 //! This module owns everything between the Parquet files and the pictures:
 //! [`data`] reads grid results folders (cases table and long-form
-//! `_histories`), stability folders and `sweep simulate` history files into
+//! `histories/`), stability folders and `sweep simulate` history files into
 //! runs; [`figures`] selects and pairs the runs each figure needs (a
 //! proposed case with its conventional twin: equal on every parameter but
 //! the formulation) and computes the plotted curves and the comparison

@@ -9,11 +9,11 @@
 //! * [`sink`] — rows buffered into part files;
 //! * [`progress`] — the progress bar.
 //!
-//! Output folder layout (`--out DIR`, default `results/<grid name>`):
-//! `DIR/part-<i>of<n>-<run>-<seq>.parquet` — the grid's main table (cases, or
-//! stability cells for a `[stability]` grid), one row per case, so that
-//! `pl.read_parquet("DIR/*.parquet")` reads every shard and every resumed run
-//! as one table; `DIR/_histories/*.parquet` — optional long-form histories.
+//! Output folder layout (`--out DIR`, default `results/<grid name>`;
+//! [`crate::output::layout`]): `DIR/cases/` (or `DIR/stability/` for a
+//! `[stability]` grid) — the grid's main table, one row per case, so that
+//! `pl.read_parquet("DIR/cases")` reads every shard and every resumed run
+//! as one table; `DIR/histories/` — optional long-form histories.
 //! Parts appear atomically; a killed run loses only rows not yet flushed,
 //! which `--resume` runs again. A cancelled run (a signal, see
 //! [`crate::signals`]) abandons its running cases and flushes the rest.
@@ -134,7 +134,8 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
         )));
     }
     let mut lock = prepare(out, opts.shard)?;
-    let written = match accept(plan, opts) {
+    let split = shard::Split::of(plan, opts.shard.count);
+    let written = match accept(plan, opts, &split) {
         Ok(w) => w,
         Err(e) => {
             lock.abandon();
@@ -166,7 +167,8 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
     summary.set_aside = written.set_aside.len();
     summary.in_shard = shard_cases;
     summary.skipped = shard_cases - todo.len();
-    execute(plan, opts, &todo, &written.hist_done, &mut summary)?;
+    let split = split.fingerprint();
+    execute(plan, opts, &todo, &written.hist_done, &split, &mut summary)?;
     Ok(summary)
 }
 
@@ -177,9 +179,15 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
 fn accept<'p>(
     plan: &'p Plan,
     opts: &RunOptions,
+    split: &shard::Split,
 ) -> Result<(resume::Written, Vec<&'p Case>, usize), SweepError> {
-    let written = resume::read(&opts.out, plan, opts.shard, opts.resume)?;
-    let split = shard::Split::of(plan, opts.shard.count);
+    let written = resume::read(
+        &opts.out,
+        plan,
+        opts.shard,
+        opts.resume,
+        &split.fingerprint(),
+    )?;
     let shard_cases: Vec<&Case> = plan
         .cases
         .iter()
@@ -212,12 +220,20 @@ fn execute(
     opts: &RunOptions,
     todo: &[&Case],
     hist_done: &std::collections::HashSet<String>,
+    split: &str,
     summary: &mut Summary,
 ) -> Result<(), SweepError> {
     let keep_hist = plan.grid.grid.histories && !plan.is_stability();
     let cols = main_columns(plan);
     let hist_cols = crate::runner::history_columns(plan);
-    let mut sink = sink::Sink::new(plan, opts, cols.clone(), hist_cols.clone(), keep_hist);
+    let mut sink = sink::Sink::new(
+        plan,
+        opts,
+        split,
+        cols.clone(),
+        hist_cols.clone(),
+        keep_hist,
+    );
     let threads = opts
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))

@@ -42,7 +42,13 @@ fn of_shard(p: &Path, shard: Shard) -> bool {
 }
 
 /// Reads the parts of every table of `out` ([`Table::ALL`]).
-pub fn read(out: &Path, plan: &Plan, shard: Shard, resume: bool) -> Result<Written, SweepError> {
+pub fn read(
+    out: &Path,
+    plan: &Plan,
+    shard: Shard,
+    resume: bool,
+    split: &str,
+) -> Result<Written, SweepError> {
     refuse_old_layout(out)?;
     let mut w = Written::default();
     let mut damaged_names: HashSet<std::ffi::OsString> = HashSet::new();
@@ -73,6 +79,9 @@ pub fn read(out: &Path, plan: &Plan, shard: Shard, resume: bool) -> Result<Writt
         }
     }
     let mut owner: HashMap<String, PathBuf> = HashMap::new();
+    for (p, c) in main.iter().chain(&hist) {
+        same_split(p, &c.metadata, shard, split)?;
+    }
     for (p, c) in &main {
         same_grid(p, &c.metadata, &plan.hash)?;
         if damaged_names.contains(p.file_name().unwrap_or_default()) {
@@ -111,6 +120,33 @@ pub fn read(out: &Path, plan: &Plan, shard: Shard, resume: bool) -> Result<Writt
         })?;
     }
     Ok(w)
+}
+
+/// Refuses a part of another task of this split (the same shard count)
+/// that computed the split otherwise: its cases and this task's would
+/// overlap or leave a gap.
+fn same_split(
+    p: &Path,
+    meta: &HashMap<String, String>,
+    shard: Shard,
+    split: &str,
+) -> Result<(), SweepError> {
+    let count = meta
+        .get("flexlink.shard")
+        .and_then(|s| s.parse::<Shard>().ok())
+        .map(|s| s.count);
+    match meta.get("flexlink.split") {
+        Some(theirs) if count == Some(shard.count) && theirs != split => Err(SweepError::Resume {
+            path: p.display().to_string(),
+            message: format!(
+                "was written by a task that split the grid into {n} shards otherwise (split \
+                 {theirs}, this task's {split}): their cases would overlap or leave a gap; run \
+                 every shard with one binary on one kind of processor, or resume with --shard 1/1",
+                n = shard.count
+            ),
+        }),
+        _ => Ok(()),
+    }
 }
 
 fn same_grid(p: &Path, meta: &HashMap<String, String>, hash: &str) -> Result<(), SweepError> {

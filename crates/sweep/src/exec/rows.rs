@@ -138,9 +138,8 @@ pub fn param_column(name: &str) -> String {
     name.replace('.', "_")
 }
 
-/// Names of the runner's columns (in a stability grid, a grid parameter
-/// named like a computed column — `rigid_ratio`, `ea`, … — appears once, as
-/// the computed column).
+/// Names of the runner's columns (a grid parameter named like one of them
+/// appears once, as the computed column).
 fn runner_column_names(plan: &Plan) -> Vec<String> {
     if plan.is_stability() {
         runner::stability_columns()
@@ -190,22 +189,20 @@ pub fn full_row(
     row
 }
 
-/// The runner cells of a case that panicked: `failed` with the message (null
-/// everywhere in a stability table).
+/// The runner cells of a case that panicked: `failed` with the message (in
+/// a stability table, null but for the `note`, which says so).
 pub fn failed_cells(plan: &Plan, msg: &str) -> Vec<Cell> {
     if plan.is_stability() {
-        let n = runner::stability_columns().len();
-        let mut v: Vec<Cell> = runner::stability_columns()
+        return runner::stability_columns()
             .iter()
-            .map(|c| match c.kind {
-                Kind::F64 => Cell::F64(None),
-                Kind::I64 => Cell::I64(None),
-                Kind::Bool => Cell::Bool(None),
-                Kind::Str => Cell::Str(None),
+            .map(|c| match (c.name.as_str(), c.kind) {
+                ("note", _) => Cell::Str(Some(format!("failed: {msg}"))),
+                (_, Kind::F64) => Cell::F64(None),
+                (_, Kind::I64) => Cell::I64(None),
+                (_, Kind::Bool) => Cell::Bool(None),
+                (_, Kind::Str) => Cell::Str(None),
             })
             .collect();
-        v.truncate(n);
-        return v;
     }
     runner::metric_columns()
         .iter()

@@ -50,13 +50,22 @@ impl std::str::FromStr for Shard {
     }
 }
 
-/// The cost of a case for the split: [`Plan::predicted_cost`] rounded down
+/// Every case's [`Plan::predicted_cost`], computed in parallel (a stability
+/// cell's is an eigenvalue prediction).
+pub fn predicted_costs(plan: &Plan) -> Vec<f64> {
+    use rayon::prelude::*;
+    plan.cases
+        .par_iter()
+        .map(|c: &Case| plan.predicted_cost(c))
+        .collect()
+}
+
+/// The cost of a case for the split: its predicted cost rounded down
 /// to a power of 2^(1/8) (9 % steps), so that the split does not depend on
 /// the last bits of a floating-point prediction, which may differ between
 /// the processors of a cluster: a cost then changes bucket only when it
 /// lies within about 1e-13 of a bucket's edge.
-pub fn split_cost(plan: &Plan, case: &Case) -> u64 {
-    let c = plan.predicted_cost(case);
+pub fn bucket(c: f64) -> u64 {
     if c.is_finite() && c >= 1.0 {
         (c.log2() * 8.0).floor() as u64 + 1
     } else {
@@ -74,7 +83,7 @@ pub struct Split {
 }
 
 impl Split {
-    /// Longest processing time first: cases by bucketed cost ([`split_cost`],
+    /// Longest processing time first: cases by bucketed cost ([`bucket`],
     /// as 2^(b/8)), largest first (ties by index), each to the shard with
     /// the least cost so far (ties by shard number). At most 4/3 of the best
     /// split's largest shard (Graham's bound).
@@ -107,8 +116,22 @@ impl Split {
         if count <= 1 {
             return Split::by_index(plan.cases.len(), 1);
         }
-        let buckets: Vec<u64> = plan.cases.iter().map(|c| split_cost(plan, c)).collect();
+        Split::of_costs(&predicted_costs(plan), count)
+    }
+
+    /// The split by these predicted costs ([`bucket`], [`Split::balanced`]).
+    pub fn of_costs(costs: &[f64], count: usize) -> Split {
+        let buckets: Vec<u64> = costs.iter().map(|&c| bucket(c)).collect();
         Split::balanced(&buckets, count)
+    }
+
+    /// `n:HASH`, the FNV-1a of the owners: two tasks that computed
+    /// different splits of one grid (which would put a case in two shards
+    /// or none) write different fingerprints, which `--resume` and
+    /// `sweep verify` refuse to mix.
+    pub fn fingerprint(&self) -> String {
+        let bytes: Vec<u8> = self.owner.iter().flat_map(|o| o.to_le_bytes()).collect();
+        format!("{}:{}", self.count, crate::grid::fnv1a(&bytes))
     }
 
     /// Whether case `index` belongs to `shard` (of this split's count).
@@ -153,10 +176,7 @@ mod tests {
         let costs: Vec<f64> = (0..40)
             .map(|k| if k % 4 == 0 { 64.0 } else { 1.0 })
             .collect();
-        let buckets: Vec<u64> = costs
-            .iter()
-            .map(|&c| (c.log2() * 8.0).floor() as u64 + 1)
-            .collect();
+        let buckets: Vec<u64> = costs.iter().map(|&c| bucket(c)).collect();
         let balanced = Split::balanced(&buckets, 4);
         let by_index = Split::by_index(40, 4);
         // by index: shard 1 holds all ten long cases
@@ -174,10 +194,9 @@ mod tests {
     #[test]
     fn the_split_ignores_differences_below_its_buckets_and_is_deterministic() {
         let costs: [f64; 5] = [1000.0, 999.9999999999999, 1000.0000000000001, 10.0, 2.0e6];
-        let b: Vec<u64> = costs
-            .iter()
-            .map(|&c| (c.log2() * 8.0).floor() as u64 + 1)
-            .collect();
+        let b: Vec<u64> = costs.iter().map(|&c| bucket(c)).collect();
+        // 2^(79/8) ≈ 945 ≤ 1000 < 2^(80/8) = 1024: bucket 80
+        assert_eq!(b[0], 80);
         assert_eq!(b[0], b[1]);
         assert_eq!(b[0], b[2]);
         assert_eq!(Split::balanced(&b, 3), Split::balanced(&b, 3));

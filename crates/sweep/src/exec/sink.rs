@@ -38,11 +38,13 @@ pub struct Sink<'p> {
 }
 
 impl<'p> Sink<'p> {
-    /// A sink for `plan`'s run described by `opts`, writing tables `cols`
+    /// A sink for `plan`'s run described by `opts` (`split`: the
+    /// fingerprint of its shard split), writing tables `cols`
     /// and (when `keep_hist`) `hist_cols`.
     pub fn new(
         plan: &'p Plan,
         opts: &RunOptions,
+        split: &str,
         cols: Vec<Column>,
         hist_cols: Vec<Column>,
         keep_hist: bool,
@@ -58,7 +60,7 @@ impl<'p> Sink<'p> {
             cols,
             hist_cols,
             keep_hist,
-            metadata: metadata(plan, opts),
+            metadata: metadata(plan, opts, split),
             prefix: format!("part-{}-{}", opts.shard.tag(), &run_token[..8]),
             seq: 0,
             rows: Vec::new(),
@@ -140,7 +142,7 @@ pub fn main_table(plan: &Plan) -> Table {
     }
 }
 
-fn metadata(plan: &Plan, opts: &RunOptions) -> Vec<(String, String)> {
+fn metadata(plan: &Plan, opts: &RunOptions, split: &str) -> Vec<(String, String)> {
     let cases_file = plan
         .cases_input
         .as_ref()
@@ -151,6 +153,7 @@ fn metadata(plan: &Plan, opts: &RunOptions) -> Vec<(String, String)> {
         ("flexlink.grid_hash".into(), plan.hash.clone()),
         ("flexlink.base_scenario".into(), plan.base_text()),
         ("flexlink.shard".into(), opts.shard.to_string()),
+        ("flexlink.split".into(), split.to_string()),
     ]
     .into_iter()
     .chain(cases_file)

@@ -7,16 +7,20 @@
 //! * It starts only from a clean folder ([`verify_folder`]): no damaged
 //!   part, duplicate case id, mixed grid or stale temporary.
 //! * Each table is written whole into a hidden sibling folder
-//!   (`DIR/.cases.compact-PID`), then exchanged with the table's folder in
+//!   (`DIR/.cases.compact.tmp-PID@HOST`), then exchanged with the table's folder in
 //!   one `renameat2(RENAME_EXCHANGE)`: a reader lists either every old part
 //!   or every new one, never both, and files it already opened stay
 //!   readable. A killed compaction leaves the table as it was (and a hidden
 //!   folder, which the next compaction removes).
 //! * Rows keep their order (parts in name order) and every value; the file
 //!   metadata keeps the `flexlink.*` entries the parts share, the others
-//!   (shard, host, created, …) as the distinct values joined by `; `, and
-//!   adds `flexlink.compacted_from` (the number of parts). History parts are
-//!   no longer twins of the main table's parts.
+//!   (shard, host, …) as the distinct values joined by `; ` (those `sweep
+//!   rerun` and `--resume` read back, the first part's), sets
+//!   `flexlink.created` to the compaction's time and adds
+//!   `flexlink.compacted_from` (the number of parts). The new parts are
+//!   `part-1of1-compact<token>-<seq>.parquet`: a `--resume` of the whole grid
+//!   owns them, and sets a damaged one aside. History parts are no longer
+//!   twins of the main table's parts.
 
 use super::atomic::write_batch;
 use super::integrity::{key_values, verify_folder, CONTENT_HASH_KEY};
@@ -59,7 +63,7 @@ pub fn compact_folder(dir: &Path, rows_per_part: usize) -> Result<Vec<Compacted>
             dir.display()
         )));
     }
-    let lock = FolderLock::acquire(dir, Shard::ALL).map_err(|e| match e {
+    let mut lock = FolderLock::acquire(dir, Shard::ALL).map_err(|e| match e {
         LockError::Held { .. } => SweepError::Locked(e.to_string()),
         LockError::Io { .. } => SweepError::write(dir, e),
     })?;
@@ -78,6 +82,10 @@ pub fn compact_folder(dir: &Path, rows_per_part: usize) -> Result<Vec<Compacted>
                       temporaries): run `sweep verify` and repair it first"
                 .into(),
         });
+    }
+    if let Err(e) = lock.claim() {
+        lock.abandon();
+        return Err(SweepError::write(dir, e));
     }
     let mut done = Vec::new();
     for table in Table::ALL {
@@ -106,7 +114,8 @@ fn compact_table(
     if parts.len() <= 1 {
         return Ok(None);
     }
-    let staging = dir.join(format!(".{}.compact-{}", table.name(), std::process::id()));
+    refuse_other_files(&live, &parts)?;
+    let staging = dir.join(super::atomic::temp_name(&staging_target(table)));
     remove_old_staging(dir, table);
     std::fs::create_dir_all(&staging).map_err(|e| SweepError::write(&staging, e))?;
     let (rows, written) = match rewrite(&parts, &staging, rows_per_part) {
@@ -116,9 +125,18 @@ fn compact_table(
             return Err(e);
         }
     };
-    exchange(&staging, &live)?;
-    // `staging` now holds the old parts
-    std::fs::remove_dir_all(&staging).map_err(|e| SweepError::write(&staging, e))?;
+    if let Err(e) = exchange(&staging, &live) {
+        let _ = std::fs::remove_dir_all(&staging);
+        return Err(e);
+    }
+    // `staging` now holds the old parts; a folder left by a failed removal
+    // is removed by the next compaction (and named by `sweep verify`)
+    if let Err(e) = std::fs::remove_dir_all(&staging) {
+        eprintln!(
+            "warning: {}: the old parts could not be removed: {e}",
+            staging.display()
+        );
+    }
     Ok(Some(Compacted {
         table,
         parts_before: parts.len(),
@@ -127,11 +145,47 @@ fn compact_table(
     }))
 }
 
-/// Removes hidden staging folders of `table` left by killed compactions.
+/// Refuses a table folder holding anything but its parts (a part set aside
+/// as `.damaged`, a user's file): the exchange would remove it.
+fn refuse_other_files(live: &Path, parts: &[PathBuf]) -> Result<(), SweepError> {
+    let rd = std::fs::read_dir(live).map_err(|e| SweepError::write(live, e))?;
+    let others: Vec<String> = rd
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| !parts.contains(p))
+        .map(|p| p.display().to_string())
+        .collect();
+    if others.is_empty() {
+        return Ok(());
+    }
+    Err(SweepError::Resume {
+        path: live.display().to_string(),
+        message: format!(
+            "holds {} file(s) that are not parts ({}{}): compaction replaces the folder whole; \
+             move them elsewhere first",
+            others.len(),
+            others[..others.len().min(3)].join(", "),
+            if others.len() > 3 { ", …" } else { "" }
+        ),
+    })
+}
+
+/// The target name of `table`'s staging folder, whose own name is a
+/// temporary name (`.cases.compact.tmp-PID@HOST`), so that `sweep verify`
+/// names one a killed compaction left.
+fn staging_target(table: Table) -> String {
+    format!("{}.compact", table.name())
+}
+
+/// Removes staging folders of `table` left by killed compactions (none can
+/// be live: this one holds the lock of every shard).
 fn remove_old_staging(dir: &Path, table: Table) {
-    let prefix = format!(".{}.compact-", table.name());
+    let target = staging_target(table);
     for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
-        if e.file_name().to_string_lossy().starts_with(&prefix) && e.path().is_dir() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let is_staging =
+            flexlink_results::atomic::parse_temp(&name).is_some_and(|(t, _, _)| t == target);
+        if is_staging && e.path().is_dir() {
             let _ = std::fs::remove_dir_all(e.path());
         }
     }
@@ -156,7 +210,7 @@ fn rewrite(
         let schema = pending[0].schema();
         let batch = arrow_select::concat::concat_batches(&schema, pending.iter())
             .map_err(|e| SweepError::write(out, e))?;
-        let path = out.join(format!("part-compact-{token}-{:05}.parquet", *seq));
+        let path = out.join(format!("part-1of1-compact{token}-{:05}.parquet", *seq));
         write_batch(&path, &batch, &metadata, super::table::PART_ROW_GROUP_ROWS)?;
         *seq += 1;
         pending.clear();
@@ -204,10 +258,26 @@ fn read_batches(p: &Path) -> Result<Vec<RecordBatch>, SweepError> {
     Ok(out)
 }
 
-/// The `flexlink.*` entries of the parts: a shared value as it is, differing
-/// ones as the distinct values joined by `; `; the content hash left out
-/// (the writer computes the new one), the time of compaction and the number
-/// of parts added.
+/// Entries that must hold one value, read back by `sweep rerun` and
+/// `--resume`: where parts of one grid (one grid hash, which a clean folder
+/// has) differ in them (a comment in the grid text, another path), the
+/// first part's value stands, and reproduces every row as well.
+const SINGLE_VALUED: &[&str] = &[
+    "flexlink.grid",
+    "flexlink.grid_path",
+    "flexlink.grid_hash",
+    "flexlink.base_scenario",
+    "flexlink.cases_file",
+    "flexlink.model_version",
+    "flexlink.schema_version",
+    "flexlink.table",
+];
+
+/// The `flexlink.*` entries of the parts: a shared value as it is; a
+/// differing one as the distinct values joined by `; ` ([`SINGLE_VALUED`]
+/// ones: the first part's value); the content hash left out (the writer
+/// computes the new one); the time of compaction and the number of parts
+/// added.
 fn shared_metadata(parts: &[PathBuf]) -> Result<Vec<(String, String)>, SweepError> {
     let mut values: BTreeMap<String, Vec<String>> = BTreeMap::new();
     for p in parts {
@@ -225,6 +295,9 @@ fn shared_metadata(parts: &[PathBuf]) -> Result<Vec<(String, String)>, SweepErro
     let mut meta: Vec<(String, String)> = values
         .into_iter()
         .map(|(k, mut vs)| {
+            if SINGLE_VALUED.contains(&k.as_str()) {
+                vs.truncate(1);
+            }
             vs.sort();
             (k, vs.join("; "))
         })

@@ -150,8 +150,8 @@ pub enum Damage {
         /// Computed now.
         computed: String,
     },
-    /// Its twin in the other table (same name in `_histories/`, or in the
-    /// main folder) is damaged.
+    /// Its twin in the other table (the same name in `histories/`, or in
+    /// the main table's folder) is damaged.
     Twin,
 }
 
@@ -263,6 +263,9 @@ pub struct FolderReport {
     pub duplicates: Vec<(String, Vec<PathBuf>)>,
     /// Grid hashes seen (more than one: parts of several grids).
     pub grids: Vec<String>,
+    /// Shard-split fingerprints seen (`n:HASH`; two of one n: tasks that
+    /// split the grid differently).
+    pub splits: Vec<String>,
     /// Temporary files of writes that cannot finish.
     pub temporaries: Vec<PathBuf>,
 }
@@ -273,7 +276,20 @@ impl FolderReport {
         self.damaged.is_empty()
             && self.duplicates.is_empty()
             && self.grids.len() <= 1
+            && !self.mixed_splits()
             && self.temporaries.is_empty()
+    }
+}
+
+impl FolderReport {
+    /// Whether two parts carry different splits into the same number of
+    /// shards.
+    pub fn mixed_splits(&self) -> bool {
+        let count = |s: &String| s.split(':').next().map(str::to_string);
+        self.splits
+            .iter()
+            .enumerate()
+            .any(|(i, a)| self.splits[..i].iter().any(|b| count(a) == count(b)))
     }
 }
 
@@ -304,6 +320,11 @@ pub fn verify_folder(dir: &Path) -> Result<FolderReport, SweepError> {
                             r.grids.push(g.clone());
                         }
                     }
+                    if let Some(s) = c.metadata.get("flexlink.split") {
+                        if !r.splits.contains(s) {
+                            r.splits.push(s.clone());
+                        }
+                    }
                     if main {
                         r.rows += c.rows;
                         for id in c.case_ids {
@@ -315,6 +336,8 @@ pub fn verify_folder(dir: &Path) -> Result<FolderReport, SweepError> {
         }
         r.temporaries.extend(stale_temporaries(&sub, |_| false));
     }
+    // a compaction's staging folder left by a killed `sweep compact`
+    r.temporaries.extend(stale_temporaries(dir, |_| false));
     r.duplicates = seen.into_iter().filter(|(_, v)| v.len() > 1).collect();
     r.duplicates.sort();
     Ok(r)
