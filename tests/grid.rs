@@ -1380,3 +1380,30 @@ fn parts_of_another_split_are_refused_and_reported() {
     assert!(r.mixed_splits() && !r.clean(), "{:?}", r.splits);
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// `sweep verify --complete` rebuilds the grid from the parts' metadata and
+/// counts its cases without a row: 3 of 6 after the first of two shards
+/// (exit 7), none after both and after a compaction (exit 0).
+#[test]
+fn verify_complete_finds_the_cases_without_a_row() {
+    let d = tmpdir("complete");
+    let g = write(&d, "g.toml", &small_grid(""));
+    let out = d.join("out");
+    let (gs, os) = (g.to_str().unwrap(), out.to_str().unwrap());
+    sweep(&["run", gs, "--out", os, "-q", "--shard", "1/2"]).unwrap();
+    assert_eq!(sweep(&["verify", os]).unwrap(), 0, "intact, if incomplete");
+    assert_eq!(sweep(&["verify", "--complete", os]).unwrap(), 7);
+    let r = flexlink_sweep::output::integrity::verify_folder(&out).unwrap();
+    let plan = flexlink_sweep::grid::Plan::from_file(&g).unwrap();
+    let missing = plan
+        .cases
+        .iter()
+        .filter(|c| !r.case_ids.contains(&c.id))
+        .count();
+    assert_eq!((missing, r.case_ids.len()), (3, 3));
+    sweep(&["run", gs, "--out", os, "-q", "--shard", "2/2"]).unwrap();
+    assert_eq!(sweep(&["verify", "--complete", os]).unwrap(), 0);
+    assert_eq!(sweep(&["compact", os]).unwrap(), 0);
+    assert_eq!(sweep(&["verify", "--complete", os]).unwrap(), 0);
+    std::fs::remove_dir_all(&d).unwrap();
+}

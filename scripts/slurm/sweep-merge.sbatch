@@ -5,8 +5,9 @@
 #
 #   sbatch --dependency=afterok:ARRAY_JOB_ID scripts/slurm/sweep-merge.sbatch OUT
 #
-# 1. `sweep verify OUT`: every part intact, every case id once, no stale
-#    temporary file (exit 7 otherwise, and the step stops there);
+# 1. `sweep verify --complete OUT`: every part intact, every case id once,
+#    every case of the grid with a row, no stale temporary file (exit 7
+#    otherwise, and the step stops there);
 # 2. when the binary has the `compact` subcommand (`sweep compact --help`
 #    succeeds), `sweep compact OUT`, which merges the many small part files
 #    into a few large ones, then `sweep verify OUT` again.
@@ -32,10 +33,10 @@ else
 fi
 
 echo "sweep-merge: $out on $(hostname -s) at $(date -u +%FT%TZ)"
-"$sweep" verify "$out" || exit $?
+"$sweep" verify --complete "$out" || exit $?
 if "$sweep" compact --help > /dev/null 2>&1; then
   "$sweep" compact "$out" || exit $?
-  "$sweep" verify "$out" || exit $?
+  "$sweep" verify --complete "$out" || exit $?
 else
   echo "sweep-merge: this sweep has no compact subcommand; parts left as written"
 fi

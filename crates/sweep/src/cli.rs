@@ -124,6 +124,10 @@ pub enum Command {
     Verify {
         /// Results folder of `sweep run`.
         dir: PathBuf,
+        /// Also check that every case of the grid (rebuilt from the parts'
+        /// metadata) has a row: after the last shard, before reading.
+        #[arg(long)]
+        complete: bool,
     },
     /// Rewrite each table of a results folder as a few large parts (alone:
     /// refused while a run writes into it; atomic for readers).
@@ -215,7 +219,7 @@ pub fn run(cli: Cli) -> Result<i32, SweepError> {
             clap_complete::generate(shell, &mut Cli::command(), "sweep", &mut std::io::stdout());
             Ok(0)
         }
-        Command::Verify { dir } => verify_cmd(&dir),
+        Command::Verify { dir, complete } => verify_cmd(&dir, complete),
         Command::Compact { dir, rows } => {
             let done = crate::output::compact::compact_folder(&dir, rows)?;
             for c in &done {
@@ -360,8 +364,9 @@ fn rerun_cmd(dir: &Path, case_id: &str) -> Result<i32, SweepError> {
     }
 }
 
-fn verify_cmd(dir: &Path) -> Result<i32, SweepError> {
+fn verify_cmd(dir: &Path, complete: bool) -> Result<i32, SweepError> {
     let r = crate::output::integrity::verify_folder(dir)?;
+    let missing = if complete { missing_cases(dir, &r)? } else { 0 };
     for (p, d) in &r.damaged {
         println!("damaged: {}: {d}", p.display());
     }
@@ -389,7 +394,8 @@ fn verify_cmd(dir: &Path) -> Result<i32, SweepError> {
     for p in &r.unchecked {
         println!("unchecked (no content hash): {}", p.display());
     }
-    let verdict = if r.clean() { "ok" } else { "PROBLEMS" };
+    let clean = r.clean() && missing == 0;
+    let verdict = if clean { "ok" } else { "PROBLEMS" };
     println!(
         "{}: {verdict}: {} part(s), {} row(s), {} damaged, {} duplicate case id(s), {} stale temporary file(s)",
         dir.display(),
@@ -399,7 +405,47 @@ fn verify_cmd(dir: &Path) -> Result<i32, SweepError> {
         r.duplicates.len(),
         r.temporaries.len()
     );
-    Ok(if r.clean() { 0 } else { EXIT_VERIFY_FAILED })
+    Ok(if clean { 0 } else { EXIT_VERIFY_FAILED })
+}
+
+/// `verify --complete`: the cases of the grid its parts name (rebuilt from
+/// their metadata, as `sweep rerun` does) that have no row, printed (at
+/// most 16 named) and counted; rows of no case of the grid are printed too.
+fn missing_cases(
+    dir: &Path,
+    r: &crate::output::integrity::FolderReport,
+) -> Result<usize, SweepError> {
+    let Some(meta) = &r.first_metadata else {
+        println!("incomplete: {}: no row at all", dir.display());
+        return Ok(1);
+    };
+    let plan = crate::rerun::plan_of(dir, meta)?;
+    let missing: Vec<&crate::grid::Case> = plan
+        .cases
+        .iter()
+        .filter(|c| !r.case_ids.contains(&c.id))
+        .collect();
+    for c in missing.iter().take(16) {
+        println!("missing: case {} (index {}) has no row", c.id, c.index);
+    }
+    if missing.len() > 16 {
+        println!("missing: … and {} more", missing.len() - 16);
+    }
+    let known: std::collections::HashSet<&str> = plan.cases.iter().map(|c| c.id.as_str()).collect();
+    let unknown = r
+        .case_ids
+        .iter()
+        .filter(|id| !known.contains(id.as_str()))
+        .count();
+    if unknown > 0 {
+        println!("unknown: {unknown} row(s) of no case of the grid");
+    }
+    println!(
+        "complete: {} of {} case(s) of the grid have a row",
+        plan.cases.len() - missing.len(),
+        plan.cases.len()
+    );
+    Ok(missing.len() + unknown)
 }
 
 fn simulate_cmd(

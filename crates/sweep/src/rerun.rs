@@ -90,7 +90,7 @@ fn cell_at(col: &dyn Array, i: usize) -> Cell {
 
 /// The grid of a part's metadata, with its base scenario inline (so that
 /// no file outside the folder is read).
-fn plan_of(dir: &Path, meta: &HashMap<String, String>) -> Result<Plan, SweepError> {
+pub fn plan_of(dir: &Path, meta: &HashMap<String, String>) -> Result<Plan, SweepError> {
     let get = |k: &str| {
         meta.get(k).ok_or_else(|| {
             bad(

@@ -263,6 +263,11 @@ pub struct FolderReport {
     pub duplicates: Vec<(String, Vec<PathBuf>)>,
     /// Grid hashes seen (more than one: parts of several grids).
     pub grids: Vec<String>,
+    /// Every case id with a row in a main table.
+    pub case_ids: std::collections::HashSet<String>,
+    /// The metadata of the first intact main-table part (what the grid is
+    /// rebuilt from, for a completeness check).
+    pub first_metadata: Option<HashMap<String, String>>,
     /// Shard-split fingerprints seen (`n:HASH`; two of one n: tasks that
     /// split the grid differently).
     pub splits: Vec<String>,
@@ -326,6 +331,9 @@ pub fn verify_folder(dir: &Path) -> Result<FolderReport, SweepError> {
                         }
                     }
                     if main {
+                        if r.first_metadata.is_none() {
+                            r.first_metadata = Some(c.metadata.clone());
+                        }
                         r.rows += c.rows;
                         for id in c.case_ids {
                             seen.entry(id).or_default().push(p.clone());
@@ -338,6 +346,7 @@ pub fn verify_folder(dir: &Path) -> Result<FolderReport, SweepError> {
     }
     // a compaction's staging folder left by a killed `sweep compact`
     r.temporaries.extend(stale_temporaries(dir, |_| false));
+    r.case_ids = seen.keys().cloned().collect();
     r.duplicates = seen.into_iter().filter(|(_, v)| v.len() > 1).collect();
     r.duplicates.sort();
     Ok(r)
