@@ -159,7 +159,7 @@ fn child_sweep() {
 
 /// `sweep ARGS…` in a child process with stdout and stderr to pipes (so
 /// not terminals): its exit code, stdout and stderr.
-fn child(args: &[&str]) -> (i32, String, String) {
+pub(crate) fn child(args: &[&str]) -> (i32, String, String) {
     let out = std::process::Command::new(std::env::current_exe().unwrap())
         .args([
             "--ignored",

@@ -446,28 +446,6 @@ fn bad_cases_files_name_the_file_the_place_and_the_rule() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
-/// `sweep ARGS…` in a child process (the `cli::child_sweep` entry): its
-/// exit code and stdout.
-fn child(args: &[&str]) -> (i32, String) {
-    let out = std::process::Command::new(std::env::current_exe().unwrap())
-        .args([
-            "--ignored",
-            "--exact",
-            "cli::child_sweep",
-            "--nocapture",
-            "--test-threads",
-            "1",
-        ])
-        .env("FLEXLINK_CLI_ARGS", args.join("\n"))
-        .stdin(std::process::Stdio::null())
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-    )
-}
-
 /// `sweep check` counts the cases of each kind of design, and the shipped
 /// example grid has its 8 Latin-hypercube cases.
 #[test]
@@ -484,13 +462,13 @@ fn check_prints_the_case_count_of_designs() {
         sampling("sobol", 4, 2, &range("alpha", 0.0, 0.2, ""))
     );
     let g = write(&d, "designs.toml", &grid(&body));
-    let (code, out) = child(&["check", g.to_str().unwrap(), "--threads", "1"]);
+    let (code, out, _) = crate::cli::child(&["check", g.to_str().unwrap(), "--threads", "1"]);
     assert_eq!(code, 0, "{out}");
     assert!(out.contains("valid grid \"designs\"; 14 cases"), "{out}");
     assert!(out.contains("  ea                 3 values [N]"), "{out}");
     assert!(out.contains("  alpha              4 values [1/s]"), "{out}");
     let example = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/design-example1.toml");
-    let (code, out) = child(&["check", example.to_str().unwrap(), "--threads", "1"]);
+    let (code, out, _) = crate::cli::child(&["check", example.to_str().unwrap(), "--threads", "1"]);
     assert_eq!(code, 0, "{out}");
     assert!(
         out.contains("valid grid \"design-example1\"; 8 cases"),

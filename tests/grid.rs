@@ -1308,17 +1308,18 @@ fn shards_balance_predicted_cost_and_cover_every_case_once() {
     }
     assert!(seen.iter().all(|&n| n == 1), "{seen:?}");
     // with LPT the largest shard is within 4/3 of the best split's, which is
-    // at least the mean and at least the largest single case
+    // at least the mean and at least the largest single case (the costs are
+    // bucketed to 9 % steps before the split: one more factor 2^(1/8))
     let total: f64 = costs.iter().sum();
     let biggest = costs.iter().cloned().fold(0.0, f64::max);
-    let bound = (biggest / (total / 3.0)).max(4.0 / 3.0);
+    let bound = 4.0 / 3.0 * (biggest / (total / 3.0)).max(1.0) * 2f64.powf(0.125);
     let by_index = Split::by_index(plan.cases.len(), 3).imbalance(&costs);
     eprintln!(
         "imbalance {} (by index {by_index}), bound {bound}",
         split.imbalance(&costs)
     );
     assert!(
-        split.imbalance(&costs) <= bound * 1.1,
+        split.imbalance(&costs) <= bound,
         "{}",
         split.imbalance(&costs)
     );

@@ -195,24 +195,18 @@ pub fn failed_cells(plan: &Plan, msg: &str) -> Vec<Cell> {
     if plan.is_stability() {
         return runner::stability_columns()
             .iter()
-            .map(|c| match (c.name.as_str(), c.kind) {
-                ("note", _) => Cell::Str(Some(format!("failed: {msg}"))),
-                (_, Kind::F64) => Cell::F64(None),
-                (_, Kind::I64) => Cell::I64(None),
-                (_, Kind::Bool) => Cell::Bool(None),
-                (_, Kind::Str) => Cell::Str(None),
+            .map(|c| match c.name.as_str() {
+                "note" => Cell::Str(Some(format!("failed: {msg}"))),
+                _ => runner::cell(c.kind, None),
             })
             .collect();
     }
     runner::metric_columns()
         .iter()
-        .map(|c| match (c.name.as_str(), c.kind) {
-            ("outcome", _) => Cell::Str(Some("failed".into())),
-            ("message", _) => Cell::Str(Some(msg.to_string())),
-            (_, Kind::F64) => Cell::F64(None),
-            (_, Kind::I64) => Cell::I64(None),
-            (_, Kind::Bool) => Cell::Bool(None),
-            (_, Kind::Str) => Cell::Str(None),
+        .map(|c| match c.name.as_str() {
+            "outcome" => Cell::Str(Some("failed".into())),
+            "message" => Cell::Str(Some(msg.to_string())),
+            _ => runner::cell(c.kind, None),
         })
         .collect()
 }
