@@ -78,6 +78,10 @@ pub struct GeneralizedAlpha {
     policy: Policy,
     /// `q̈_n`.
     qdd: Vec<f64>,
+    /// `q̈_n − q̈_{n−1}`, the predictor's slope over the last step.
+    qdd_slope: Vec<f64>,
+    /// The last step `h_{n−1}`; NaN after a start (no slope yet).
+    h_prev: f64,
     /// `a_n`.
     acc: Vec<f64>,
     /// The unknown `q̈_{n+1}`.
@@ -151,6 +155,8 @@ impl GeneralizedAlpha {
             coef: Coefficients::new(rho_inf),
             policy,
             qdd: z(),
+            qdd_slope: z(),
+            h_prev: f64::NAN,
             acc: z(),
             x: z(),
             eval: z(),
@@ -192,8 +198,9 @@ impl GeneralizedAlpha {
             / (1.0 - c.alpha_m)
     }
 
-    /// One attempt at the step from `(q0, qd0)`: predictor `q̈_{n+1} = q̈_n`,
-    /// then modified Newton. The iterate is left in `s.q`, `s.qd`, `self.x`.
+    /// One attempt at the step from `(q0, qd0)`: the predictor extrapolates
+    /// `q̈` linearly from the last two steps, `q̈_{n+1} = q̈_n + h/h_{n−1}·(q̈_n
+    /// − q̈_{n−1})` (`q̈_n` after a start), then modified Newton. The iterate is left in `s.q`, `s.qd`, `self.x`.
     fn attempt<S: SecondOrderSystem>(
         &mut self,
         sys: &mut S,
@@ -204,8 +211,13 @@ impl GeneralizedAlpha {
         let n = self.x.len();
         let c = self.coef;
         let (c_q, c_v) = c.sensitivities(h);
+        let ratio = if self.h_prev.is_nan() {
+            0.0
+        } else {
+            h / self.h_prev
+        };
         for i in 0..n {
-            let x = self.qdd[i];
+            let x = self.qdd[i] + ratio * self.qdd_slope[i];
             self.x[i] = x;
             let a1 = self.next_acc(i, x);
             s.q[i] =
@@ -224,7 +236,8 @@ impl GeneralizedAlpha {
                 Err(e) => return Attempt::Failed(Failure::Evaluation(e)),
             };
             self.stats.evaluations += 1;
-            if self.refresh || self.matrix_h != h {
+            // a matrix built for h serves h within rounding (NaN: none built)
+            if self.refresh || !((self.matrix_h - h).abs() <= 1e-9 * h) {
                 if let Err(e) = self.build_matrix(sys, t1, s, h) {
                     return Attempt::Failed(Failure::Evaluation(e));
                 }
@@ -333,8 +346,10 @@ impl GeneralizedAlpha {
         for i in 0..self.x.len() {
             let x = self.x[i];
             self.acc[i] = self.next_acc(i, x);
+            self.qdd_slope[i] = x - self.qdd[i];
             self.qdd[i] = x;
         }
+        self.h_prev = h;
         if std::mem::take(&mut self.refresh_next) {
             self.refresh = true;
         }
@@ -410,6 +425,7 @@ impl Integrator for GeneralizedAlpha {
     fn start<S: SecondOrderSystem>(&mut self, sys: &mut S, s: &State) -> Result<(), SolverError> {
         self.rate0 = sys.accelerations(s.t, &s.q, &s.qd, &s.aux, &mut self.qdd)?;
         self.acc.copy_from_slice(&self.qdd);
+        self.h_prev = f64::NAN;
         self.stats.evaluations += 1;
         self.refresh = true;
         Ok(())
@@ -446,7 +462,10 @@ impl Integrator for GeneralizedAlpha {
                     }
                 }
                 _ => {
-                    self.advance(sys, s, t1 - t, 0, false)?;
+                    // the whole step when no jump cut it (t1 − t0 may differ
+                    // from h in its last bit)
+                    let rest = if t == t0 { h } else { t1 - t };
+                    self.advance(sys, s, rest, 0, false)?;
                     break;
                 }
             }
