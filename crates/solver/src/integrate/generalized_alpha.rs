@@ -313,6 +313,10 @@ impl GeneralizedAlpha {
         let rate0 = self.rate0;
         let built = self.stats.factorizations;
         let mut outcome = self.attempt(sys, s, t_eval, h);
+        // a matrix that failed this step would fail the next one too
+        if !matches!(outcome, Attempt::Converged) {
+            self.refresh_next = true;
+        }
         // a failure with an old matrix: once more with a new one; then with
         // the exact matrix rather than the system's approximation
         for exact in [false, true] {
