@@ -4,8 +4,20 @@
 
 use crate::common::Rng;
 use flexlink_solver::element::*;
+use flexlink_solver::scenario::AxialStrain;
 
+/// A random element, with eq. (6)'s strain measure or the chord's (about
+/// half each), so that every check below covers both.
 fn random_props(rng: &mut Rng) -> ElementProps {
+    let strain = if rng.range(0.0, 1.0) < 0.5 {
+        AxialStrain::Paper
+    } else {
+        AxialStrain::Chord
+    };
+    random_props_of(rng).with_strain(strain)
+}
+
+fn random_props_of(rng: &mut Rng) -> ElementProps {
     let leo = rng.range(0.05, 0.4);
     let lri = rng.range(0.0, 0.3) * leo;
     let lrr = rng.range(0.0, 0.3) * leo;
@@ -188,7 +200,12 @@ fn linear_stiffness_is_euler_bernoulli_through_rigid_offsets() {
             rng.range(1.0, 50.0),
         );
         let (lri, lrr) = (rng.range(0.0, 0.3) * leo, rng.range(0.0, 0.3) * leo);
-        let p = ElementProps::new(leo, lri, lrr, ea, ei, 1.0, 0.0, 0.0);
+        let strain = if rng.range(0.0, 1.0) < 0.5 {
+            AxialStrain::Paper
+        } else {
+            AxialStrain::Chord
+        };
+        let p = ElementProps::new(leo, lri, lrr, ea, ei, 1.0, 0.0, 0.0).with_strain(strain);
         let psi = rng.range(-3.0, 3.0);
         let kt = tangent_stiffness(&p, &rigid_config(&p, 0.3, -0.2, psi));
         // Flexible part's end displacements in element axes from nodal ones
@@ -498,7 +515,18 @@ fn two_lane_kernel_is_bit_identical_to_the_scalar_kernel() {
         let elements: Vec<(usize, usize, ElementProps)> =
             (0..n).map(|k| (2 * k, 2 * k + 1, props[k])).collect();
         let pairs = ElementPair::build(&elements, &masses);
-        assert_eq!(pairs.len(), n.div_ceil(2));
+        // every element once, in order, each pair of one strain measure
+        let order: Vec<u32> = pairs
+            .iter()
+            .flat_map(|p| p.element[..p.count].to_vec())
+            .collect();
+        assert_eq!(order, (0..n as u32).collect::<Vec<_>>());
+        for p in &pairs {
+            assert!(p
+                .element
+                .iter()
+                .all(|&e| props[e as usize].strain == p.strain));
+        }
         let qs: Vec<[f64; 6]> = props.iter().map(|p| random_deformed(&mut rng, p)).collect();
         let qds: Vec<[f64; 6]> = (0..n)
             .map(|_| std::array::from_fn(|_| rng.range(-2.0, 2.0)))
@@ -529,4 +557,125 @@ fn two_lane_kernel_is_bit_identical_to_the_scalar_kernel() {
             }
         }
     }
+}
+
+/// The chord measure's Jacobian and second derivatives are those of its map
+/// (central differences), at large deformations.
+#[test]
+fn chord_map_derivatives_are_its_finite_differences() {
+    let mut rng = Rng::new(51);
+    for _ in 0..100 {
+        let lf = rng.range(0.05, 0.4);
+        let d = [
+            rng.range(-0.2, 0.2) * lf,
+            rng.range(-0.3, 0.3) * lf,
+            rng.range(-0.8, 0.8),
+        ];
+        let (_, phi) = chord_map(lf, &d);
+        let hess = chord_hessian(lf, &d);
+        for c in 0..3 {
+            let h = 1e-6 * if c == 2 { 1.0 } else { lf };
+            let (mut dp, mut dm) = (d, d);
+            dp[c] += h;
+            dm[c] -= h;
+            let ((fp, jp), (fm, jm)) = (chord_map(lf, &dp), chord_map(lf, &dm));
+            for r in 0..3 {
+                let fd = (fp[r] - fm[r]) / (2.0 * h);
+                assert!(
+                    (fd - phi[r][c]).abs() < 1e-8,
+                    "Φ[{r}][{c}] {} vs {fd}",
+                    phi[r][c]
+                );
+            }
+            for s in 0..2 {
+                for b in 0..3 {
+                    let fd = (jp[s][b] - jm[s][b]) / (2.0 * h);
+                    let scale = 1.0 / lf;
+                    assert!(
+                        (fd - hess[s][b][c]).abs() < 1e-6 * scale,
+                        "∂²φ{s}/∂d{b}∂d{c} {} vs {fd}",
+                        hess[s][b][c]
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// At rest the chord measure is eq. (6)'s to first order (`φ(0) = 0`,
+/// `Φ = I`), so the tangent stiffness of an undeformed element, and with it
+/// every frequency at rest, is the same for both.
+#[test]
+fn chord_measure_equals_eq6_at_rest() {
+    let mut rng = Rng::new(52);
+    for _ in 0..50 {
+        let p = random_props_of(&mut rng);
+        let c = p.with_strain(AxialStrain::Chord);
+        let q = rigid_config(
+            &p,
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+            rng.range(-3.0, 3.0),
+        );
+        let (kp, kc) = (tangent_stiffness(&p, &q), tangent_stiffness(&c, &q));
+        let kmax = kp.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+        for a in 0..6 {
+            for b in 0..6 {
+                assert!((kp[a][b] - kc[a][b]).abs() < 1e-9 * kmax, "K[{a}][{b}]");
+            }
+        }
+    }
+}
+
+/// Under a tension N (a uniform stretch, no rigid zones), the chord element's
+/// tangent on node j's transverse displacement and rotation (node i clamped)
+/// is the Euler–Bernoulli bending stiffness plus the cubic beam's consistent
+/// geometric stiffness `N/(30·L)·[36, −3L; −3L, 4L²]` (textbook, e.g.
+/// Przemieniecki), i.e. `½·N·∫v′²`; eq. (6)'s has a geometric term that
+/// differs (the rotation of node i's axes relative to the chord relieves the
+/// strain). Both measured from the tangent minus the unstretched tangent.
+#[test]
+fn chord_measure_under_tension_has_the_consistent_geometric_stiffness() {
+    let (l, ea, ei) = (0.2, 1.8e9, 13.5);
+    let base = ElementProps::new(l, 0.0, 0.0, ea, ei, 0.72, 0.0, 0.0);
+    let stretch = 1e-6 * l;
+    let n = ea / l * stretch;
+    let (rest, taut) = (
+        [0.0, 0.0, 0.0, l, 0.0, 0.0],
+        [0.0, 0.0, 0.0, l + stretch, 0.0, 0.0],
+    );
+    let geometric = |p: &ElementProps| {
+        let (k0, k1) = (tangent_stiffness(p, &rest), tangent_stiffness(p, &taut));
+        [
+            [k1[4][4] - k0[4][4], k1[4][5] - k0[4][5]],
+            [k1[5][4] - k0[5][4], k1[5][5] - k0[5][5]],
+        ]
+    };
+    // the axes of node j's transverse displacement and rotation stay those of
+    // the unstretched element, so the chord's length l + stretch enters the
+    // textbook matrix
+    let lt = l + stretch;
+    let want = [
+        [36.0 * n / (30.0 * lt), -3.0 * n / 30.0],
+        [-3.0 * n / 30.0, 4.0 * n * lt / 30.0],
+    ];
+    let chord = geometric(&base.with_strain(AxialStrain::Chord));
+    // the bending stiffness itself changes with the stretched chord (the
+    // chord's angle is dv/(L + stretch)), by 1e-6 of itself here: at most
+    // 1.1e-5 of the geometric term
+    for (a, b) in [(0, 0), (0, 1), (1, 1)] {
+        assert!(
+            (chord[a][b] - want[a][b]).abs() < 1e-4 * want[a][b].abs(),
+            "chord K_G[{a}][{b}] = {} vs {}",
+            chord[a][b],
+            want[a][b]
+        );
+    }
+    let paper = geometric(&base);
+    assert!(
+        (paper[1][1] - want[1][1]).abs() > 0.5 * want[1][1].abs(),
+        "eq. (6) has the consistent rotational geometric stiffness: {} vs {}",
+        paper[1][1],
+        want[1][1]
+    );
 }

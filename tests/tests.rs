@@ -23,3 +23,4 @@ mod scenario_errors;
 mod solvers;
 mod stability;
 mod statics;
+mod strain;

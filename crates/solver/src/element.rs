@@ -46,6 +46,34 @@
 //! differences of `U`, equilibrium, rigid-body invariance, the Euler–Bernoulli
 //! stiffness).
 //!
+//! # The chord measure (`axial_strain = "chord"`, beyond the paper)
+//! Eq. (6) measures `du` along node *i*'s axis: under a tension `N`, a
+//! rotation of node *i* relative to the chord shortens `du` and so relieves
+//! the strain, and the element's geometric energy is the string term minus a
+//! term in that rotation, where a continuum beam has `½·N·∫v′²`. The chord
+//! measure maps eq. (6)'s `d` to `d_c = φ(d)` in the axes of the chord of the
+//! flexible part, `c = (L_f + du, dv)` in node *i*'s axes, of length
+//! `ℓ = |c|` and angle `ψ = atan2(dv, L_f + du)`:
+//!
+//! ```text
+//! θ̄_i = −ψ,  θ̄_j = dθ − ψ                 (end rotations relative to the chord)
+//! d_c = (ℓ − L_f + L_f·B/30,  L_f·ψ,  dθ),   B = 2θ̄_i² − θ̄_i·θ̄_j + 2θ̄_j² = 3ψ² − 3ψ·dθ + 2dθ²
+//! ```
+//!
+//! The axial entry is `L_f` times the mean of `u′ + ½·w′²` along the flexible
+//! part with the cubic bending shape `w` that has the end rotations `θ̄`
+//! relative to the chord (`∫w′² = L_f·B/15`); the bending entries give, with
+//! eq. (9)'s constants, the beam's `(2EI/L_f)·(θ̄_i² + θ̄_i·θ̄_j + θ̄_j²)`. The
+//! energy `U = ½·d_cᵀ·K·d_c` is invariant under rigid motions, equals eq. (6)'s
+//! to second order at rest (`φ(0) = 0`, `∂φ/∂d = I` there: the same
+//! frequencies at rest), and under tension its second variation is the
+//! consistent geometric stiffness of the cubic beam, `N/(30·L_f)·[36, −3L_f;
+//! −3L_f, 4L_f²]` on `(dv, dθ)`, which is `½·N·∫v′²` with `v` the cubic. The
+//! forces are again the exact gradient, `f = −Jᵀ·Φᵀ·K·d_c` with
+//! `Φ = ∂φ/∂d` ([`chord_map`]), and the tangent adds `Σ_s (K·d_c)_s·∂²φ_s/∂d²`
+//! ([`chord_hessian`]). The stiffness-proportional damping acts on the rate
+//! of `d_c`, `ḋ_c = Φ·J·q̇`.
+//!
 //! # Damping (eqs. 10–14)
 //! Mass-proportional: `f = −α·m·ẋ` on the absolute nodal velocities. Stiffness-
 //! proportional: the deformation rate `ḋ = J·q̇` is eq. (11) exactly; the force
@@ -57,6 +85,7 @@
 //! velocity-dependent inertia terms are neglected).
 
 use crate::lanes::Lane;
+use crate::scenario::AxialStrain;
 
 /// Constant properties of one element. Units: m, N, N·m², kg/m, 1/s, s.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -81,6 +110,8 @@ pub struct ElementProps {
     pub alpha: f64,
     /// Stiffness-proportional Rayleigh constant β (s).
     pub beta: f64,
+    /// The axial strain measure: eq. (6), or the chord's.
+    pub strain: AxialStrain,
 }
 
 impl ElementProps {
@@ -109,6 +140,32 @@ impl ElementProps {
             rho,
             alpha,
             beta,
+            strain: AxialStrain::Paper,
+        }
+    }
+
+    /// The element with the strain measure `strain`.
+    pub fn with_strain(mut self, strain: AxialStrain) -> Self {
+        self.strain = strain;
+        self
+    }
+
+    /// The local stiffness `K` of eq. (9) (rows and columns du, dv, dθ).
+    #[inline(always)]
+    pub fn local_stiffness(&self) -> [[f64; 3]; 3] {
+        [
+            [self.ka, 0.0, 0.0],
+            [0.0, self.kb1, -self.kb2],
+            [0.0, -self.kb2, self.kb3],
+        ]
+    }
+
+    /// The measured deformation: `d` (eq. 6) itself, or the chord's `φ(d)`.
+    #[inline(always)]
+    pub fn measured(&self, d: &[f64; 3]) -> [f64; 3] {
+        match self.strain {
+            AxialStrain::Paper => *d,
+            AxialStrain::Chord => chord_map(self.lf(), d).0,
         }
     }
 
@@ -212,9 +269,11 @@ pub fn deformation_rate(k: &Kinematics, qd: &[f64; 6]) -> [f64; 3] {
     r
 }
 
-/// Strain energy `U` (J) of a deformation `d`.
+/// Strain energy `U` (J) of an eq.-(6) deformation `d`, in the element's
+/// strain measure.
 #[inline(always)]
 pub fn strain_energy(p: &ElementProps, d: &[f64; 3]) -> f64 {
+    let d = &p.measured(d);
     0.5 * p.ka * d[0] * d[0]
         + 0.5 * (p.kb1 * d[1] * d[1] - 2.0 * p.kb2 * d[1] * d[2] + p.kb3 * d[2] * d[2])
 }
@@ -222,9 +281,124 @@ pub fn strain_energy(p: &ElementProps, d: &[f64; 3]) -> f64 {
 /// Internal elastic force `f = −∂U/∂q` (N, N, N·m per local DOF); returns `U`.
 pub fn elastic_forces(p: &ElementProps, q: &[f64; 6], out: &mut [f64; 6]) -> f64 {
     let k = kinematics(p, q);
-    let g = p.local_forces(&k.d);
+    let g = local_tangent(p, &k.d, &[0.0; 3]).g;
     map_back(&k, &g, out);
     strain_energy(p, &k.d)
+}
+
+/// The element's response in eq. (6)'s deformation space at `d` with rate
+/// `ḋ`: what the forces and the tangent need of the strain measure.
+#[derive(Clone, Copy, Debug)]
+pub struct LocalTangent {
+    /// `∂U/∂d` with the β-damping, `Φᵀ·K·(d_c + β·ḋ_c)` (`K·(d + β·ḋ)` for
+    /// eq. 6): the force is `−Jᵀ·g`.
+    pub g: [f64; 3],
+    /// `Φᵀ·K·Φ + Σ_s (K·(d_c + β·ḋ_c))_s·∂²φ_s/∂d²` (`K` for eq. 6).
+    pub stiffness: [[f64; 3]; 3],
+    /// `Φᵀ·K·Φ`, what the β-damping's rate sees (`K` for eq. 6).
+    pub damping: [[f64; 3]; 3],
+}
+
+/// [`LocalTangent`] of element `p` at deformation `d` (eq. 6) and rate `dd`.
+pub fn local_tangent(p: &ElementProps, d: &[f64; 3], dd: &[f64; 3]) -> LocalTangent {
+    let kl = p.local_stiffness();
+    match p.strain {
+        AxialStrain::Paper => {
+            let (ge, gd) = (p.local_forces(d), p.local_forces(dd));
+            LocalTangent {
+                g: std::array::from_fn(|r| ge[r] + p.beta * gd[r]),
+                stiffness: kl,
+                damping: kl,
+            }
+        }
+        AxialStrain::Chord => {
+            let lf = p.lf();
+            let (dc, phi) = chord_map(lf, d);
+            let ddc: [f64; 3] = std::array::from_fn(|r| (0..3).map(|c| phi[r][c] * dd[c]).sum());
+            let (ge, gd) = (p.local_forces(&dc), p.local_forces(&ddc));
+            let gc: [f64; 3] = std::array::from_fn(|r| ge[r] + p.beta * gd[r]);
+            let hc = chord_hessian(lf, d);
+            let mut tangent = LocalTangent {
+                g: std::array::from_fn(|c| (0..3).map(|r| phi[r][c] * gc[r]).sum()),
+                stiffness: [[0.0; 3]; 3],
+                damping: [[0.0; 3]; 3],
+            };
+            for a in 0..3 {
+                for b in 0..3 {
+                    let mut s = 0.0;
+                    for r in 0..3 {
+                        for c in 0..3 {
+                            s += phi[r][a] * kl[r][c] * phi[c][b];
+                        }
+                    }
+                    tangent.damping[a][b] = s;
+                    tangent.stiffness[a][b] = s + gc[0] * hc[0][a][b] + gc[1] * hc[1][a][b];
+                }
+            }
+            tangent
+        }
+    }
+}
+
+/// The chord measure of an eq.-(6) deformation `d` of a flexible part of
+/// length `lf` (see the module's documentation): `d_c = φ(d)` (m, m, rad)
+/// and its Jacobian `Φ = ∂φ/∂d` (rows d_c, columns du, dv, dθ).
+#[inline(always)]
+pub fn chord_map<T: Lane>(lf: T, d: &[T; 3]) -> ([T; 3], [[T; 3]; 3]) {
+    let (a, b, r) = (lf + d[0], d[1], d[2]);
+    let l2 = a * a + b * b;
+    let l = l2.sqrt();
+    let psi = b.atan2(a);
+    let (la, lb) = (a / l, b / l);
+    let (pa, pb) = (-b / l2, a / l2);
+    let c = lf * T::splat(1.0 / 30.0);
+    let (three, zero, one) = (T::splat(3.0), T::splat(0.0), T::splat(1.0));
+    let bend = three * psi * psi - three * psi * r + T::splat(2.0) * r * r;
+    let b_psi = T::splat(6.0) * psi - three * r;
+    let b_r = T::splat(4.0) * r - three * psi;
+    (
+        [l - lf + c * bend, lf * psi, r],
+        [
+            [la + c * b_psi * pa, lb + c * b_psi * pb, c * b_r],
+            [lf * pa, lf * pb, zero],
+            [zero, zero, one],
+        ],
+    )
+}
+
+/// Second derivatives `∂²φ_s/∂d²` (3×3, `s` = 0, 1; `φ_2 = dθ` is linear) of
+/// the chord measure [`chord_map`].
+pub fn chord_hessian(lf: f64, d: &[f64; 3]) -> [[[f64; 3]; 3]; 2] {
+    let (a, b, r) = (lf + d[0], d[1], d[2]);
+    let l2 = a * a + b * b;
+    let l = l2.sqrt();
+    let (l3, l4) = (l2 * l, l2 * l2);
+    let psi = b.atan2(a);
+    let (pa, pb) = (-b / l2, a / l2);
+    // ℓ's and ψ's second derivatives in (a, b)
+    let (laa, lab, lbb) = (b * b / l3, -a * b / l3, a * a / l3);
+    let (paa, pab, pbb) = (2.0 * a * b / l4, (b * b - a * a) / l4, -2.0 * a * b / l4);
+    let c = lf / 30.0;
+    let b_psi = 6.0 * psi - 3.0 * r;
+    let h0 = [
+        [
+            laa + c * (6.0 * pa * pa + b_psi * paa),
+            lab + c * (6.0 * pa * pb + b_psi * pab),
+            -3.0 * c * pa,
+        ],
+        [
+            lab + c * (6.0 * pa * pb + b_psi * pab),
+            lbb + c * (6.0 * pb * pb + b_psi * pbb),
+            -3.0 * c * pb,
+        ],
+        [-3.0 * c * pa, -3.0 * c * pb, 4.0 * c],
+    ];
+    let h1 = [
+        [lf * paa, lf * pab, 0.0],
+        [lf * pab, lf * pbb, 0.0],
+        [0.0, 0.0, 0.0],
+    ];
+    [h0, h1]
 }
 
 /// Elastic plus stiffness-proportional damping force, `−Jᵀ·K·(d + β·ḋ)`.
@@ -238,15 +412,11 @@ pub fn stiffness_and_damping_forces(
     out: &mut [f64; 6],
 ) -> (f64, f64) {
     let dd = deformation_rate(k, qd);
-    let ge = p.local_forces(&k.d);
-    let gd = p.local_forces(&dd);
-    let g = [
-        ge[0] + p.beta * gd[0],
-        ge[1] + p.beta * gd[1],
-        ge[2] + p.beta * gd[2],
-    ];
-    map_back(k, &g, out);
-    let pdiss = p.beta * (dd[0] * gd[0] + dd[1] * gd[1] + dd[2] * gd[2]);
+    let lt = local_tangent(p, &k.d, &dd);
+    map_back(k, &lt.g, out);
+    // β·ḋ_cᵀ·K·ḋ_c = β·ḋᵀ·(Φᵀ·K·Φ)·ḋ
+    let kdd: [f64; 3] = std::array::from_fn(|r| (0..3).map(|c| lt.damping[r][c] * dd[c]).sum());
+    let pdiss = p.beta * (dd[0] * kdd[0] + dd[1] * kdd[1] + dd[2] * kdd[2]);
     (strain_energy(p, &k.d), pdiss)
 }
 
@@ -283,11 +453,12 @@ pub fn deformation_hessian(p: &ElementProps, k: &Kinematics) -> [[[f64; 6]; 6]; 
 }
 
 /// Tangent stiffness `K_t = ∂(Jᵀ·g)/∂q = Jᵀ·K·J + g_u·∂²du/∂q² + g_v·∂²dv/∂q²`
-/// (symmetric, 6×6): the negative Jacobian of [`elastic_forces`].
+/// (symmetric, 6×6): the negative Jacobian of [`elastic_forces`]; for the
+/// chord measure `K` and `g` are [`LocalTangent`]'s.
 pub fn tangent_stiffness(p: &ElementProps, q: &[f64; 6]) -> [[f64; 6]; 6] {
     let k = kinematics(p, q);
-    let g = p.local_forces(&k.d);
-    let kl = [[p.ka, 0.0, 0.0], [0.0, p.kb1, -p.kb2], [0.0, -p.kb2, p.kb3]];
+    let lt = local_tangent(p, &k.d, &[0.0; 3]);
+    let (g, kl) = (lt.g, lt.stiffness);
     let mut kt = [[0.0; 6]; 6];
     for a in 0..6 {
         for b in 0..6 {
@@ -325,7 +496,8 @@ pub fn tangent_stiffness(p: &ElementProps, q: &[f64; 6]) -> [[f64; 6]; 6] {
 /// that matters when an element rotates). The derivatives of `α·m·v` and
 /// `m·ẍ` with respect to the angle are left out, and the block is
 /// symmetrized: an approximation for modified Newton, which the exact matrix
-/// backs up.
+/// backs up. For the chord measure `K_l` is [`LocalTangent`]'s (the
+/// derivative of `Φ` in the damping's rate is left out too).
 pub fn iteration_block(
     p: &ElementProps,
     me: &[[f64; 6]; 6],
@@ -336,11 +508,9 @@ pub fn iteration_block(
     let k = kinematics(p, q);
     let m = global_mass(me, k.ci, k.si);
     let h = deformation_hessian(p, &k);
-    let kl = [[p.ka, 0.0, 0.0], [0.0, p.kb1, -p.kb2], [0.0, -p.kb2, p.kb3]];
     let rate = deformation_rate(&k, v);
-    let g = p.local_forces(&k.d);
-    let gd = p.local_forces(&rate);
-    let gs = [g[0] + p.beta * gd[0], g[1] + p.beta * gd[1]];
+    let lt = local_tangent(p, &k.d, &rate);
+    let (ks, kc, gs) = (lt.stiffness, lt.damping, lt.g);
     // D = ∂(J·v)/∂q, rows du and dv (dθ is linear)
     let mut d = [[0.0; 6]; 3];
     for r in 0..2 {
@@ -351,14 +521,15 @@ pub fn iteration_block(
     let mut out = [[0.0; 6]; 6];
     for a in 0..6 {
         for b in 0..6 {
-            let (mut jkj, mut jkd) = (0.0, 0.0);
+            let (mut jks, mut jkj, mut jkd) = (0.0, 0.0, 0.0);
             for r in 0..3 {
                 for c in 0..3 {
-                    jkj += k.jac[r][a] * kl[r][c] * k.jac[c][b];
-                    jkd += k.jac[r][a] * kl[r][c] * d[c][b];
+                    jks += k.jac[r][a] * ks[r][c] * k.jac[c][b];
+                    jkj += k.jac[r][a] * kc[r][c] * k.jac[c][b];
+                    jkd += k.jac[r][a] * kc[r][c] * d[c][b];
                 }
             }
-            let stiffness = jkj + gs[0] * h[0][a][b] + gs[1] * h[1][a][b] + p.beta * jkd;
+            let stiffness = jks + gs[0] * h[0][a][b] + gs[1] * h[1][a][b] + p.beta * jkd;
             let damping = p.alpha * m[a][b] + p.beta * jkj;
             out[a][b] = m[a][b] + c_q * stiffness + c_v * damping;
         }
@@ -514,6 +685,8 @@ pub struct KernelConsts<T> {
     pub leo: T,
     /// `L_rr` (m).
     pub lrr: T,
+    /// `L_f` (m).
+    pub lf: T,
     /// `K_a` (N/m).
     pub ka: T,
     /// `K_b1` (N/m).
@@ -537,6 +710,7 @@ impl KernelConsts<f64> {
         KernelConsts {
             leo: p.leo,
             lrr: p.lrr,
+            lf: p.lf(),
             ka: p.ka,
             kb1: p.kb1,
             kb2: p.kb2,
@@ -558,7 +732,69 @@ pub fn stage_terms(
     csi: (f64, f64),
     csj: (f64, f64),
 ) -> StageTerms {
-    stage_kernel(&KernelConsts::of(p, me), q, qd, csi, csj)
+    let k = &KernelConsts::of(p, me);
+    match p.strain {
+        AxialStrain::Paper => stage_kernel::<f64, PaperStrain>(k, q, qd, csi, csj),
+        AxialStrain::Chord => stage_kernel::<f64, ChordStrain>(k, q, qd, csi, csj),
+    }
+}
+
+/// What [`stage_kernel`] needs of a strain measure: from eq. (6)'s
+/// deformation `d` and its rate `ḋ`, the generalized force `g` (the force is
+/// `−Jᵀ·g`) and the power of the β-damping. A type per measure, so that the
+/// kernel is monomorphic in it.
+pub trait StrainMeasure {
+    /// `(g, P_β)`.
+    fn local<T: Lane>(k: &KernelConsts<T>, d: &[T; 3], dd: &[T; 3]) -> ([T; 3], T);
+}
+
+/// Eq. (6): `g = K·(d + β·ḋ)`, `P_β = β·ḋᵀ·K·ḋ`.
+#[derive(Clone, Copy, Debug)]
+pub struct PaperStrain;
+
+/// The chord measure: `g = Φᵀ·K·(d_c + β·ḋ_c)`, `P_β = β·ḋ_cᵀ·K·ḋ_c` with
+/// `ḋ_c = Φ·ḋ` ([`chord_map`]).
+#[derive(Clone, Copy, Debug)]
+pub struct ChordStrain;
+
+/// `K·d` with eq. (9)'s constants, as [`ElementProps::local_forces`].
+#[inline(always)]
+fn kernel_forces<T: Lane>(k: &KernelConsts<T>, d: &[T; 3]) -> [T; 3] {
+    [
+        k.ka * d[0],
+        k.kb1 * d[1] - k.kb2 * d[2],
+        -k.kb2 * d[1] + k.kb3 * d[2],
+    ]
+}
+
+impl StrainMeasure for PaperStrain {
+    #[inline(always)]
+    fn local<T: Lane>(k: &KernelConsts<T>, d: &[T; 3], dd: &[T; 3]) -> ([T; 3], T) {
+        let ge = kernel_forces(k, d);
+        let gd = kernel_forces(k, dd);
+        let g = [
+            ge[0] + k.beta * gd[0],
+            ge[1] + k.beta * gd[1],
+            ge[2] + k.beta * gd[2],
+        ];
+        let pbeta = k.beta * (dd[0] * gd[0] + dd[1] * gd[1] + dd[2] * gd[2]);
+        (g, pbeta)
+    }
+}
+
+impl StrainMeasure for ChordStrain {
+    #[inline(always)]
+    fn local<T: Lane>(k: &KernelConsts<T>, d: &[T; 3], dd: &[T; 3]) -> ([T; 3], T) {
+        let (dc, phi) = chord_map(k.lf, d);
+        let ddc: [T; 3] =
+            std::array::from_fn(|r| phi[r][0] * dd[0] + phi[r][1] * dd[1] + phi[r][2] * dd[2]);
+        let ge = kernel_forces(k, &dc);
+        let gd = kernel_forces(k, &ddc);
+        let gc: [T; 3] = std::array::from_fn(|r| ge[r] + k.beta * gd[r]);
+        let g = std::array::from_fn(|c| phi[0][c] * gc[0] + phi[1][c] * gc[1] + phi[2][c] * gc[2]);
+        let pbeta = k.beta * (ddc[0] * gd[0] + ddc[1] * gd[1] + ddc[2] * gd[2]);
+        (g, pbeta)
+    }
 }
 
 /// The fused stage kernel: [`kinematics_sc`],
@@ -574,7 +810,7 @@ pub fn stage_terms(
 /// [`crate::lanes::F2`] for two at once with the very same operations in
 /// each lane (so the two give bit-identical results).
 #[inline(always)]
-pub fn stage_kernel<T: Lane>(
+pub fn stage_kernel<T: Lane, S: StrainMeasure>(
     k: &KernelConsts<T>,
     q: &[T; 6],
     qd: &[T; 6],
@@ -617,21 +853,8 @@ pub fn stage_kernel<T: Lane>(
         (u[4] - u[1]) - wu * u[2] - k.lrr * cphi * u[5],
         u[5] - u[2],
     ];
-    // g = K·d, as ElementProps::local_forces
-    let lf = |d: &[T; 3]| {
-        [
-            k.ka * d[0],
-            k.kb1 * d[1] - k.kb2 * d[2],
-            -k.kb2 * d[1] + k.kb3 * d[2],
-        ]
-    };
-    let ge = lf(&d);
-    let gd = lf(&dd);
-    let g = [
-        ge[0] + k.beta * gd[0],
-        ge[1] + k.beta * gd[1],
-        ge[2] + k.beta * gd[2],
-    ];
+    // g = K·(d + β·ḋ) through the strain measure
+    let (g, pbeta) = S::local(k, &d, &dd);
     let a = k.alpha;
     // forces in the element axes on the translations, then rotated back
     let (fi0, fi1) = (g[0] - a * w[0], g[1] - a * w[1]);
@@ -644,7 +867,6 @@ pub fn stage_kernel<T: Lane>(
         si * fj0 + ci * fj1,
         -k.lrr * (sphi * g[0] - cphi * g[1]) - g[2] - a * w[5],
     ];
-    let pbeta = k.beta * (dd[0] * gd[0] + dd[1] * gd[1] + dd[2] * gd[2]);
     StageTerms {
         force,
         dissipated: pbeta + a * uw,

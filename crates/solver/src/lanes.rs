@@ -8,16 +8,29 @@
 //! model keeps its elements in pairs ([`ElementPair`]); an odd last element is
 //! paired with itself and its second lane discarded.
 
-use crate::element::{stage_kernel, ElementProps, KernelConsts, StageTerms, KERNEL_MASS_ENTRIES};
-use std::ops::{Add, Mul, Neg, Sub};
+use crate::element::{
+    stage_kernel, ChordStrain, ElementProps, KernelConsts, PaperStrain, StageTerms,
+    KERNEL_MASS_ENTRIES,
+};
+use crate::scenario::AxialStrain;
+use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// A number type the element kernel runs on: `f64`, or [`F2`] for two
 /// elements at once.
 pub trait Lane:
-    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Neg<Output = Self>
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
 {
     /// The value `v` (in every lane).
     fn splat(v: f64) -> Self;
+    /// Square root, lane by lane.
+    fn sqrt(self) -> Self;
+    /// `atan2(self, x)`, lane by lane.
+    fn atan2(self, x: Self) -> Self;
 }
 
 impl Lane for f64 {
@@ -25,12 +38,28 @@ impl Lane for f64 {
     fn splat(v: f64) -> f64 {
         v
     }
+    #[inline(always)]
+    fn sqrt(self) -> f64 {
+        f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn atan2(self, x: f64) -> f64 {
+        f64::atan2(self, x)
+    }
 }
 
 impl Lane for F2 {
     #[inline(always)]
     fn splat(v: f64) -> F2 {
         F2([v; 2])
+    }
+    #[inline(always)]
+    fn sqrt(self) -> F2 {
+        F2(self.0.map(f64::sqrt))
+    }
+    #[inline(always)]
+    fn atan2(self, x: F2) -> F2 {
+        F2([self.0[0].atan2(x.0[0]), self.0[1].atan2(x.0[1])])
     }
 }
 
@@ -53,6 +82,7 @@ macro_rules! lanewise {
 lanewise!(Add, add, +);
 lanewise!(Sub, sub, -);
 lanewise!(Mul, mul, *);
+lanewise!(Div, div, /);
 
 impl Neg for F2 {
     type Output = F2;
@@ -75,28 +105,41 @@ pub struct ElementPair {
     pub node_j: [u32; 2],
     /// What the kernel reads, lane by lane.
     pub consts: KernelConsts<F2>,
+    /// The strain measure of both elements.
+    pub strain: AxialStrain,
 }
 
 impl ElementPair {
     /// Groups elements (node i, node j, properties) with their local masses
-    /// in pairs.
+    /// in pairs, in order: two neighbours of the same strain measure share a
+    /// pair, and an element whose neighbour has the other measure (or the odd
+    /// last one) is paired with itself.
     pub fn build(
         elements: &[(usize, usize, ElementProps)],
         local_mass: &[[[f64; 6]; 6]],
     ) -> Vec<ElementPair> {
         let n = elements.len();
-        (0..n.div_ceil(2))
-            .map(|g| {
-                let idx = [2 * g, (2 * g + 1).min(n - 1)];
+        let mut groups = Vec::with_capacity(n.div_ceil(2));
+        let mut e = 0;
+        while e < n {
+            let two = e + 1 < n && elements[e + 1].2.strain == elements[e].2.strain;
+            groups.push(if two { [e, e + 1] } else { [e, e] });
+            e += if two { 2 } else { 1 };
+        }
+        groups
+            .into_iter()
+            .map(|idx| {
                 let lane = |f: &dyn Fn(&ElementProps) -> f64| F2(idx.map(|e| f(&elements[e].2)));
                 ElementPair {
                     element: idx.map(|e| e as u32),
-                    count: (n - 2 * g).min(2),
+                    count: if idx[0] == idx[1] { 1 } else { 2 },
                     node_i: idx.map(|e| elements[e].0 as u32),
                     node_j: idx.map(|e| elements[e].1 as u32),
+                    strain: elements[idx[0]].2.strain,
                     consts: KernelConsts {
                         leo: lane(&|p| p.leo),
                         lrr: lane(&|p| p.lrr),
+                        lf: lane(&|p| p.lf()),
                         ka: lane(&|p| p.ka),
                         kb1: lane(&|p| p.kb1),
                         kb2: lane(&|p| p.kb2),
@@ -113,7 +156,8 @@ impl ElementPair {
 
 /// The stage kernel for the two elements of `k`: nodal coordinates `q`,
 /// velocities `qd`, (cos, sin) of node *i*'s and node *j*'s angles, lane by
-/// lane.
+/// lane; the kernel of the pair's strain measure (one predictable branch per
+/// pair).
 #[inline(always)]
 pub fn pair_terms(
     k: &ElementPair,
@@ -122,5 +166,8 @@ pub fn pair_terms(
     csi: (F2, F2),
     csj: (F2, F2),
 ) -> StageTerms<F2> {
-    stage_kernel(&k.consts, q, qd, csi, csj)
+    match k.strain {
+        AxialStrain::Paper => stage_kernel::<F2, PaperStrain>(&k.consts, q, qd, csi, csj),
+        AxialStrain::Chord => stage_kernel::<F2, ChordStrain>(&k.consts, q, qd, csi, csj),
+    }
 }

@@ -627,6 +627,43 @@ pub struct Link {
     pub rigid_right: f64,
     /// Number of elements, ≥ 1.
     pub elements: u32,
+    /// How the elements measure their axial strain: `paper` (eq. 6, in node
+    /// *i*'s axes; the default) or `chord` (in the chord's axes, with the
+    /// bending's shortening; see [`crate::element`]).
+    #[serde(default, skip_serializing_if = "AxialStrain::is_paper")]
+    pub axial_strain: AxialStrain,
+}
+
+/// The element's axial strain measure ([`crate::element`]).
+#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum AxialStrain {
+    /// Eq. (6): the deformation in node *i*'s axes. Under tension a node's
+    /// rotation relative to the chord relieves the strain, so a spinning link
+    /// stiffens too little, and the error falls only as h².
+    #[default]
+    Paper,
+    /// Co-rotational: the stretch of the chord of the flexible part plus the
+    /// shortening of its cubic bending shape, and the end rotations relative
+    /// to the chord; the stiffening of the continuum (the consistent
+    /// geometric stiffness).
+    Chord,
+}
+
+impl AxialStrain {
+    /// Whether this is the default (omitted when a scenario is written out,
+    /// so that scenarios keep their ids).
+    pub fn is_paper(&self) -> bool {
+        *self == AxialStrain::Paper
+    }
+
+    /// The name used in scenario files.
+    pub fn name(self) -> &'static str {
+        match self {
+            AxialStrain::Paper => "paper",
+            AxialStrain::Chord => "chord",
+        }
+    }
 }
 
 /// A force and/or moment applied at a node, scaled by a time profile.

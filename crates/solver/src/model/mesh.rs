@@ -112,7 +112,8 @@ impl Mesh {
                         l.mass_per_length,
                         l.alpha,
                         l.beta,
-                    ),
+                    )
+                    .with_strain(l.axial_strain),
                 });
             }
             links.push(LinkNodes {

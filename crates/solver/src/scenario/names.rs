@@ -8,8 +8,8 @@
 //! `Serialize`, so scenarios serialize (and case ids hash) as before.
 
 use super::{
-    ActuatorKind, Formulation, Frame, IntegratorChoice, JointKind, LoadPoint, MassSolverChoice,
-    Motion, NamedPoint, Profile, Support,
+    ActuatorKind, AxialStrain, Formulation, Frame, IntegratorChoice, JointKind, LoadPoint,
+    MassSolverChoice, Motion, NamedPoint, Profile, Support,
 };
 use serde::de::{self, Deserializer, Visitor};
 use serde::Deserialize;
@@ -21,6 +21,7 @@ use std::fmt;
 pub const NAMED_FIELDS: &[(&str, &[&str])] = &[
     ("formulation", FORMULATION),
     ("base.support", SUPPORT),
+    ("link.axial_strain", AXIAL_STRAIN),
     ("simulation.integrator", INTEGRATOR),
     ("simulation.mass_solver", MASS_SOLVER),
     ("joint.kind", JOINT_KIND),
@@ -33,6 +34,7 @@ pub const NAMED_FIELDS: &[(&str, &[&str])] = &[
 
 const FORMULATION: &[&str] = &["proposed", "conventional"];
 const SUPPORT: &[&str] = &["clamped", "pinned"];
+const AXIAL_STRAIN: &[&str] = &["paper", "chord"];
 const INTEGRATOR: &[&str] = &["rk4", "generalized_alpha"];
 const MASS_SOLVER: &[&str] = &["auto", "block_tridiagonal", "banded", "dense"];
 const JOINT_KIND: &[&str] = &["perfect", "flexible"];
@@ -172,6 +174,12 @@ named!(
     "base.support",
     SUPPORT,
     [Support::Clamped, Support::Pinned]
+);
+named!(
+    AxialStrain,
+    "link.axial_strain",
+    AXIAL_STRAIN,
+    [AxialStrain::Paper, AxialStrain::Chord]
 );
 named!(
     IntegratorChoice,

@@ -7,7 +7,7 @@
 //! |---|---|
 //! | `rigid_ratio` | `rigid_left = rigid_right = value × length` on every link (fraction of link length) |
 //! | `elements_per_link` | `elements` on every link |
-//! | `ea`, `ei`, `mass_per_length`, `alpha`, `beta`, `length`, `rigid_left`, `rigid_right`, `elements` | that field on every link |
+//! | `ea`, `ei`, `mass_per_length`, `alpha`, `beta`, `length`, `rigid_left`, `rigid_right`, `elements`, `axial_strain` | that field on every link |
 //! | `time_step`, `end_time`, `sample_interval`, `blowup_factor`, `mass_solver`, `integrator`, `spectral_radius`, `newton_tolerance`, `max_iterations` | `simulation.<name>` |
 //! | `support` | `base.support` |
 //! | `formulation` | the scenario's `formulation` (`"proposed"` or `"conventional"`) |
@@ -28,6 +28,7 @@ pub const LINK_FIELDS: &[&str] = &[
     "rigid_left",
     "rigid_right",
     "elements",
+    "axial_strain",
 ];
 /// Shortcuts for `simulation.<name>`.
 pub const SIMULATION_FIELDS: &[&str] = &[
@@ -360,6 +361,7 @@ const FIELDS: &[Field] = &[
     f(Link, "rigid_left", Float, "m", between(0.0, sc_::MAX_LENGTH), "rigid zone at the link's first node L_rl (rigid_left + rigid_right < length)", "0.04"),
     f(Link, "rigid_right", Float, "m", between(0.0, sc_::MAX_LENGTH), "rigid zone at the link's last node L_rr (rigid_left + rigid_right < length)", "0.04"),
     f(Link, "elements", Integer, "-", Range::Integers(1, MAX_ELEMENTS_PER_LINK), "number of elements of the link (at most 4096 in the whole chain)", "4"),
+    f(Link, "axial_strain", Text, "-", Range::Named("link.axial_strain"), "element strain measure: eq. (6) in node i's axes (paper), or co-rotational with the bending's shortening (chord)", "\"chord\""),
     f(Simulation, "end_time", Float, "s", between(sc_::MIN_TIME_STEP, sc_::MAX_TIME), "simulated time", "2e-3"),
     f(Simulation, "time_step", Float, "s", between(sc_::MIN_TIME_STEP, sc_::MAX_TIME), "fixed step (≤ end_time, at most 1e11 steps)", "1e-6"),
     f(Simulation, "sample_interval", Float, "s", above(0.0, f64::INFINITY), "output sampling interval, rounded to whole steps (default end_time / 500)", "1e-5"),
