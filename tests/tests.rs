@@ -19,6 +19,8 @@ mod loads;
 mod params;
 mod plot;
 mod readme;
+mod rotating;
+mod rotating_reference;
 mod scenario_errors;
 mod solvers;
 mod stability;
