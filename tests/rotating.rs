@@ -22,7 +22,7 @@
 //! EA = 1.8e7 N throughout (the section's value, docs/model.md); the
 //! continuum is inextensible, and EA enters the model's bending frequency only
 //! through the Coriolis coupling to the axial modes and the stretch,
-//! measured below at ≤ 2e-4 relative at μ = 10.
+//! measured below at ≤ 1.1e-4 relative at μ = 10.
 
 use crate::common::{cantilever_toml, model};
 use crate::rotating_reference::first_inplane;
@@ -48,8 +48,7 @@ fn unit() -> f64 {
 
 /// The scenario of the Table I link of `elements` elements spinning at
 /// `omega` (rad/s) about its pinned base, with `link_extra` appended to its
-/// `[[link]]` table (another element option is validated by passing it here),
-/// EA = `ea`, run for `end` s at `dt` s.
+/// `[[link]]` table, EA = `ea`, run for `end` s at `dt` s.
 fn spinning_toml(
     elements: u32,
     omega: f64,
@@ -442,9 +441,7 @@ fn linearize(m: &Model, full_inertia: bool) -> Linearized {
 }
 
 /// The first in-plane mode of the Table I link of `elements` elements
-/// spinning at `mu`, with `link_extra` appended to its `[[link]]` table (a
-/// second element option, e.g. an axial strain measured along the chord, is
-/// validated by passing its line here).
+/// spinning at `mu`, with `link_extra` appended to its `[[link]]` table.
 fn first_inplane_mode(elements: u32, mu: f64, link_extra: &str, full_inertia: bool) -> FirstMode {
     first_inplane_mode_ea(elements, mu, EA, link_extra, full_inertia)
 }
@@ -487,7 +484,8 @@ const MESHES: [u32; 3] = [4, 8, 16];
 
 /// The first in-plane frequency of the spinning link against the reference
 /// for every speed of [`SPEEDS`] and mesh of [`MESHES`], the element chosen by
-/// `link_extra` (appended to `[[link]]`; "" for the paper's element).
+/// `link_extra` (appended to `[[link]]`; "" for the paper's element; an
+/// element measuring its strain along the chord is validated with its line).
 fn validation_table(link_extra: &str) -> Vec<Row> {
     let mut rows = Vec::new();
     for &mu in &SPEEDS {
@@ -751,23 +749,22 @@ fn velocity_dependent_inertia_and_ea_barely_move_the_frequency() {
                 "μ = {mu}, {n} elements: error {:+.3e}; full inertia {di:+.3e}, EA ×100 {de:+.3e}",
                 (w - r) / r
             );
-            // both at most 1/100 of the element's error at these meshes
-            assert!(di > 0.0 && di < 0.1 * ((w - r) / r).abs(), "{di}");
-            assert!(de > 0.0 && de < 0.1 * ((w - r) / r).abs(), "{de}");
+            // both below 1/50 of the element's error on the same mesh
+            // (measured 1/60 to 1/490)
+            assert!(di > 0.0 && di < 0.02 * ((w - r) / r).abs(), "{di}");
+            assert!(de > 0.0 && de < 0.02 * ((w - r) / r).abs(), "{de}");
         }
     }
 }
 
-#[test]
-fn a_time_simulation_oscillates_at_the_linearized_frequency() {
-    // μ = 10, 8 elements, EA = 1.8e7 N: the relative equilibrium plus 1e-4·L
-    // of the first linearized mode (tip deflection), integrated by the
-    // solver's RK4 in the fixed frame; the tip's deflection in the rotating
-    // frame, y_r = −sin ψ·x + cos ψ·y with ψ = Ω·(t + 1), crosses zero
-    // upwards once per period
-    let (mu, n_el) = (10.0, 8u32);
+/// An RK4 run (the solver's, in the fixed frame) of the link of `n_el`
+/// elements spinning at `mu`, started at its relative equilibrium plus the
+/// first linearized mode scaled to a tip deflection of `1e-4·L` (for a
+/// divergent link, the growing mode): the linearized first mode and the
+/// tip's deflection in the rotating frame, `y_r = −sin ψ·x + cos ψ·y` with
+/// `ψ = Ω·(t + 1)`, sampled every 5 steps.
+fn simulate_first_mode(n_el: u32, mu: f64, dt: f64, end: f64) -> (FirstMode, Vec<(f64, f64)>) {
     let omega = mu * unit();
-    let (dt, end) = (2e-6, 0.85);
     let m = model(&spinning_toml(n_el, omega, EA, "", end, dt));
     let lin = linearize(&m, false);
     let n = m.n_red();
@@ -778,8 +775,16 @@ fn a_time_simulation_oscillates_at_the_linearized_frequency() {
             reciprocal(z.re, z.im)
         })
         .collect();
-    let (mode, k) = first_mode(&ev);
-    let w_lin = mode.omega().expect("stable");
+    let (mode, mut k) = first_mode(&ev);
+    if let FirstMode::Divergent(sigma) = mode {
+        // the growing one of the pair ±σ
+        k = (0..2 * n)
+            .min_by(|&a, &b| {
+                let d = |i: usize| (ev[i].0 - sigma).abs() + ev[i].1.abs();
+                d(a).total_cmp(&d(b))
+            })
+            .unwrap();
+    }
     let tip = m.mesh.nodes.len() - 1;
     let ty = m.reduction.full_to_red[3 * tip + 1] as usize;
     let tx = m.reduction.full_to_red[3 * tip] as usize;
@@ -803,19 +808,35 @@ fn a_time_simulation_oscillates_at_the_linearized_frequency() {
         series.push((s.t, -psi.sin() * s.q[tx] + psi.cos() * s.q[ty]));
     });
     assert!(matches!(out, Outcome::Completed { .. }), "{out:?}");
+    (mode, series)
+}
+
+/// The mean period (s) between the upward zero crossings of `series`, and
+/// the number of periods.
+fn period(series: &[(f64, f64)]) -> (f64, usize) {
     let ups: Vec<f64> = series
         .windows(2)
         .filter(|w| w[0].1 < 0.0 && w[1].1 >= 0.0)
         .map(|w| w[0].0 + (w[1].0 - w[0].0) * (-w[0].1) / (w[1].1 - w[0].1))
         .collect();
-    assert!(ups.len() >= 4, "{} upward crossings", ups.len());
-    let period = (ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64;
+    assert!(ups.len() >= 3, "{} upward crossings", ups.len());
+    (
+        (ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64,
+        ups.len() - 1,
+    )
+}
+
+#[test]
+fn a_time_simulation_oscillates_at_the_linearized_frequency() {
+    // μ = 10, 8 elements, EA = 1.8e7 N, RK4 at 2e-6 s for 0.85 s
+    let (mode, series) = simulate_first_mode(8, 10.0, 2e-6, 0.85);
+    let w_lin = mode.omega().expect("stable");
+    let (period, count) = period(&series);
     let p_lin = 2.0 * std::f64::consts::PI / w_lin;
     let amplitude = series.iter().map(|p| p.1.abs()).fold(0.0, f64::max);
     eprintln!(
-        "simulated period {period:.9} s over {} periods, linearized {p_lin:.9} s, relative \
+        "simulated period {period:.9} s over {count} periods, linearized {p_lin:.9} s, relative \
          difference {:.2e}; largest |y_r| {amplitude:.3e} m",
-        ups.len() - 1,
         (period - p_lin) / p_lin
     );
     assert!(((period - p_lin) / p_lin).abs() < 1e-3);
@@ -824,4 +845,41 @@ fn a_time_simulation_oscillates_at_the_linearized_frequency() {
         (amplitude - 1e-4 * L).abs() < 0.05 * 1e-4 * L,
         "{amplitude}"
     );
+}
+
+#[test]
+fn time_simulations_bracket_the_divergence_of_four_elements() {
+    // 4 elements, RK4 at 1e-5 s: at μ = 9.9 (stable by the linearization,
+    // ω₁ = 7.06 rad/s) the tip oscillates at the linearized period with a
+    // constant amplitude; at μ = 10.2 it grows at the linearized rate σ
+    let (mode, series) = simulate_first_mode(4, 9.9, 1e-5, 3.0);
+    let w_lin = mode.omega().expect("stable at μ = 9.9");
+    let (period, count) = period(&series);
+    let p_lin = 2.0 * std::f64::consts::PI / w_lin;
+    let amplitude = series.iter().map(|p| p.1.abs()).fold(0.0, f64::max);
+    eprintln!(
+        "μ = 9.9: simulated period {period:.6} s over {count} periods, linearized {p_lin:.6} s \
+         ({:.1e}); largest |y_r| {amplitude:.3e} m",
+        (period - p_lin) / p_lin
+    );
+    assert!(((period - p_lin) / p_lin).abs() < 1e-3);
+    assert!(
+        (amplitude - 1e-4 * L).abs() < 0.05 * 1e-4 * L,
+        "{amplitude}"
+    );
+    let (mode, series) = simulate_first_mode(4, 10.2, 1e-5, 0.5);
+    let FirstMode::Divergent(sigma) = mode else {
+        panic!("stable at μ = 10.2: {mode:?}")
+    };
+    // the rate between t = 0.1 s and 0.5 s, while the deflection is still
+    // small (from 8e-5 m to ~3e-3 m)
+    let (a, b) = (series[series.len() / 5], series[series.len() - 1]);
+    let rate = (b.1 / a.1).ln() / (b.0 - a.0);
+    eprintln!(
+        "μ = 10.2: linearized σ = {sigma:.6} 1/s, simulated growth {rate:.6} 1/s ({:.1e}); y_r(0.5 s) = {:.3e} m",
+        (rate - sigma) / sigma,
+        b.1
+    );
+    assert!(b.1 > 0.0 && a.1 > 0.0);
+    assert!(((rate - sigma) / sigma).abs() < 1e-3);
 }
