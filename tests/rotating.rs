@@ -15,9 +15,12 @@
 //! (`ṙ = 0`, `r̈ = 0`, the centrifugally stretched beam) is found by Newton
 //! with a Jacobian by central differences; the Jacobian of the first-order
 //! rotating-frame system there, also by central differences, has the
-//! eigenvalues `±iω` (faer's dense nonsymmetric solver); the first in-plane
-//! frequency is the smallest `|Im λ|` (the axial modes are above 9,000
-//! rad/s). A real pair `±σ` instead means the discretized beam diverges.
+//! eigenvalues `±iω` (faer's dense nonsymmetric solver, on its inverse); the
+//! first in-plane frequency is the smallest `|Im λ|` (the axial modes are
+//! above 9,000 rad/s). A real pair `±σ` instead means the discretized beam
+//! diverges. The paper's model neglects the velocity-dependent inertia of
+//! its element mass `m(θ_i)`; [`Spinning`] can restore it, to measure what
+//! it changes. Nothing in the solver was made public for this.
 //!
 //! EA = 1.8e7 N throughout (the section's value, docs/model.md); the
 //! continuum is inextensible, and EA enters the model's bending frequency only
@@ -383,7 +386,7 @@ impl FirstMode {
     }
 }
 
-/// The eigenvalue of smallest modulus of `jac` (the first bending mode),
+/// The eigenvalue of smallest modulus (the first bending mode) of a linearization,
 /// classified; also its index.
 fn first_mode(eigenvalues: &[(f64, f64)]) -> (FirstMode, usize) {
     let radius = eigenvalues
@@ -413,7 +416,7 @@ fn first_mode(eigenvalues: &[(f64, f64)]) -> (FirstMode, usize) {
 }
 
 /// The linearization of a spinning link: its relative equilibrium, the
-/// first-order Jacobian there and that Jacobian's eigenvalues.
+/// inverse of the first-order Jacobian there, and that Jacobian's eigenvalues.
 struct Linearized {
     qr: Vec<f64>,
     /// The inverse Jacobian, in `(r, ṙ/s)`.
