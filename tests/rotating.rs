@@ -886,3 +886,76 @@ fn time_simulations_bracket_the_divergence_of_four_elements() {
     assert!(b.1 > 0.0 && a.1 > 0.0);
     assert!(((rate - sigma) / sigma).abs() < 1e-3);
 }
+
+/// Measured relative errors of the first in-plane frequency of the chord
+/// element (`axial_strain = "chord"`), EA = 1.8e7 N, the same links as
+/// [`MEASURED`]:
+///
+/// | μ  | 4 elements | 8 elements | 16 elements | 32 elements |
+/// |----|------------|------------|-------------|-------------|
+/// | 0  | +3.271e-5  | +2.083e-6  | +1.306e-7   |             |
+/// | 2  | +6.452e-4  | +1.287e-4  | +2.545e-5   | +2.223e-6   |
+/// | 4  | +1.889e-3  | +3.634e-4  | +6.720e-5   | +1.121e-6   |
+/// | 10 | +6.488e-3  | +7.723e-4  | +4.451e-5   | −8.030e-5   |
+const MEASURED_CHORD: &[(f64, u32, f64)] = &[
+    (0.0, 4, 3.271e-5),
+    (0.0, 8, 2.083e-6),
+    (0.0, 16, 1.306e-7),
+    (2.0, 4, 6.452e-4),
+    (2.0, 8, 1.287e-4),
+    (2.0, 16, 2.545e-5),
+    (4.0, 4, 1.889e-3),
+    (4.0, 8, 3.634e-4),
+    (4.0, 16, 6.720e-5),
+    (10.0, 4, 6.488e-3),
+    (10.0, 8, 7.723e-4),
+    (10.0, 16, 4.451e-5),
+];
+
+/// The chord element against the rotating beam: 4 elements within 1 % at
+/// μ = 10, every cell at least 15× closer than the paper's element on the
+/// same mesh (at rest the two are the same), and the measured orders. The
+/// order is about 2.4 from 8 to 16 elements at μ = 2 and 4, not the 4 of the
+/// bending: the two-node element carries one axial force, so the tension
+/// that stiffens it is piecewise constant along a link whose tension falls
+/// as `L² − x²` (the geometric stiffness of a uniform tension is the
+/// consistent one exactly, `tests/element.rs`).
+#[test]
+fn chord_element_against_the_rotating_beam() {
+    let rows = validation_table("axial_strain = \"chord\"\n");
+    for r in &rows {
+        let m = MEASURED_CHORD
+            .iter()
+            .find(|m| m.0 == r.mu && m.1 == r.elements)
+            .expect("a measured row")
+            .2;
+        let e = r.error().expect("stable at every cell of the table");
+        assert!(
+            (e - m).abs() <= 0.01 * m.abs(),
+            "chord, μ = {}, {} elements: {e:e} vs measured {m:e}",
+            r.mu,
+            r.elements
+        );
+        let paper = MEASURED
+            .iter()
+            .find(|p| p.0 == r.mu && p.1 == r.elements)
+            .expect("a measured row")
+            .2;
+        if r.mu > 0.0 {
+            assert!(
+                e.abs() * 15.0 < paper.abs(),
+                "μ = {}, {} elements: chord {e:e}, paper {paper:e}",
+                r.mu,
+                r.elements
+            );
+        }
+    }
+    let at = |mu: f64, n: u32| rows.iter().find(|r| r.mu == mu && r.elements == n).unwrap();
+    assert!(at(10.0, 4).error().unwrap().abs() < 0.01);
+    let orders: Vec<f64> = [0.0, 2.0, 4.0, 10.0].map(|mu| order(&rows, mu)).to_vec();
+    eprintln!("chord: measured orders 8 → 16 elements (μ = 0, 2, 4, 10): {orders:.3?}");
+    assert!(orders[0] >= 3.5, "at rest: {}", orders[0]);
+    for (mu, p) in [(2.0, orders[1]), (4.0, orders[2])] {
+        assert!((2.0..=2.8).contains(&p), "μ = {mu}: order {p}");
+    }
+}
