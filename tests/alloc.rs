@@ -91,6 +91,19 @@ fn rk4_steps_do_not_allocate() {
 }
 
 #[test]
+fn rk4_steps_cut_at_jumps_do_not_allocate() {
+    // a pulse load whose three jumps fall inside steps of the counted 1000
+    let text = cantilever_toml(0.05, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 1e-2).replace(
+        "{ kind = \"step\", t0 = 0.0 }",
+        "{ kind = \"pulse\", t0 = 3.33e-5, t1 = 5.055e-4, t2 = 7.7e-4 }",
+    );
+    let m = model(&text);
+    assert_eq!(m.jumps, [3.33e-5, 5.055e-4, 7.7e-4]);
+    let n = allocations_in_steps(&m);
+    assert_eq!(n, 0, "{n} allocations in 1000 steps with jumps");
+}
+
+#[test]
 fn generalized_alpha_steps_do_not_allocate() {
     // the proposed formulation (mass-form matrix, made at the first step of
     // the warm-up) and the conventional one (accelerations' form)

@@ -16,6 +16,7 @@ mod implicit;
 mod integrate;
 mod linalg;
 mod loads;
+mod motions;
 mod params;
 mod plot;
 mod readme;

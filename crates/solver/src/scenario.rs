@@ -371,7 +371,9 @@ impl Motion {
                 rise_time,
                 t0,
             } => rise(*angle, *rise_time, *t0, &|s| {
-                if s <= 0.5 {
+                // φ̈ takes its value after the jump at s = ½ (as at the
+                // other jumps), where φ and φ̇ of both branches agree
+                if s < 0.5 {
                     (2.0 * s * s, 4.0 * s, 4.0)
                 } else {
                     (1.0 - 2.0 * (1.0 - s) * (1.0 - s), 4.0 * (1.0 - s), -4.0)

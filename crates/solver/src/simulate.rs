@@ -363,12 +363,16 @@ pub fn with_run<'m, V: RunVisitor<'m>>(model: &'m Model, v: V) -> V::Output {
     let alpha =
         |rho: f64, policy| GeneralizedAlpha::new(n, rho, policy).with_jumps(model.jumps.clone());
     match (model.formulation, model.settings.method) {
-        (Formulation::Proposed, Method::Rk4) => {
-            v.visit(Run::new(model, Proposed::new(model), Rk4::new(n)))
-        }
-        (Formulation::Conventional, Method::Rk4) => {
-            v.visit(Run::new(model, Conventional::new(model), Rk4::new(n)))
-        }
+        (Formulation::Proposed, Method::Rk4) => v.visit(Run::new(
+            model,
+            Proposed::new(model),
+            Rk4::new(n).with_jumps(model.jumps.clone()),
+        )),
+        (Formulation::Conventional, Method::Rk4) => v.visit(Run::new(
+            model,
+            Conventional::new(model),
+            Rk4::new(n).with_jumps(model.jumps.clone()),
+        )),
         (
             Formulation::Proposed,
             Method::GeneralizedAlpha {
