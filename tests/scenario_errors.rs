@@ -430,7 +430,22 @@ fn actuators_that_cannot_act_are_refused() {
     );
     // a motion at the base with an initial spin
     let t = two_links("[initial]\nangular_velocity = 1.0\n[[actuator]]\njoint = 0\nkind = \"motion\"\nmotion = { kind = \"cubic\", angle = 0.5, rise_time = 1.0 }\n");
-    refused("motionspin", &t, &["actuator[1].joint", "starts at rest"]);
+    refused(
+        "motionspin",
+        &t,
+        &[
+            "initial.angular_velocity",
+            "φ̇(0) = 0e0 rad/s",
+            "got 1e0 rad/s",
+        ],
+    );
+    // only the base may start moving: a joint's motion starts at rest
+    let t = two_links("[[actuator]]\njoint = 1\nkind = \"motion\"\nmotion = { kind = \"constant_speed\", rate = 1.0 }\n");
+    refused(
+        "jointspeed",
+        &t,
+        &["actuator[1].motion", "a joint's motion must start at rest"],
+    );
     // any actuator on a clamped base
     let t = two_links("[[actuator]]\njoint = 0\ntorque = 1.0\n")
         .replace("support = \"pinned\"", "support = \"clamped\"");
@@ -586,7 +601,15 @@ fn bad_enum_values_name_the_field_and_list_the_valid_values() {
                 "kind = \"motion\"\nmotion = { kind = \"linear\", angle = 1.0, rise_time = 0.1 }",
             ),
             "actuator.motion.kind",
-            &["parabolic", "cubic", "quintic", "table"],
+            &[
+                "parabolic",
+                "cubic",
+                "quintic",
+                "table",
+                "spline",
+                "spin_up",
+                "constant_speed",
+            ],
         ),
     ];
     for (name, text, field, values) in cases {

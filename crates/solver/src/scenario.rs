@@ -297,7 +297,23 @@ pub enum ActuatorKind {
 ///   parabolic-blend rise of Example 3), `φ = angle·2s²` for s ≤ ½,
 ///   `angle·(1 − 2(1 − s)²)` after;
 /// * `cubic`: `angle·(3s² − 2s³)`; `quintic`: `angle·(10s³ − 15s⁴ + 6s⁵)`;
-/// * `table`: piecewise linear through (t, value), `value[0] = 0`.
+/// * `table`: piecewise linear through (t, value), `value[0] = 0`: `φ̇`
+///   jumps at each point (an impulse the model drops: `φ̈ = 0` between the
+///   points, and no impulse acts on the arm at them);
+/// * `spline`: the C² cubic spline through (t, value), `t[0] = 0`,
+///   `value[0] = 0`, at least two points; natural (`φ̈ = 0`) at an end
+///   whose rate (`rate_start`, `rate_end`, rad/s) is not given, clamped at
+///   an end whose rate is;
+/// * `spin_up`: Kane, Ryan & Banerjee's (1987) spin-up from rest to `rate`
+///   Ωs (rad/s) over `rise_time` Ts, from `t0`: with `τ = t − t0`,
+///   `φ = (Ωs/Ts)·(τ²/2 + (Ts/2π)²·(cos(2πτ/Ts) − 1))` for `τ < Ts`, then
+///   `Ωs·(τ − Ts/2)`; `φ̇` and `φ̈` are continuous (`φ̈ = 0` at both ends);
+/// * `constant_speed`: `φ = rate·t` (the arm starts spinning rigidly at
+///   `rate`).
+///
+/// Past the last point a table or spline holds its last value (`after =
+/// "hold"`, the default; `φ̇` jumps to 0 there) or continues at its last
+/// rate (`after = "continue"`).
 #[derive(Clone, Debug, Serialize, PartialEq)]
 #[serde(tag = "kind", rename_all = "lowercase")]
 pub enum Motion {
@@ -337,20 +353,164 @@ pub enum Motion {
         t: Vec<f64>,
         /// Angles (rad), the first 0.
         value: Vec<f64>,
+        /// Past the last point: hold (default) or continue at the last rate.
+        #[serde(default, skip_serializing_if = "After::is_hold")]
+        after: After,
+    },
+    /// C² cubic spline interpolant; build with [`Motion::spline`].
+    Spline {
+        /// Times (s), strictly increasing, the first 0.
+        t: Vec<f64>,
+        /// Angles (rad), the first 0.
+        value: Vec<f64>,
+        /// `φ̇` at `t[0]` (rad/s), clamped start; `None`: natural.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        rate_start: Option<f64>,
+        /// `φ̇` at the last point (rad/s), clamped end; `None`: natural.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        rate_end: Option<f64>,
+        /// Past the last point: hold (default) or continue at the last rate.
+        #[serde(default, skip_serializing_if = "After::is_hold")]
+        after: After,
+        /// `φ̈` at the points (rad/s²), solved from the above by
+        /// [`Motion::spline`]; empty when the points are invalid.
+        #[serde(skip)]
+        curvature: Vec<f64>,
+    },
+    /// Kane–Ryan–Banerjee spin-up to a constant rate.
+    #[serde(rename = "spin_up")]
+    SpinUp {
+        /// Final rate Ωs (rad/s).
+        rate: f64,
+        /// Spin-up time Ts (s), > 0.
+        rise_time: f64,
+        /// Start (s), ≥ 0.
+        #[serde(default)]
+        t0: f64,
+    },
+    /// Constant rate from t = 0.
+    #[serde(rename = "constant_speed")]
+    ConstantSpeed {
+        /// Rate (rad/s).
+        rate: f64,
     },
 }
 
+/// What a table or spline motion does past its last point.
+#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum After {
+    /// Holds the last value (`φ̇ = 0`).
+    #[default]
+    Hold,
+    /// Continues at the last rate (`φ̈ = 0`).
+    Continue,
+}
+
+impl After {
+    /// Whether this is the default (omitted when written out, so that
+    /// existing scenarios keep their ids).
+    pub fn is_hold(&self) -> bool {
+        *self == After::Hold
+    }
+}
+
+/// `φ̈` at the points of the C² cubic spline through `(t, y)`, natural at
+/// an end without a rate, clamped at an end with one (the tridiagonal
+/// system of the spline's continuity of `φ̇`, solved by the Thomas
+/// algorithm); empty unless `t` has ≥ 2 finite, strictly increasing points
+/// and `y` as many finite values.
+fn spline_curvature(t: &[f64], y: &[f64], r0: Option<f64>, r1: Option<f64>) -> Vec<f64> {
+    let n = t.len();
+    let valid = n >= 2
+        && y.len() == n
+        && t.iter().chain(y).all(|x| x.is_finite())
+        && t.windows(2).all(|w| w[1] > w[0])
+        && r0.is_none_or(f64::is_finite)
+        && r1.is_none_or(f64::is_finite);
+    if !valid {
+        return Vec::new();
+    }
+    // rows a·M[i−1] + b·M[i] + c·M[i+1] = d
+    let (mut a, mut b, mut c, mut d) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let h = |i: usize| t[i + 1] - t[i];
+    let slope = |i: usize| (y[i + 1] - y[i]) / h(i);
+    match r0 {
+        Some(r) => {
+            b[0] = h(0) / 3.0;
+            c[0] = h(0) / 6.0;
+            d[0] = slope(0) - r;
+        }
+        None => b[0] = 1.0,
+    }
+    for i in 1..n - 1 {
+        a[i] = h(i - 1) / 6.0;
+        b[i] = (h(i - 1) + h(i)) / 3.0;
+        c[i] = h(i) / 6.0;
+        d[i] = slope(i) - slope(i - 1);
+    }
+    match r1 {
+        Some(r) => {
+            a[n - 1] = h(n - 2) / 6.0;
+            b[n - 1] = h(n - 2) / 3.0;
+            d[n - 1] = r - slope(n - 2);
+        }
+        None => b[n - 1] = 1.0,
+    }
+    // diagonally dominant: the elimination needs no pivoting
+    for i in 1..n {
+        let w = a[i] / b[i - 1];
+        b[i] -= w * c[i - 1];
+        d[i] -= w * d[i - 1];
+    }
+    let mut m = vec![0.0; n];
+    m[n - 1] = d[n - 1] / b[n - 1];
+    for i in (0..n - 1).rev() {
+        m[i] = (d[i] - c[i] * m[i + 1]) / b[i];
+    }
+    m
+}
+
 impl Motion {
-    /// Times (s) where `φ̈` (parabolic, cubic) or `φ̇` (table) jumps.
+    /// A spline motion through `(t, value)` with its end conditions; its
+    /// curvatures are solved here (left empty when the points are invalid,
+    /// which validation reports).
+    pub fn spline(
+        t: Vec<f64>,
+        value: Vec<f64>,
+        rate_start: Option<f64>,
+        rate_end: Option<f64>,
+        after: After,
+    ) -> Motion {
+        let curvature = spline_curvature(&t, &value, rate_start, rate_end);
+        Motion::Spline {
+            t,
+            value,
+            rate_start,
+            rate_end,
+            after,
+            curvature,
+        }
+    }
+
+    /// Times (s) where `φ̈` (parabolic, cubic, spline), `φ̇` (table, and a
+    /// spline or table that holds after a nonzero last rate) or `φ⃛`
+    /// (spin_up, spline) jumps.
     pub fn jumps(&self) -> Vec<f64> {
         match self {
             Motion::Parabolic { rise_time, t0, .. } => {
                 vec![*t0, t0 + 0.5 * rise_time, t0 + rise_time]
             }
             Motion::Cubic { rise_time, t0, .. } => vec![*t0, t0 + rise_time],
-            Motion::Quintic { .. } => Vec::new(),
-            Motion::Table { t, .. } => t.clone(),
+            Motion::Quintic { .. } | Motion::ConstantSpeed { .. } => Vec::new(),
+            Motion::SpinUp { rise_time, t0, .. } => vec![*t0, t0 + rise_time],
+            Motion::Table { t, .. } | Motion::Spline { t, .. } => t.clone(),
         }
+    }
+
+    /// `φ̇(0)` (rad/s): the rate a base driven by this motion starts with.
+    pub fn initial_rate(&self) -> f64 {
+        self.eval(0.0).1
     }
 
     /// `(φ, φ̇, φ̈)` at time `t` (rad, rad/s, rad/s²).
@@ -402,18 +562,90 @@ impl Motion {
                     60.0 * s - 180.0 * s2 + 120.0 * s3,
                 )
             }),
-            Motion::Table { t: ts, value } => {
-                let n = ts.len();
-                if t <= ts[0] {
-                    return (value[0], 0.0, 0.0);
+            Motion::Table {
+                t: ts,
+                value,
+                after,
+            } => {
+                let n = ts.len().min(value.len());
+                // at rest before the first point; from it (t[0] included,
+                // as at every jump) on the next piece
+                if n == 0 || t < ts[0] {
+                    return (value.first().copied().unwrap_or(0.0), 0.0, 0.0);
                 }
+                let slope = |k: usize| (value[k] - value[k - 1]) / (ts[k] - ts[k - 1]);
                 if t >= ts[n - 1] {
-                    return (value[n - 1], 0.0, 0.0);
+                    return match after {
+                        After::Continue if n >= 2 => {
+                            let r = slope(n - 1);
+                            (value[n - 1] + r * (t - ts[n - 1]), r, 0.0)
+                        }
+                        _ => (value[n - 1], 0.0, 0.0),
+                    };
                 }
                 let k = ts.partition_point(|&x| x <= t);
-                let slope = (value[k] - value[k - 1]) / (ts[k] - ts[k - 1]);
-                (value[k - 1] + slope * (t - ts[k - 1]), slope, 0.0)
+                (value[k - 1] + slope(k) * (t - ts[k - 1]), slope(k), 0.0)
             }
+            Motion::Spline {
+                t: ts,
+                value: y,
+                after,
+                curvature: m,
+                ..
+            } => {
+                let n = m.len();
+                if n < 2 || t < ts[0] {
+                    return (y.first().copied().unwrap_or(0.0), 0.0, 0.0);
+                }
+                // on [t_k, t_{k+1}] with a = (t_{k+1} − t)/h, b = 1 − a:
+                // φ = a·y_k + b·y_{k+1} + ((a³ − a)·M_k + (b³ − b)·M_{k+1})·h²/6
+                let piece = |k: usize, t: f64| {
+                    let h = ts[k + 1] - ts[k];
+                    let a = (ts[k + 1] - t) / h;
+                    let b = (t - ts[k]) / h;
+                    (
+                        a * y[k]
+                            + b * y[k + 1]
+                            + ((a * a * a - a) * m[k] + (b * b * b - b) * m[k + 1]) * h * h / 6.0,
+                        (y[k + 1] - y[k]) / h - (3.0 * a * a - 1.0) / 6.0 * h * m[k]
+                            + (3.0 * b * b - 1.0) / 6.0 * h * m[k + 1],
+                        a * m[k] + b * m[k + 1],
+                    )
+                };
+                if t >= ts[n - 1] {
+                    return match after {
+                        After::Continue => {
+                            let r = piece(n - 2, ts[n - 1]).1;
+                            (y[n - 1] + r * (t - ts[n - 1]), r, 0.0)
+                        }
+                        After::Hold => (y[n - 1], 0.0, 0.0),
+                    };
+                }
+                let k = ts.partition_point(|&x| x <= t) - 1;
+                piece(k, t)
+            }
+            Motion::SpinUp {
+                rate,
+                rise_time,
+                t0,
+            } => {
+                let (tau, ts) = (t - t0, *rise_time);
+                if tau < 0.0 {
+                    (0.0, 0.0, 0.0)
+                } else if tau < ts {
+                    let w = 2.0 * std::f64::consts::PI / ts;
+                    let (sn, cs) = (w * tau).sin_cos();
+                    let k = rate / ts;
+                    (
+                        k * (0.5 * tau * tau + (cs - 1.0) / (w * w)),
+                        k * (tau - sn / w),
+                        k * (1.0 - cs),
+                    )
+                } else {
+                    (rate * (tau - 0.5 * ts), *rate, 0.0)
+                }
+            }
+            Motion::ConstantSpeed { rate } => (rate * t, *rate, 0.0),
         }
     }
 }
@@ -797,7 +1029,9 @@ impl Profile {
 #[serde(deny_unknown_fields)]
 pub struct Initial {
     /// Rigid-body angular velocity about the base point (rad/s); must be 0
-    /// with a clamped base.
+    /// with a clamped base. With a base driven by a motion the arm starts
+    /// rotating rigidly at the motion's `φ̇(0)`; this field may then be
+    /// omitted (or 0) or must equal `φ̇(0)`.
     #[serde(default)]
     pub angular_velocity: f64,
 }
@@ -1044,14 +1278,33 @@ impl Scenario {
                     "a clamped base cannot be actuated: use support = \"pinned\"",
                 );
             }
-            if a.kind == ActuatorKind::Motion
-                && a.joint == 0
-                && self.initial.angular_velocity != 0.0
-            {
-                rule(
-                    f("joint"),
-                    "a base driven by a motion starts at rest: initial.angular_velocity must be 0",
-                );
+            // (a PD servo's reference may start moving: the servo lags)
+            if let (ActuatorKind::Motion, 1.., Some(m)) = (a.kind, a.joint, &a.motion) {
+                let r = m.initial_rate();
+                if r != 0.0 {
+                    rule(
+                        f("motion"),
+                        &format!(
+                            "a joint's motion must start at rest (φ̇(0) = {r:e} rad/s); \
+                             only the base may start moving"
+                        ),
+                    );
+                }
+            }
+            // a driven base starts at its motion's rate φ̇(0), the arm
+            // rotating rigidly with it; a given initial rate must agree
+            if let (ActuatorKind::Motion, 0, Some(m)) = (a.kind, a.joint, &a.motion) {
+                let (w, r) = (self.initial.angular_velocity, m.initial_rate());
+                if w != 0.0 && !((w - r).abs() <= 4.0 * f64::EPSILON * r.abs()) {
+                    rule(
+                        "initial.angular_velocity".into(),
+                        &format!(
+                            "must equal the rate the base motion (actuator[{}].motion) starts with, \
+                             φ̇(0) = {r:e} rad/s, or be omitted (got {w:e} rad/s)",
+                            k + 1
+                        ),
+                    );
+                }
             }
         }
         for (k, l) in self.link.iter().enumerate() {
@@ -1274,7 +1527,53 @@ fn check_motion(rule: &mut impl FnMut(String, &str), field: &str, m: &Motion) {
             );
             within(rule, &f("t0"), *t0, (0.0, MAX_TIME), "s");
         }
-        Motion::Table { t, value } => {
+        Motion::SpinUp {
+            rate,
+            rise_time,
+            t0,
+        } => {
+            magnitude(rule, &f("rate"), *rate, MAX_ANGULAR_VELOCITY, "rad/s");
+            within(
+                rule,
+                &f("rise_time"),
+                *rise_time,
+                (MIN_TIME_STEP, MAX_TIME),
+                "s",
+            );
+            within(rule, &f("t0"), *t0, (0.0, MAX_TIME), "s");
+        }
+        Motion::ConstantSpeed { rate } => {
+            magnitude(rule, &f("rate"), *rate, MAX_ANGULAR_VELOCITY, "rad/s");
+        }
+        Motion::Spline {
+            t,
+            value,
+            rate_start,
+            rate_end,
+            ..
+        } => {
+            check_motion(
+                rule,
+                field,
+                &Motion::Table {
+                    t: t.clone(),
+                    value: value.clone(),
+                    after: After::Hold,
+                },
+            );
+            if t.len() == 1 {
+                rule(f("t"), "a spline needs at least two points");
+            }
+            if t.first().is_some_and(|t0| *t0 != 0.0) {
+                rule(f("t"), "a spline must start at t = 0 s");
+            }
+            for (name, r) in [("rate_start", rate_start), ("rate_end", rate_end)] {
+                if let Some(r) = r {
+                    magnitude(rule, &f(name), *r, MAX_ANGULAR_VELOCITY, "rad/s");
+                }
+            }
+        }
+        Motion::Table { t, value, .. } => {
             check_profile(
                 rule,
                 field,

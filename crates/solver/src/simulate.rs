@@ -203,7 +203,7 @@ impl<'m, S: ModelSystem, I: Integrator> Run<'m, S, I> {
         let mut observe_ws = Workspace::new(model);
         let (ke, u) = energies(model, &mut observe_ws, 0.0, &q, &qd);
         let mut aux = [0.0; N_AUX];
-        aux[RIGID_RATE] = model.scenario.initial.angular_velocity;
+        aux[RIGID_RATE] = model.initial_rate();
         Run {
             model,
             state: State {

@@ -458,6 +458,7 @@ impl Integrator for GeneralizedAlpha {
                 Some(tb) if tb < t1 + close => {
                     self.advance(sys, s, tb - t, 0, true)?;
                     s.t = tb;
+                    sys.jump(tb, &s.q, &s.qd, &mut s.aux);
                     self.start(sys, s)?;
                     self.next_jump += 1;
                     t = tb;

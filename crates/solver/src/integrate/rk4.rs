@@ -167,6 +167,7 @@ impl Integrator for Rk4 {
                 // to the jump, with the left limit at its end
                 self.advance(sys, s, tb - t, true)?;
                 s.t = tb;
+                sys.jump(tb, &s.q, &s.qd, &mut s.aux);
                 self.pass_jump();
                 t = tb;
                 if tb >= t1 - close {

@@ -427,11 +427,24 @@ impl Model {
         self.reduction.red_to_full.iter().map(|&d| x[d]).collect()
     }
 
+    /// Rate of the initial rigid rotation about the base point (rad/s):
+    /// `φ̇(0)` of the base's motion when a motion drives the base, else
+    /// `initial.angular_velocity` (validation makes them agree when both
+    /// are given).
+    pub fn initial_rate(&self) -> f64 {
+        self.scenario
+            .actuator
+            .iter()
+            .find(|a| a.joint == 0 && a.kind == crate::scenario::ActuatorKind::Motion)
+            .and_then(|a| a.motion.as_ref())
+            .map_or(self.scenario.initial.angular_velocity, |m| m.initial_rate())
+    }
+
     /// Initial reduced state `(q, q̇)`: the reference configuration, spinning
-    /// rigidly about the base point at `initial.angular_velocity`.
+    /// rigidly about the base point at [`Model::initial_rate`].
     pub fn initial_state(&self) -> (Vec<f64>, Vec<f64>) {
         let q = self.reference_q();
-        let w = self.scenario.initial.angular_velocity;
+        let w = self.initial_rate();
         let (bx, by) = (self.scenario.base.x, self.scenario.base.y);
         let nodes = &self.mesh.nodes;
         let qd = self

@@ -8,8 +8,8 @@
 //! `Serialize`, so scenarios serialize (and case ids hash) as before.
 
 use super::{
-    ActuatorKind, Formulation, Frame, IntegratorChoice, JointKind, LoadPoint, MassSolverChoice,
-    Motion, NamedPoint, Profile, Support,
+    ActuatorKind, After, Formulation, Frame, IntegratorChoice, JointKind, LoadPoint,
+    MassSolverChoice, Motion, NamedPoint, Profile, Support,
 };
 use serde::de::{self, Deserializer, Visitor};
 use serde::Deserialize;
@@ -17,7 +17,8 @@ use std::fmt;
 
 /// Every enum-like field of a scenario and its valid values, as the
 /// messages name them (a profile's `kind` is the same in loads and
-/// actuators).
+/// actuators), each also a grid parameter's range; a motion's `after`
+/// ("hold", "continue") is read the same way but is not a grid parameter.
 pub const NAMED_FIELDS: &[(&str, &[&str])] = &[
     ("formulation", FORMULATION),
     ("base.support", SUPPORT),
@@ -37,7 +38,16 @@ const INTEGRATOR: &[&str] = &["rk4", "generalized_alpha"];
 const MASS_SOLVER: &[&str] = &["auto", "block_tridiagonal", "banded", "dense"];
 const JOINT_KIND: &[&str] = &["perfect", "flexible"];
 const ACTUATOR_KIND: &[&str] = &["torque", "motion", "pd"];
-const MOTION_KIND: &[&str] = &["parabolic", "cubic", "quintic", "table"];
+const MOTION_KIND: &[&str] = &[
+    "parabolic",
+    "cubic",
+    "quintic",
+    "table",
+    "spline",
+    "spin_up",
+    "constant_speed",
+];
+const AFTER: &[&str] = &["hold", "continue"];
 const NAMED_POINT: &[&str] = &["tip", "first"];
 const FRAME: &[&str] = &["global", "link"];
 const PROFILE_KIND: &[&str] = &["constant", "step", "ramp", "pulse", "sine", "table"];
@@ -209,6 +219,12 @@ named!(
     [NamedPoint::Tip, NamedPoint::First]
 );
 named!(Frame, "load.frame", FRAME, [Frame::Global, Frame::Link]);
+named!(
+    After,
+    "actuator.motion.after",
+    AFTER,
+    [After::Hold, After::Continue]
+);
 
 impl<'de> Deserialize<'de> for LoadPoint {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
@@ -275,6 +291,10 @@ struct MotionFields {
     t0: Option<f64>,
     t: Option<Vec<f64>>,
     value: Option<Vec<f64>>,
+    rate: Option<f64>,
+    rate_start: Option<f64>,
+    rate_end: Option<f64>,
+    after: Option<After>,
 }
 
 /// `e` with the internal type `name` replaced by what the user writes.
@@ -383,9 +403,19 @@ impl<'de> Deserialize<'de> for Motion {
             ("t0", m.t0.is_some()),
             ("t", m.t.is_some()),
             ("value", m.value.is_some()),
+            ("rate", m.rate.is_some()),
+            ("rate_start", m.rate_start.is_some()),
+            ("rate_end", m.rate_end.is_some()),
+            ("after", m.after.is_some()),
         ];
         let (takes, required): (&[&str], &[&str]) = match name {
-            "table" => (&["t", "value"], &["t", "value"]),
+            "table" => (&["t", "value", "after"], &["t", "value"]),
+            "spline" => (
+                &["t", "value", "rate_start", "rate_end", "after"],
+                &["t", "value"],
+            ),
+            "spin_up" => (&["rate", "rise_time", "t0"], &["rate", "rise_time"]),
+            "constant_speed" => (&["rate"], &["rate"]),
             _ => (&["angle", "rise_time", "t0"], &["angle", "rise_time"]),
         };
         fields_of("actuator.motion", name, &given, takes, required).map_err(de::Error::custom)?;
@@ -410,9 +440,25 @@ impl<'de> Deserialize<'de> for Motion {
                 rise_time,
                 t0,
             },
-            _ => Motion::Table {
+            "table" => Motion::Table {
                 t: m.t.unwrap_or_default(),
                 value: m.value.unwrap_or_default(),
+                after: m.after.unwrap_or_default(),
+            },
+            "spline" => Motion::spline(
+                m.t.unwrap_or_default(),
+                m.value.unwrap_or_default(),
+                m.rate_start,
+                m.rate_end,
+                m.after.unwrap_or_default(),
+            ),
+            "spin_up" => Motion::SpinUp {
+                rate: m.rate.unwrap_or(0.0),
+                rise_time,
+                t0,
+            },
+            _ => Motion::ConstantSpeed {
+                rate: m.rate.unwrap_or(0.0),
             },
         })
     }

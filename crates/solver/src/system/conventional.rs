@@ -48,6 +48,10 @@ impl SecondOrderSystem for Conventional<'_> {
         Ok(())
     }
 
+    fn jump(&mut self, t: f64, q: &[f64], qd: &[f64], aux: &mut Aux) {
+        self.0.jump(t, q, qd, aux);
+    }
+
     fn scale(&self, i: usize) -> f64 {
         self.0.scale[i]
     }

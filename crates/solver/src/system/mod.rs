@@ -62,6 +62,16 @@ pub trait SecondOrderSystem {
         Ok(())
     }
 
+    /// Called by the integrators when a step ends at a jump of the forcing
+    /// at `t` ([`crate::model::Model::jumps`]), with the state there; may
+    /// change the aux states. A prescribed motion whose `φ̇` jumps (a table's
+    /// points, a hold after a nonzero last rate) changes the kinetic energy
+    /// without a force doing work — the model drops the impulse that would
+    /// cause the jump — and the systems book that change,
+    /// `KE(t⁺) − KE(t⁻)`, into the external work, so the energy balance
+    /// closes.
+    fn jump(&mut self, _t: f64, _q: &[f64], _qd: &[f64], _aux: &mut Aux) {}
+
     /// Scale of coordinate `i` for convergence tests and finite-difference
     /// increments: a length (m) for translations, 1 for angles (rad).
     fn scale(&self, i: usize) -> f64;
@@ -165,6 +175,19 @@ impl<'m> Core<'m> {
     ) -> Result<Aux, SolverError> {
         let p = crate::dynamics::accelerations(self.model, &mut self.ws, t, q, qd, qdd)?;
         Ok(self.aux_rates(t, aux, p))
+    }
+
+    /// [`SecondOrderSystem::jump`]: the kinetic-energy change across the
+    /// jump of the driven velocities at `t` into the external work (nothing
+    /// without motions eliminated in the reduction).
+    fn jump(&mut self, t: f64, q: &[f64], qd: &[f64], aux: &mut Aux) {
+        if self.model.reduction.driven.is_empty() {
+            return;
+        }
+        let left = t - 4.0 * f64::EPSILON * t.abs();
+        let (before, _) = crate::dynamics::energies(self.model, &mut self.ws, left, q, qd);
+        let (after, _) = crate::dynamics::energies(self.model, &mut self.ws, t, q, qd);
+        aux[EXTERNAL_WORK] += after - before;
     }
 
     /// The aux rates from the powers of an evaluation at `t`.

@@ -82,6 +82,10 @@ impl SecondOrderSystem for Proposed<'_> {
         }
     }
 
+    fn jump(&mut self, t: f64, q: &[f64], qd: &[f64], aux: &mut Aux) {
+        self.core.jump(t, q, qd, aux);
+    }
+
     fn scale(&self, i: usize) -> f64 {
         self.core.scale[i]
     }
