@@ -24,6 +24,7 @@ mod rotating;
 mod rotating_reference;
 mod scenario_errors;
 mod solvers;
+mod spinup;
 mod stability;
 mod statics;
 mod strain;

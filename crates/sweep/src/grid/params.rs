@@ -406,6 +406,7 @@ const FIELDS: &[Field] = &[
     f(Actuator, "motion.angle", Float, "rad", Range::Magnitude(sc_::MAX_ANGLE), "motion: final relative angle", "0.5"),
     f(Actuator, "motion.rise_time", Float, "s", between(sc_::MIN_TIME_STEP, sc_::MAX_TIME), "motion: rise time", "1e-3"),
     f(Actuator, "motion.t0", Float, "s", between(0.0, sc_::MAX_TIME), "motion: start time", "1e-4"),
+    f(Actuator, "motion.rate", Float, "rad/s", Range::Magnitude(sc_::MAX_ANGULAR_VELOCITY), "motion: final rate (spin_up) or rate (constant_speed)", "4.0"),
 ];
 
 /// Every grid parameter, shortcuts first then dotted forms, in the order
