@@ -580,20 +580,20 @@ fn cases_resolve_again_to_the_validated_scenario() {
 }
 
 /// The grid fingerprint (what `--resume` compares with a results folder)
-/// of the shipped grids, pinned at model version 1: a change of how it is
+/// of the shipped grids, pinned at model version 2: a change of how it is
 /// computed must not change it, or existing folders could not be resumed.
 /// It changes only with `flexlink_solver::MODEL_VERSION` (case ids do).
 #[test]
 fn shipped_grid_fingerprints_are_stable() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps");
     let pinned = [
-        ("table3.toml", "18109f4fae238b3f"),
-        ("compare-example1.toml", "6d438ecfe9abea32"),
-        ("compare-example2.toml", "6cdf77b419be87d8"),
-        ("example2-damping.toml", "17ce8b2269214704"),
+        ("table3.toml", "bf877ddf067133bb"),
+        ("compare-example1.toml", "589d1a90c89f7577"),
+        ("compare-example2.toml", "e2b48bd209b1df01"),
+        ("example2-damping.toml", "2ceedc186c2a11c4"),
     ];
-    // pinned at model version 1: they change with MODEL_VERSION only
-    assert_eq!(flexlink_solver::MODEL_VERSION, 1, "update the pins");
+    // pinned at model version 2: they change with MODEL_VERSION only
+    assert_eq!(flexlink_solver::MODEL_VERSION, 2, "update the pins");
     for (file, hash) in pinned {
         let plan = flexlink_sweep::grid::Plan::from_file(&root.join(file)).unwrap();
         eprintln!("{file}: {}", plan.hash);
@@ -786,7 +786,7 @@ fn a_reference_per_group_compares_each_case_with_its_own_group() {
 
 /// Every shipped grid's fingerprint (it covers each case id) and every
 /// shipped scenario's id (the FNV-1a of the model version and its
-/// serialized form), pinned at model version 1: users resume folders by
+/// serialized form), pinned at model version 2: users resume folders by
 /// these ids, so no change of validation or serialization may change them;
 /// only `flexlink_solver::MODEL_VERSION` does.
 #[test]
@@ -816,28 +816,30 @@ fn every_shipped_grid_and_scenario_keeps_its_ids() {
     }
     let got = got.join("\n");
     eprintln!("{got}");
-    assert_eq!(flexlink_solver::MODEL_VERSION, 1, "update the pins");
+    assert_eq!(flexlink_solver::MODEL_VERSION, 2, "update the pins");
     assert_eq!(got, PINNED_IDS.trim());
 }
 
 const PINNED_IDS: &str = "
-compare-example1.toml 6d438ecfe9abea32
-compare-example2.toml 6cdf77b419be87d8
-compare-example3.toml c9ad3fc3c28010a2
-design-example1.toml ddf7141a547e900d
-example1-conventional.toml 63fd3fcb6c9610ae
-example1.toml 59de45a30fc3c3c2
-example2-beta.toml c8f51fc10b16886c
-example2-conventional.toml 179b69ab72115f24
-example2-damping.toml 17ce8b2269214704
-example2-undamped.toml 2261b719ad65f59f
-example2.toml be46d8cd6fde3730
-example3-conventional.toml 9b64b94ee3db5696
-example3.toml 66eb89e7f5f9df46
-table3-ea1.8e9.toml cf60cc3bc1ba856b
-table3.toml 18109f4fae238b3f
-work-precision-example2.toml 7286660e65b68e61
-work-precision.toml a635422ee5c6c4ea
+compare-example1.toml 589d1a90c89f7577
+compare-example2.toml e2b48bd209b1df01
+compare-example3.toml 47dc33d0cce9b5c6
+design-example1.toml c04acc6c264771cd
+example1-conventional.toml 00dedb2392ba9555
+example1.toml 44386394f9808e91
+example2-beta.toml 6d046bb4ab2d3e5f
+example2-conventional.toml 658fa40ff71e5989
+example2-damping.toml 2ceedc186c2a11c4
+example2-undamped.toml a28780bae806fbe6
+example2.toml eafb6a027de856ad
+example3-conventional.toml a230738f10542e5b
+example3.toml 1fba0573571d312f
+spinup-base.toml e2502ec04c403c6f
+spinup.toml 5a925ebe219ffd43
+table3-ea1.8e9.toml 8bec3283b8c8e1a9
+table3.toml bf877ddf067133bb
+work-precision-example2.toml 437d54eee7fd9950
+work-precision.toml e724b3a3efc08372
 ";
 
 /// `grid.name` names the default output folder `results/<name>`: anything
@@ -1057,7 +1059,8 @@ fn a_folder_of_another_model_version_is_not_resumed_into() {
     let msg = e.to_string();
     assert_eq!(e.exit_code(), 2, "{msg}");
     assert!(
-        msg.contains("model version 0") && msg.contains("model version 1"),
+        msg.contains("model version 0")
+            && msg.contains(&format!("model version {}", flexlink_solver::MODEL_VERSION)),
         "{msg}"
     );
     std::fs::remove_dir_all(&d).unwrap();

@@ -59,7 +59,7 @@ pub use error::{ScenarioError, SolverError};
 /// changes what any scenario computes (a new element formulation, a fixed
 /// kernel), never for speed alone. A grid case's id includes it, so rows
 /// of two model versions never mix in one results folder.
-pub const MODEL_VERSION: u32 = 1;
+pub const MODEL_VERSION: u32 = 2;
 pub use model::Model;
 pub use scenario::Scenario;
 pub use simulate::{simulate, simulate_until, Cancel, History, Outcome};
