@@ -10,11 +10,14 @@
 //! integrated beside the state to close the energy balance. All buffers live in a [`Workspace`]
 //! owned by the run; nothing allocates here.
 
-use crate::element::{global_mass, kinematics_sc, rotated_block, StageTerms};
+use crate::element::{
+    global_mass, kinematics_sc, rotated_block, ChordStrain, PaperStrain, StageTerms, StrainMeasure,
+};
 use crate::error::SolverError;
-use crate::lanes::{pair_terms, ElementPair, F2};
+use crate::lanes::{pair_terms_of, ElementPair, F2};
 use crate::linalg::MassMatrix;
 use crate::model::{Model, FIXED};
+use crate::scenario::AxialStrain;
 
 /// Scratch buffers of one run, sized once from its model.
 #[derive(Debug)]
@@ -418,7 +421,23 @@ fn assemble(model: &Model, ws: &mut Workspace, driven: bool) {
 }
 
 /// The stage kernel of one pair of elements, gathered from each node's
-/// coordinates `xn`, velocities `vn` and (cos θ, sin θ) `cs`.
+/// coordinates `xn`, velocities `vn` and (cos θ, sin θ) `cs`, in the pair's
+/// strain measure: one call of the kernel of that measure, each its own
+/// function, so that eq. (6)'s kernel is compiled as it is alone.
+#[inline(always)]
+fn pair_stage_terms(
+    pair: &ElementPair,
+    xn: &[[f64; 3]],
+    vn: &[[f64; 3]],
+    cs: &[(f64, f64)],
+) -> StageTerms<F2> {
+    match pair.strain {
+        AxialStrain::Paper => pair_stage_terms_of::<PaperStrain>(pair, xn, vn, cs),
+        AxialStrain::Chord => pair_stage_terms_of::<ChordStrain>(pair, xn, vn, cs),
+    }
+}
+
+/// [`pair_stage_terms`] for measure `S`.
 ///
 /// Kept out of line: the kernel needs more values than the processor has
 /// vector registers, and inlined into [`accelerations`] it also competed
@@ -426,7 +445,7 @@ fn assemble(model: &Model, ws: &mut Workspace, driven: bool) {
 /// less: 8 % fewer instructions per step and 0.92–0.94 of the time
 /// (two sets of 41 alternating pairs), bit-identical.
 #[inline(never)]
-fn pair_stage_terms(
+fn pair_stage_terms_of<S: StrainMeasure>(
     pair: &ElementPair,
     xn: &[[f64; 3]],
     vn: &[[f64; 3]],
@@ -448,7 +467,7 @@ fn pair_stage_terms(
     let (a, b, c, d) = (cs[i0], cs[i1], cs[j0], cs[j1]);
     let csi = (F2([a.0, b.0]), F2([a.1, b.1]));
     let csj = (F2([c.0, d.0]), F2([c.1, d.1]));
-    pair_terms(pair, &coords(xn), &coords(vn), csi, csj)
+    pair_terms_of::<S>(pair, &coords(xn), &coords(vn), csi, csj)
 }
 
 /// After the solve: the torque each motion actuator applies, the constraint

@@ -744,6 +744,8 @@ pub fn stage_terms(
 /// `−Jᵀ·g`) and the power of the β-damping. A type per measure, so that the
 /// kernel is monomorphic in it.
 pub trait StrainMeasure {
+    /// The scenario's name of the measure.
+    const MEASURE: AxialStrain;
     /// `(g, P_β)`.
     fn local<T: Lane>(k: &KernelConsts<T>, d: &[T; 3], dd: &[T; 3]) -> ([T; 3], T);
 }
@@ -768,6 +770,7 @@ fn kernel_forces<T: Lane>(k: &KernelConsts<T>, d: &[T; 3]) -> [T; 3] {
 }
 
 impl StrainMeasure for PaperStrain {
+    const MEASURE: AxialStrain = AxialStrain::Paper;
     #[inline(always)]
     fn local<T: Lane>(k: &KernelConsts<T>, d: &[T; 3], dd: &[T; 3]) -> ([T; 3], T) {
         let ge = kernel_forces(k, d);
@@ -783,6 +786,7 @@ impl StrainMeasure for PaperStrain {
 }
 
 impl StrainMeasure for ChordStrain {
+    const MEASURE: AxialStrain = AxialStrain::Chord;
     #[inline(always)]
     fn local<T: Lane>(k: &KernelConsts<T>, d: &[T; 3], dd: &[T; 3]) -> ([T; 3], T) {
         let (dc, phi) = chord_map(k.lf, d);

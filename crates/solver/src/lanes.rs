@@ -9,7 +9,7 @@
 //! paired with itself and its second lane discarded.
 
 use crate::element::{
-    stage_kernel, ChordStrain, ElementProps, KernelConsts, PaperStrain, StageTerms,
+    stage_kernel, ChordStrain, ElementProps, KernelConsts, PaperStrain, StageTerms, StrainMeasure,
     KERNEL_MASS_ENTRIES,
 };
 use crate::scenario::AxialStrain;
@@ -167,7 +167,21 @@ pub fn pair_terms(
     csj: (F2, F2),
 ) -> StageTerms<F2> {
     match k.strain {
-        AxialStrain::Paper => stage_kernel::<F2, PaperStrain>(&k.consts, q, qd, csi, csj),
-        AxialStrain::Chord => stage_kernel::<F2, ChordStrain>(&k.consts, q, qd, csi, csj),
+        AxialStrain::Paper => pair_terms_of::<PaperStrain>(k, q, qd, csi, csj),
+        AxialStrain::Chord => pair_terms_of::<ChordStrain>(k, q, qd, csi, csj),
     }
+}
+
+/// [`pair_terms`] for a pair whose strain measure is `S` (the caller has
+/// matched on [`ElementPair::strain`]).
+#[inline(always)]
+pub fn pair_terms_of<S: StrainMeasure>(
+    k: &ElementPair,
+    q: &[F2; 6],
+    qd: &[F2; 6],
+    csi: (F2, F2),
+    csj: (F2, F2),
+) -> StageTerms<F2> {
+    debug_assert!(k.strain == S::MEASURE);
+    stage_kernel::<F2, S>(&k.consts, q, qd, csi, csj)
 }
