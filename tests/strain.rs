@@ -142,3 +142,107 @@ fn generalized_alpha_follows_rk4_with_the_chord_measure() {
     assert!(per_step < 4.0, "{per_step} iterations per step");
     assert!(stats.factorizations * 4 < stats.steps, "{stats:?}");
 }
+
+/// First bending frequency (rad/s) of a uniform cantilever under a dead
+/// axial tip tension `p`: `EI·w⁗ − p·w″ + ρA·ẅ = 0`, `w(0) = w′(0) = 0`,
+/// `w″(L) = 0`, `EI·w‴(L) − p·w′(L) = 0`; with `w = A·cosh(a·x) + B·sinh(a·x)
+/// + C·cos(b·x) + D·sin(b·x)`, `a², −b² = (p ± √(p² + 4·EI·ρA·ω²))/(2·EI)`,
+/// the first root of the 4×4 determinant (bisection on its sign).
+fn tensioned_cantilever_first_frequency(l: f64, ei: f64, rho_a: f64, p: f64) -> f64 {
+    let det = |w: f64| {
+        let r = (p * p + 4.0 * ei * rho_a * w * w).sqrt();
+        let (a, b) = (((p + r) / (2.0 * ei)).sqrt(), ((r - p) / (2.0 * ei)).sqrt());
+        let (ch, sh, c, s) = ((a * l).cosh(), (a * l).sinh(), (b * l).cos(), (b * l).sin());
+        // rows: w(0), w′(0), w″(L), EI·w‴(L) − p·w′(L); columns A, B, C, D
+        let m = [
+            [1.0, 0.0, 1.0, 0.0],
+            [0.0, a, 0.0, b],
+            [a * a * ch, a * a * sh, -b * b * c, -b * b * s],
+            [
+                (ei * a.powi(3) - p * a) * sh,
+                (ei * a.powi(3) - p * a) * ch,
+                (ei * b.powi(3) + p * b) * s,
+                -(ei * b.powi(3) + p * b) * c,
+            ],
+        ];
+        det4(&m)
+    };
+    // scan up from well below the first root, then bisect
+    let w0 = (ei / (rho_a * l.powi(4))).sqrt();
+    let (mut lo, mut hi) = (0.5 * w0, 0.5 * w0);
+    while det(lo).signum() == det(hi + 0.01 * w0).signum() {
+        hi += 0.01 * w0;
+        lo = hi;
+    }
+    hi += 0.01 * w0;
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if det(mid).signum() == det(lo).signum() {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+fn det4(m: &[[f64; 4]; 4]) -> f64 {
+    let minor = |r: usize, c: usize| {
+        let rows: Vec<usize> = (0..4).filter(|&i| i != r).collect();
+        let cols: Vec<usize> = (0..4).filter(|&j| j != c).collect();
+        let e = |i: usize, j: usize| m[rows[i]][cols[j]];
+        e(0, 0) * (e(1, 1) * e(2, 2) - e(1, 2) * e(2, 1))
+            - e(0, 1) * (e(1, 0) * e(2, 2) - e(1, 2) * e(2, 0))
+            + e(0, 2) * (e(1, 0) * e(2, 1) - e(1, 1) * e(2, 0))
+    };
+    (0..4)
+        .map(|c| if c % 2 == 0 { 1.0 } else { -1.0 } * m[0][c] * minor(0, c))
+        .sum()
+}
+
+/// Under a uniform tension (a dead axial tip load, `p·L²/EI` = 10) the chord
+/// measure's first bending frequency converges at h⁴, as at rest: its
+/// geometric stiffness is the consistent one. Eq. (6)'s converges at h² and
+/// is low. Measured with 2, 4, 8 elements: chord +2.7e-3, +1.9e-4, +1.2e-5
+/// (order 3.95), eq. (6) −0.23, −4.3e-2, −9.6e-3 (order 2.15). (A spinning
+/// link's tension varies along it, which the two-node
+/// element carries as constant per element: there the chord measure's order
+/// falls to about 2, `tests/rotating.rs`.)
+#[test]
+fn under_uniform_tension_the_chord_measure_converges_at_fourth_order() {
+    let (l, ei, rho_a) = (0.8, 13.5, 0.72);
+    let p = 10.0 * ei / (l * l);
+    let reference = tensioned_cantilever_first_frequency(l, ei, rho_a, p);
+    // the reference at p = 0 is the clamped cantilever, (1.8751)²·√(EI/ρA L⁴)
+    let at_rest = tensioned_cantilever_first_frequency(l, ei, rho_a, 0.0);
+    let beta = 1.875104068711961f64;
+    let analytic = beta * beta * (ei / (rho_a * l.powi(4))).sqrt();
+    assert!(
+        (at_rest - analytic).abs() < 1e-9 * analytic,
+        "{at_rest} vs {analytic}"
+    );
+    let first = |strain: &str, n: u32| {
+        let text = format!(
+            "[simulation]\nend_time = 1e-3\ntime_step = 1e-6\n[base]\nsupport = \"clamped\"\n\
+             [[link]]\nlength = {l:e}\nea = 1.8e11\nei = {ei:e}\nmass_per_length = {rho_a:e}\nelements = {n}\naxial_strain = \"{strain}\"\n\
+             [[load]]\nlink = 1\nat = \"tip\"\nfx = {p:e}\n"
+        );
+        let m = model(&text);
+        let q = flexlink_solver::statics::nonlinear_static(&m, 0.0, 1e-14, 50).unwrap();
+        let w = flexlink_solver::statics::natural_frequencies(&m, &q).unwrap();
+        (w[0] - reference) / reference
+    };
+    let mut orders = Vec::new();
+    for strain in ["paper", "chord"] {
+        let e: Vec<f64> = [2u32, 4, 8].iter().map(|&n| first(strain, n)).collect();
+        let order = (e[1] / e[2]).abs().log2();
+        eprintln!(
+            "uniform tension, {strain}: errors {e:?} (2, 4, 8 elements), order 4 → 8 {order:.2}"
+        );
+        orders.push((e, order));
+    }
+    let (paper, chord) = (&orders[0], &orders[1]);
+    assert!(chord.1 > 3.5, "chord order {}", chord.1);
+    assert!(paper.1 < 2.5, "eq. (6) order {}", paper.1);
+    assert!(paper.0[2] < 0.0 && paper.0[2].abs() > 10.0 * chord.0[2].abs());
+}
