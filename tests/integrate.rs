@@ -315,3 +315,77 @@ fn dense_lu_solves_with_pivoting_and_refuses_a_singular_matrix() {
     let e = singular.factor().unwrap_err().to_string();
     assert!(e.contains("singular iteration matrix"), "{e}");
 }
+
+/// `q̈ = +1` before `t_b`, `−1` after: a force that jumps, integrated with
+/// RK4 at a step so small that a billionth of it is below the rounding of
+/// `t_b` (below about 5e-8 s at t_b = 0.5 s), from 10 steps before the
+/// jump to 10 after. Each part is a polynomial RK4
+/// integrates exactly: the result is the closed form to rounding, whatever
+/// side of the jump the step's ends round to.
+#[test]
+fn rk4_takes_the_left_limit_at_a_jump_on_a_tiny_step() {
+    struct Jump(f64);
+    impl SecondOrderSystem for Jump {
+        fn dofs(&self) -> usize {
+            1
+        }
+        fn accelerations(
+            &mut self,
+            t: f64,
+            _q: &[f64],
+            _qd: &[f64],
+            _aux: &Aux,
+            qdd: &mut [f64],
+        ) -> Result<Aux, SolverError> {
+            qdd[0] = if t < self.0 { 1.0 } else { -1.0 };
+            Ok([0.0; N_AUX])
+        }
+        fn scale(&self, _i: usize) -> f64 {
+            1.0
+        }
+    }
+    // binary fractions, so that the tenth step ends exactly on the jump (as
+    // k·h does in a run from 0 when the jump is a multiple of the step),
+    // and steps that are not
+    let p = |e: i32| 2f64.powi(e);
+    for (tb, h) in [
+        (0.5, p(-25)),
+        (1.0, p(-26)),
+        (2.0, p(-24)),
+        (0.5, 4e-8),
+        (1.0, 1.25e-8),
+    ] {
+        let mut sys = Jump(tb);
+        let t0 = tb - 10.0 * h;
+        let mut s = State {
+            t: t0,
+            initial_energy: 0.0,
+            q: vec![0.0],
+            qd: vec![0.0],
+            aux: [0.0; N_AUX],
+        };
+        let mut rk4 = Rk4::new(1).with_jumps(vec![tb]);
+        rk4.start(&mut sys, &s).unwrap();
+        for _ in 0..20 {
+            rk4.step(&mut sys, &mut s, h).unwrap();
+        }
+        // q̇ = (tb − t0) − (t − tb), exact at the end time reached
+        let (a, b) = (tb - t0, s.t - tb);
+        let (v, x) = (a - b, 0.5 * a * a + a * b - 0.5 * b * b);
+        eprintln!(
+            "jump at {tb} s, step {h:e} s: q̇ off by {:.2e}, q by {:.2e}",
+            s.qd[0] - v,
+            s.q[0] - x
+        );
+        assert!(
+            (s.qd[0] - v).abs() < 1e-3 * h,
+            "q̇ {} vs {v}: a stage took the wrong side",
+            s.qd[0]
+        );
+        assert!(
+            (s.q[0] - x).abs() < 1e-3 * h * h * 10.0,
+            "q {} vs {x}",
+            s.q[0]
+        );
+    }
+}

@@ -29,7 +29,7 @@
 //! damped modes.)
 
 use super::newton::{iteration_matrix, DenseLu, FdScratch, Policy, ROUNDING};
-use super::{Integrator, State, Stats};
+use super::{jump_tolerance, Integrator, State, Stats};
 use crate::error::SolverError;
 use crate::system::{Aux, SecondOrderSystem, N_AUX};
 
@@ -444,7 +444,7 @@ impl Integrator for GeneralizedAlpha {
         // end a part of the step at each jump of the forcing inside it (or at
         // its end), and start the next part from the accelerations after it
         let (t0, t1) = (s.t, s.t + h);
-        let close = 1e-9 * h;
+        let close = jump_tolerance(t1, h);
         while self
             .jumps
             .get(self.next_jump)

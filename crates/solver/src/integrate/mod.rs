@@ -119,3 +119,14 @@ pub trait Integrator {
     /// The work done so far.
     fn stats(&self) -> Stats;
 }
+
+/// How close (s) a jump of the forcing must be to a step's start or end to
+/// count as on it, for a step `h` ending at `t1`: a billionth of the step,
+/// and at least four roundings of `t1` (below half a rounding, `t1 + close`
+/// would round back to `t1`, and a jump exactly at a step's end would take
+/// the step without the left limit: with `h` below about 5e-8 s at
+/// t = 0.5 s).
+#[inline]
+pub(crate) fn jump_tolerance(t1: f64, h: f64) -> f64 {
+    (1e-9 * h).max(4.0 * f64::EPSILON * t1.abs())
+}

@@ -13,7 +13,7 @@
 //! step's end takes the left limit at the step's last stage. The common step
 //! costs one comparison with the next jump.
 
-use super::{Integrator, State, Stats};
+use super::{jump_tolerance, Integrator, State, Stats};
 use crate::error::SolverError;
 use crate::system::{Aux, SecondOrderSystem, N_AUX};
 
@@ -150,7 +150,7 @@ impl Integrator for Rk4 {
         h: f64,
     ) -> Result<(), SolverError> {
         let (t0, t1) = (s.t, s.t + h);
-        let close = 1e-9 * h;
+        let close = jump_tolerance(t1, h);
         if self.next_t >= t1 + close {
             self.advance(sys, s, h, false)?;
             self.stats.steps += 1;
