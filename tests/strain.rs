@@ -145,8 +145,9 @@ fn generalized_alpha_follows_rk4_with_the_chord_measure() {
 
 /// First bending frequency (rad/s) of a uniform cantilever under a dead
 /// axial tip tension `p`: `EI·w⁗ − p·w″ + ρA·ẅ = 0`, `w(0) = w′(0) = 0`,
-/// `w″(L) = 0`, `EI·w‴(L) − p·w′(L) = 0`; with `w = A·cosh(a·x) + B·sinh(a·x)
-/// + C·cos(b·x) + D·sin(b·x)`, `a², −b² = (p ± √(p² + 4·EI·ρA·ω²))/(2·EI)`,
+/// `w″(L) = 0`, `EI·w‴(L) − p·w′(L) = 0`; with
+/// `w = A·cosh(a·x) + B·sinh(a·x) + C·cos(b·x) + D·sin(b·x)`,
+/// `a², −b² = (p ± √(p² + 4·EI·ρA·ω²))/(2·EI)`,
 /// the first root of the 4×4 determinant (bisection on its sign).
 fn tensioned_cantilever_first_frequency(l: f64, ei: f64, rho_a: f64, p: f64) -> f64 {
     let det = |w: f64| {
