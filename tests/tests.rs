@@ -2,6 +2,7 @@
 
 mod alloc;
 mod architecture;
+mod batch;
 mod chains;
 mod cli;
 mod common;

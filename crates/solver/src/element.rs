@@ -598,7 +598,7 @@ pub fn global_mass(me: &[[f64; 6]; 6], c: f64, s: f64) -> [[f64; 6]; 6] {
 /// The 3×3 block of [`global_mass`] at rows `a..a+3`, columns `b..b+3`
 /// (`a, b` ∈ {0, 3}: the node pair (i, i), (i, j), (j, i) or (j, j)).
 #[inline(always)]
-pub fn rotated_block(me: &[[f64; 6]; 6], a: usize, b: usize, c: f64, s: f64) -> [[f64; 3]; 3] {
+pub fn rotated_block<T: Lane>(me: &[[T; 6]; 6], a: usize, b: usize, c: T, s: T) -> [[T; 3]; 3] {
     let (cc, ss, cs) = (c * c, s * s, c * s);
     let (p, q) = (me[a][b], me[a + 1][b + 1]);
     let pq = (p - q) * cs;

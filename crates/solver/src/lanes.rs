@@ -185,3 +185,93 @@ pub fn pair_terms_of<S: StrainMeasure>(
     debug_assert!(k.strain == S::MEASURE);
     stage_kernel::<F2, S>(&k.consts, q, qd, csi, csj)
 }
+
+/// A lane type whose lanes are separate runs ([`crate::batch`]): `W` values
+/// side by side, read and written one lane at a time.
+pub trait Lanes: Lane + Default + std::fmt::Debug + Send + Sync + 'static {
+    /// The number of lanes.
+    const W: usize;
+    /// The lanes `f(0)`, …, `f(W − 1)`.
+    fn from_fn(f: impl FnMut(usize) -> f64) -> Self;
+    /// Lane `l`.
+    fn get(&self, l: usize) -> f64;
+    /// Sets lane `l`.
+    fn set(&mut self, l: usize, v: f64);
+}
+
+impl Lanes for F2 {
+    const W: usize = 2;
+    #[inline(always)]
+    fn from_fn(f: impl FnMut(usize) -> f64) -> F2 {
+        F2(std::array::from_fn(f))
+    }
+    #[inline(always)]
+    fn get(&self, l: usize) -> f64 {
+        self.0[l]
+    }
+    #[inline(always)]
+    fn set(&mut self, l: usize, v: f64) {
+        self.0[l] = v;
+    }
+}
+
+/// Four `f64` lanes: one AVX register, or two SSE2 registers.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(align(32))]
+pub struct F4(pub [f64; 4]);
+
+macro_rules! lanewise4 {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl $tr for F4 {
+            type Output = F4;
+            #[inline(always)]
+            fn $f(self, o: F4) -> F4 {
+                let (a, b) = (self.0, o.0);
+                F4([a[0] $op b[0], a[1] $op b[1], a[2] $op b[2], a[3] $op b[3]])
+            }
+        }
+    };
+}
+lanewise4!(Add, add, +);
+lanewise4!(Sub, sub, -);
+lanewise4!(Mul, mul, *);
+lanewise4!(Div, div, /);
+
+impl Neg for F4 {
+    type Output = F4;
+    #[inline(always)]
+    fn neg(self) -> F4 {
+        F4(self.0.map(|v| -v))
+    }
+}
+
+impl Lane for F4 {
+    #[inline(always)]
+    fn splat(v: f64) -> F4 {
+        F4([v; 4])
+    }
+    #[inline(always)]
+    fn sqrt(self) -> F4 {
+        F4(self.0.map(f64::sqrt))
+    }
+    #[inline(always)]
+    fn atan2(self, x: F4) -> F4 {
+        F4(std::array::from_fn(|l| self.0[l].atan2(x.0[l])))
+    }
+}
+
+impl Lanes for F4 {
+    const W: usize = 4;
+    #[inline(always)]
+    fn from_fn(f: impl FnMut(usize) -> f64) -> F4 {
+        F4(std::array::from_fn(f))
+    }
+    #[inline(always)]
+    fn get(&self, l: usize) -> f64 {
+        self.0[l]
+    }
+    #[inline(always)]
+    fn set(&mut self, l: usize, v: f64) {
+        self.0[l] = v;
+    }
+}

@@ -38,6 +38,7 @@
 
 #![warn(missing_docs)]
 
+pub mod batch;
 pub mod dae;
 pub mod dynamics;
 pub mod element;

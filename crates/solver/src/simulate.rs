@@ -192,34 +192,18 @@ impl<'m, S: ModelSystem, I: Integrator> Run<'m, S, I> {
     /// A run of `system` (built on `model`) by `integrator` from the model's
     /// initial state.
     pub fn new(model: &'m Model, system: S, integrator: I) -> Run<'m, S, I> {
-        let (q, qd) = model.initial_state();
-        let reference = q.clone();
-        let translational = model
-            .reduction
-            .red_to_full
-            .iter()
-            .map(|d| if d % 3 != 2 { 1.0 } else { 0.0 })
-            .collect();
         let mut observe_ws = Workspace::new(model);
-        let (ke, u) = energies(model, &mut observe_ws, 0.0, &q, &qd);
-        let mut aux = [0.0; N_AUX];
-        aux[RIGID_RATE] = model.initial_rate();
+        let state = initial_state(model, &mut observe_ws);
         Run {
             model,
-            state: State {
-                t: 0.0,
-                q,
-                qd,
-                aux,
-                initial_energy: ke + u,
-            },
+            reference: state.q.clone(),
+            translational: translational(model),
+            state,
             system,
             integrator,
             observe_ws,
             started: false,
             cancel: Cancel::never(),
-            reference,
-            translational,
         }
     }
 
@@ -232,43 +216,8 @@ impl<'m, S: ModelSystem, I: Integrator> Run<'m, S, I> {
     /// Checks the current state; `Some(reason)` when it has blown up.
     fn blown_up(&self) -> Option<String> {
         let s = &self.state;
-        // one pass: the largest translational displacement, and a sum that
-        // is not finite exactly when some coordinate or velocity is not
-        // (barring overflow of finite values near 1e308, a blow-up anyway)
         let bound = self.model.settings.blowup_bound;
-        // four independent partial sums and maxima (the order of a sum that
-        // only decides finiteness, and of a maximum, does not matter)
-        let n = s.q.len();
-        let (q, v) = (&s.q[..n], &s.qd[..n]);
-        let (reference, tr) = (&self.reference[..n], &self.translational[..n]);
-        let (mut sums, mut worsts) = ([0.0f64; 4], [0.0f64; 4]);
-        // |q − q_ref| of a translation (times 1), 0 for an angle (times 0; a
-        // non-finite angle gives NaN, which `max` ignores and the sum catches)
-        let mut lane = |l: usize, q: f64, v: f64, r: f64, m: f64| {
-            sums[l] += q + v;
-            worsts[l] = worsts[l].max((q - r).abs() * m);
-        };
-        let (qc, qt) = q.as_chunks::<4>();
-        let (vc, vt) = v.as_chunks::<4>();
-        let (rc, rt) = reference.as_chunks::<4>();
-        let (mc, mt) = tr.as_chunks::<4>();
-        for (((q, v), r), m) in qc.iter().zip(vc).zip(rc).zip(mc) {
-            for l in 0..4 {
-                lane(l, q[l], v[l], r[l], m[l]);
-            }
-        }
-        for (l, (((q, v), r), m)) in qt.iter().zip(vt).zip(rt).zip(mt).enumerate() {
-            lane(l, *q, *v, *r, *m);
-        }
-        let sum = (sums[0] + sums[1]) + (sums[2] + sums[3]);
-        let worst = worsts[0].max(worsts[1]).max(worsts[2].max(worsts[3]));
-        if !sum.is_finite() {
-            return Some("non-finite state (NaN or infinity)".to_string());
-        }
-        if worst > bound {
-            return Some(format!("nodal displacement exceeds the bound of {bound} m"));
-        }
-        None
+        blown_up(bound, &s.q, &s.qd, &self.reference, &self.translational)
     }
 
     /// Runs `n_steps` steps, calling `on_sample(state, scratch)` at the start
@@ -328,6 +277,80 @@ impl<'m, S: ModelSystem, I: Integrator> Run<'m, S, I> {
         ws.cs_base.copy_from_slice(&self.system.workspace().cs_base);
         ws.dae.max_violation = self.system.take_constraint_violation();
         on_sample(&self.state, &mut self.observe_ws);
+    }
+}
+
+/// `Some(reason)` when the state `(q, q̇)` has blown up: not finite, or a
+/// translation more than `bound` (m) from `reference` (`translational` is 1
+/// for a translational coordinate, 0 for an angle).
+pub(crate) fn blown_up(
+    bound: f64,
+    q: &[f64],
+    qd: &[f64],
+    reference: &[f64],
+    translational: &[f64],
+) -> Option<String> {
+    // one pass: the largest translational displacement, and a sum that
+    // is not finite exactly when some coordinate or velocity is not
+    // (barring overflow of finite values near 1e308, a blow-up anyway)
+    // four independent partial sums and maxima (the order of a sum that
+    // only decides finiteness, and of a maximum, does not matter)
+    let n = q.len();
+    let (q, v) = (&q[..n], &qd[..n]);
+    let (reference, tr) = (&reference[..n], &translational[..n]);
+    let (mut sums, mut worsts) = ([0.0f64; 4], [0.0f64; 4]);
+    // |q − q_ref| of a translation (times 1), 0 for an angle (times 0; a
+    // non-finite angle gives NaN, which `max` ignores and the sum catches)
+    let mut lane = |l: usize, q: f64, v: f64, r: f64, m: f64| {
+        sums[l] += q + v;
+        worsts[l] = worsts[l].max((q - r).abs() * m);
+    };
+    let (qc, qt) = q.as_chunks::<4>();
+    let (vc, vt) = v.as_chunks::<4>();
+    let (rc, rt) = reference.as_chunks::<4>();
+    let (mc, mt) = tr.as_chunks::<4>();
+    for (((q, v), r), m) in qc.iter().zip(vc).zip(rc).zip(mc) {
+        for l in 0..4 {
+            lane(l, q[l], v[l], r[l], m[l]);
+        }
+    }
+    for (l, (((q, v), r), m)) in qt.iter().zip(vt).zip(rt).zip(mt).enumerate() {
+        lane(l, *q, *v, *r, *m);
+    }
+    let sum = (sums[0] + sums[1]) + (sums[2] + sums[3]);
+    let worst = worsts[0].max(worsts[1]).max(worsts[2].max(worsts[3]));
+    if !sum.is_finite() {
+        return Some("non-finite state (NaN or infinity)".to_string());
+    }
+    if worst > bound {
+        return Some(format!("nodal displacement exceeds the bound of {bound} m"));
+    }
+    None
+}
+
+/// 1 for each translational reduced coordinate of `model`, 0 for an angle.
+pub(crate) fn translational(model: &Model) -> Vec<f64> {
+    model
+        .reduction
+        .red_to_full
+        .iter()
+        .map(|d| if d % 3 != 2 { 1.0 } else { 0.0 })
+        .collect()
+}
+
+/// The state a run of `model` starts from (time 0, the model's initial
+/// coordinates and rates, its initial energy evaluated with scratch `ws`).
+pub(crate) fn initial_state(model: &Model, ws: &mut Workspace) -> State {
+    let (q, qd) = model.initial_state();
+    let (ke, u) = energies(model, ws, 0.0, &q, &qd);
+    let mut aux = [0.0; N_AUX];
+    aux[RIGID_RATE] = model.initial_rate();
+    State {
+        t: 0.0,
+        q,
+        qd,
+        aux,
+        initial_energy: ke + u,
     }
 }
 

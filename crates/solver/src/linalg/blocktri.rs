@@ -319,6 +319,12 @@ impl<const B: usize> BlockTri<B> {
         }
     }
 
+    /// Whether the reduced coordinates are the blocks' slots in order (no
+    /// padding, no permutation).
+    pub fn is_identity(&self) -> bool {
+        self.identity
+    }
+
     /// The raw storage, flattened (offsets from [`BlockTri::offsets`]).
     #[inline(always)]
     pub fn storage_mut(&mut self) -> &mut [f64] {

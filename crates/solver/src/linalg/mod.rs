@@ -185,6 +185,14 @@ impl MassMatrix {
         matches!(self, MassMatrix::Block3(_, sc) if sc.clamped_chain)
     }
 
+    /// A clamped chain ([`MassMatrix::is_clamped_chain`]) whose reduced
+    /// coordinates are its node blocks' in order: reduced coordinate `3k + a`
+    /// is slot `a` of block `k`. The batch lanes ([`crate::batch`]) take
+    /// these.
+    pub fn is_plain_clamped_chain(&self) -> bool {
+        matches!(self, MassMatrix::Block3(b, sc) if sc.clamped_chain && b.is_identity())
+    }
+
     /// Turns the clamped-chain path off: [`MassMatrix::is_clamped_chain`]
     /// then says no and every element goes through the general scatter
     /// (for tests and benchmarks that compare the two paths).

@@ -193,16 +193,23 @@ impl<'m> Core<'m> {
     /// The aux rates from the powers of an evaluation at `t`.
     #[inline]
     fn aux_rates(&self, t: f64, aux: &Aux, p: crate::dynamics::Powers) -> Aux {
-        let model = self.model;
-        let mut rates = [p.external, p.dissipated, p.neglected_inertia, 0.0, 0.0];
-        if let Some(re) = &model.rigid_equivalent {
-            let w = aux[RIGID_RATE];
-            let torque = re
-                .actuator
-                .map_or(0.0, |a| model.actuators[a].prescribed_torque(t));
-            rates[RIGID_ANGLE] = w;
-            rates[RIGID_RATE] = torque / re.j - re.alpha * w;
-        }
-        rates
+        aux_rates(self.model, t, aux, p)
     }
+}
+
+/// The rates of the auxiliary states at `t` from the powers `p` of an
+/// evaluation of `model`'s accelerations: the three work integrals, and eq.
+/// (15)'s rigid system `J·θ̈ = T_hub(t) − α·J·θ̇`.
+#[inline]
+pub(crate) fn aux_rates(model: &Model, t: f64, aux: &Aux, p: crate::dynamics::Powers) -> Aux {
+    let mut rates = [p.external, p.dissipated, p.neglected_inertia, 0.0, 0.0];
+    if let Some(re) = &model.rigid_equivalent {
+        let w = aux[RIGID_RATE];
+        let torque = re
+            .actuator
+            .map_or(0.0, |a| model.actuators[a].prescribed_torque(t));
+        rates[RIGID_ANGLE] = w;
+        rates[RIGID_RATE] = torque / re.j - re.alpha * w;
+    }
+    rates
 }

@@ -1,0 +1,720 @@
+//! Batch lanes: up to `W` runs of models of one topology advanced by RK4 in
+//! lockstep, one run per SIMD lane ([`Lanes`]: [`F2`] or [`F4`]), after
+//! heyoka's batch mode.
+//!
+//! The lanes take the proposed formulation's clamped chains without joints,
+//! actuators or jumps of the forcing ([`topology`]): a cantilever under
+//! nodal loads, as in Example 1 and Table III. The runs of a batch share the
+//! number of elements and each element's strain measure; everything else is
+//! their own: element properties, loads, time step, end time, sampling,
+//! initial state and outcome.
+//!
+//! Every lane performs, on its own values only, the IEEE operations of the
+//! scalar path ([`crate::dynamics::accelerations`] on a clamped chain,
+//! [`crate::integrate::Rk4`], [`crate::simulate::Run::run_with`]) in the same
+//! order, and Rust never contracts `a * b + c` into a fused multiply-add: a
+//! run's history and outcome are those of [`crate::simulate_until`], bit for
+//! bit, whatever its lane and its neighbours (tested in `tests/batch.rs`).
+//! The element kernel is the scalar one ([`stage_kernel`], generic over the
+//! number type); the block factorization is [`factor_lanes`], the scalar
+//! `BlockTri::factor3`'s operations on lanes.
+
+use crate::dynamics::{sin_cos_near, Powers, Workspace};
+use crate::element::{
+    rotated_block, stage_kernel, ChordStrain, KernelConsts, PaperStrain, StageTerms, StrainMeasure,
+};
+use crate::error::SolverError;
+use crate::integrate::{Method, State, Stats};
+use crate::lanes::{Lanes, F2, F4};
+use crate::model::{Model, FIXED};
+use crate::observe::{sample, signals};
+use crate::scenario::{AxialStrain, Formulation};
+use crate::simulate::{
+    blown_up, initial_state, translational, Cancel, History, Outcome, CANCEL_CHECK_STEPS,
+};
+use crate::system::{aux_rates, Aux, N_AUX};
+
+/// What runs of one batch share: the number of elements of the clamped
+/// chain and each element's strain measure.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Topology {
+    /// Elements, node `e` to node `e + 1`, node 0 clamped.
+    pub elements: usize,
+    /// Each element's strain measure.
+    pub strain: Vec<AxialStrain>,
+}
+
+/// The batch topology of `model`, or `None` when its runs take the scalar
+/// path: only RK4 runs of the proposed formulation on a clamped chain (one
+/// link, node 0 clamped, every other node free, blocks in order) with nodal
+/// loads only, no joints, actuators, prescribed motions or jumps of the
+/// forcing.
+pub fn topology(model: &Model) -> Option<Topology> {
+    let red = &model.reduction;
+    let n_el = model.mesh.elements.len();
+    let plain = model.formulation == Formulation::Proposed
+        && model.settings.method == Method::Rk4
+        && model.jumps.is_empty()
+        && red.driven.is_empty()
+        && model.actuators.is_empty()
+        && model.joints.is_empty()
+        && model.flexible_joints.is_empty()
+        && model.conventional.bodies.is_empty()
+        && !model.constrained()
+        && red.free_runs.is_empty()
+        && red.varying_angles.is_empty()
+        && n_el > 0
+        && red.free_node_runs == [(1, 0, n_el as u32)]
+        && model.n_red() == 3 * n_el
+        && model
+            .mesh
+            .elements
+            .iter()
+            .enumerate()
+            .all(|(e, el)| el.node_i == e && el.node_j == e + 1);
+    if !plain || !Workspace::new(model).mass.is_plain_clamped_chain() {
+        return None;
+    }
+    Some(Topology {
+        elements: n_el,
+        strain: model.mesh.elements.iter().map(|e| e.props.strain).collect(),
+    })
+}
+
+/// Runs `models` (of one [`topology`]) to their end times, as
+/// [`crate::simulate_until`] runs each: `W` at a time on the widest lanes
+/// that pay ([`F4`] for three or four runs, [`F2`] for two), alone on the
+/// scalar path for one. Returns each model's outcome and history, in order.
+pub fn simulate_batch(models: &[&Model], cancel: &Cancel) -> Vec<(Outcome, History)> {
+    let mut out = Vec::with_capacity(models.len());
+    for chunk in models.chunks(4) {
+        match chunk.len() {
+            1 => out.push(crate::simulate_until(chunk[0], cancel)),
+            2 => out.extend(simulate_lanes::<F2>(chunk, cancel)),
+            _ => out.extend(simulate_lanes::<F4>(chunk, cancel)),
+        }
+    }
+    out
+}
+
+/// Runs up to `L::W` models of one [`topology`] in lockstep on lanes `L`
+/// (missing lanes repeat the first model and are discarded); each model's
+/// outcome and history, in order.
+///
+/// # Panics
+/// When `models` is empty, holds more than `L::W` models, or models of
+/// different or no topology.
+pub fn simulate_lanes<L: Lanes>(models: &[&Model], cancel: &Cancel) -> Vec<(Outcome, History)> {
+    assert!(
+        !models.is_empty() && models.len() <= L::W && L::W <= 8,
+        "1 to {} models",
+        L::W
+    );
+    let top = topology(models[0]).expect("a batch topology");
+    assert!(
+        models.iter().all(|m| topology(m).as_ref() == Some(&top)),
+        "one topology"
+    );
+    let lanes: Vec<&Model> = (0..L::W).map(|l| models[l.min(models.len() - 1)]).collect();
+    let mut batch = Batch::<L>::new(&lanes, &top);
+    batch.run(cancel);
+    batch.lanes.truncate(models.len());
+    batch
+        .lanes
+        .into_iter()
+        .map(|l| (l.outcome.expect("every lane ends"), l.history))
+        .collect()
+}
+
+/// One lane's run: its model, scalar state (written at samples), history
+/// and bookkeeping.
+struct LaneRun<'m> {
+    model: &'m Model,
+    state: State,
+    observe_ws: Workspace,
+    reference: Vec<f64>,
+    translational: Vec<f64>,
+    history: History,
+    flat: Vec<f64>,
+    outcome: Option<Outcome>,
+}
+
+impl<'m> LaneRun<'m> {
+    fn new(model: &'m Model) -> LaneRun<'m> {
+        let mut observe_ws = Workspace::new(model);
+        let state = initial_state(model, &mut observe_ws);
+        LaneRun {
+            model,
+            reference: state.q.clone(),
+            translational: translational(model),
+            state,
+            observe_ws,
+            history: History {
+                signals: signals(model),
+                t: Vec::new(),
+                columns: Vec::new(),
+                stats: Stats::default(),
+            },
+            flat: Vec::new(),
+            outcome: None,
+        }
+    }
+
+    /// Records a sample of the state, with the sine/cosine bases `base` of
+    /// the lane's evaluation (as [`crate::simulate::Run`]'s observation
+    /// takes its system's).
+    fn observe(&mut self, base: impl Iterator<Item = (f64, f64, f64)>) {
+        let ws = &mut self.observe_ws;
+        for (b, v) in ws.cs_base.iter_mut().zip(base) {
+            *b = v;
+        }
+        ws.dae.max_violation = 0.0;
+        self.history.t.push(self.state.t);
+        sample(self.model, ws, &self.state, &mut self.flat);
+    }
+
+    /// Ends the lane's run with `outcome` after `steps` steps.
+    fn end(&mut self, outcome: Outcome, steps: u64) {
+        let nc = self.history.signals.len();
+        let ns = self.history.t.len();
+        let flat = std::mem::take(&mut self.flat);
+        self.history.columns = (0..nc)
+            .map(|c| (0..ns).map(|k| flat[k * nc + c]).collect())
+            .collect();
+        self.history.stats = Stats {
+            steps,
+            evaluations: 4 * steps,
+            ..Stats::default()
+        };
+        self.outcome = Some(outcome);
+    }
+}
+
+/// The lanes' physics and RK4 buffers.
+struct Batch<'m, L: Lanes> {
+    lanes: Vec<LaneRun<'m>>,
+    /// Reduced coordinates and rates, lane by lane.
+    q: Vec<L>,
+    qd: Vec<L>,
+    aux: Vec<Aux>,
+    /// The time step of each lane (s).
+    h: L,
+    sys: LaneSystem<L>,
+    qs: Vec<L>,
+    kq: [Vec<L>; 4],
+    kv: [Vec<L>; 4],
+}
+
+/// The accelerations of a clamped chain on lanes: element constants, full
+/// coordinates and the mass matrix's blocks, lane by lane.
+struct LaneSystem<L: Lanes> {
+    strain: Vec<AxialStrain>,
+    consts: Vec<KernelConsts<L>>,
+    local_mass: Vec<[[L; 6]; 6]>,
+    /// Full coordinates and rates (node 0's are the clamp's).
+    x: Vec<L>,
+    xd: Vec<L>,
+    /// (cos θ, sin θ) of each node, and each node's sine/cosine base per lane.
+    cs: Vec<(L, L)>,
+    base: Vec<Vec<(f64, f64, f64)>>,
+    /// The block-tridiagonal matrix: diagonal blocks at `2k`, sub-diagonal
+    /// at `2k + 1`; the factor's `W_k` and `S_k⁻¹`.
+    a: Vec<[[L; 3]; 3]>,
+    w: Vec<[[L; 3]; 3]>,
+    sinv: Vec<[[L; 3]; 3]>,
+}
+
+/// The powers of one evaluation, and the first block whose Schur complement
+/// was not positive definite, lane by lane.
+struct LanePowers<L> {
+    external: L,
+    dissipated: L,
+    neglected: L,
+    failed: [Option<usize>; 8],
+}
+
+impl<'m, L: Lanes> Batch<'m, L> {
+    fn new(models: &[&'m Model], top: &Topology) -> Batch<'m, L> {
+        let lanes: Vec<LaneRun<'m>> = models.iter().map(|m| LaneRun::new(m)).collect();
+        let n = 3 * top.elements;
+        let gather = |f: &dyn Fn(&LaneRun) -> f64| L::from_fn(|l| f(&lanes[l]));
+        let q = (0..n).map(|i| gather(&|r| r.state.q[i])).collect();
+        let qd = (0..n).map(|i| gather(&|r| r.state.qd[i])).collect();
+        let aux = lanes.iter().map(|r| r.state.aux).collect();
+        let h = gather(&|r| r.model.settings.dt);
+        let sys = LaneSystem::new(models, top);
+        let z = || vec![L::default(); n];
+        Batch {
+            lanes,
+            q,
+            qd,
+            aux,
+            h,
+            sys,
+            qs: z(),
+            kq: [z(), z(), z(), z()],
+            kv: [z(), z(), z(), z()],
+        }
+    }
+
+    /// The run loop of [`crate::simulate::Run::run_with`], every lane at its
+    /// own step, sample interval and end.
+    fn run(&mut self, cancel: &Cancel) {
+        let w = self.lanes.len();
+        for l in 0..w {
+            self.sample(l);
+            if self.lanes[l].model.settings.n_steps == 0 {
+                self.lanes[l].end(Outcome::Completed { steps: 0 }, 0);
+            }
+        }
+        let mut scratch = (Vec::new(), Vec::new());
+        let mut k: u64 = 0;
+        while self.lanes.iter().any(|r| r.outcome.is_none()) {
+            let t = L::from_fn(|l| k as f64 * self.lanes[l].model.settings.dt);
+            let failed = self.advance(t);
+            for l in 0..w {
+                if self.lanes[l].outcome.is_none() {
+                    self.after_step(l, k, failed[l], cancel, &mut scratch);
+                }
+            }
+            k += 1;
+        }
+    }
+
+    /// Lane `l` after its step `k` (0-based): a failure, a blow-up, a sample
+    /// or its end, as [`crate::simulate::Run::run_with`] decides them.
+    fn after_step(
+        &mut self,
+        l: usize,
+        k: u64,
+        failed: Option<usize>,
+        cancel: &Cancel,
+        scratch: &mut (Vec<f64>, Vec<f64>),
+    ) {
+        let settings = &self.lanes[l].model.settings;
+        let (dt, n_steps, every) = (settings.dt, settings.n_steps, settings.sample_every);
+        if let Some(index) = failed {
+            let reason = SolverError::MassNotPositiveDefinite { index }.to_string();
+            let t = k as f64 * dt;
+            self.lanes[l].end(
+                Outcome::Unstable {
+                    t,
+                    steps: k,
+                    reason,
+                },
+                k,
+            );
+            return;
+        }
+        let t = (k + 1) as f64 * dt;
+        self.lanes[l].state.t = t;
+        let (q, qd) = scratch;
+        q.clear();
+        q.extend(self.q.iter().map(|v| v.get(l)));
+        qd.clear();
+        qd.extend(self.qd.iter().map(|v| v.get(l)));
+        let r = &self.lanes[l];
+        if let Some(reason) = blown_up(settings.blowup_bound, q, qd, &r.reference, &r.translational)
+        {
+            self.lanes[l].end(
+                Outcome::Unstable {
+                    t,
+                    steps: k + 1,
+                    reason,
+                },
+                k + 1,
+            );
+            return;
+        }
+        let last = k + 1 == n_steps;
+        if (k + 1).is_multiple_of(every) || last {
+            self.sample(l);
+        }
+        if (k + 1).is_multiple_of(CANCEL_CHECK_STEPS) && cancel.is_cancelled() {
+            self.lanes[l].end(Outcome::Cancelled { t, steps: k + 1 }, k + 1);
+        } else if last {
+            self.lanes[l].end(Outcome::Completed { steps: n_steps }, n_steps);
+        }
+    }
+
+    /// Records lane `l`'s current state as a sample.
+    fn sample(&mut self, l: usize) {
+        let r = &mut self.lanes[l];
+        for (s, v) in r.state.q.iter_mut().zip(&self.q) {
+            *s = v.get(l);
+        }
+        for (s, v) in r.state.qd.iter_mut().zip(&self.qd) {
+            *s = v.get(l);
+        }
+        r.state.aux = self.aux[l];
+        let base = self.sys.base.iter().map(|b| b[l]);
+        r.observe(base);
+    }
+
+    /// One RK4 step of every lane from its time `t` by its step `h`
+    /// ([`crate::integrate::Rk4`]'s `advance`, lane by lane); the first
+    /// failed block of each lane's evaluations.
+    fn advance(&mut self, t: L) -> [Option<usize>; 8] {
+        let h = self.h;
+        let n = self.q.len();
+        let w = self.lanes.len();
+        let mut ka = [[[0.0f64; N_AUX]; 8]; 4];
+        let mut failed = [None; 8];
+        let c = [0.0, 0.5, 0.5, 1.0];
+        for stage in 0..4 {
+            let mut aux: [Aux; 8] = [[0.0; N_AUX]; 8];
+            aux[..w].copy_from_slice(&self.aux);
+            let (prev, cur) = self.kq.split_at_mut(stage);
+            if stage > 0 {
+                let a = L::splat(c[stage]) * h;
+                let kqp: &[L] = if stage == 1 {
+                    &self.qd
+                } else {
+                    &prev[stage - 1]
+                };
+                let (qs, vs) = (&mut self.qs[..n], &mut cur[0][..n]);
+                let (q, qd, kq, kv) = (
+                    &self.q[..n],
+                    &self.qd[..n],
+                    &kqp[..n],
+                    &self.kv[stage - 1][..n],
+                );
+                for i in 0..n {
+                    qs[i] = q[i] + a * kq[i];
+                    vs[i] = qd[i] + a * kv[i];
+                }
+                for l in 0..w {
+                    for i in 0..N_AUX {
+                        aux[l][i] = self.aux[l][i] + a.get(l) * ka[stage - 1][l][i];
+                    }
+                }
+            }
+            let (qs, vs): (&[L], &[L]) = if stage == 0 {
+                (&self.q, &self.qd)
+            } else {
+                (&self.qs, &self.kq[stage])
+            };
+            let ts = if stage == 0 {
+                t
+            } else {
+                t + L::splat(c[stage]) * h
+            };
+            let p = self
+                .sys
+                .accelerations(&self.lanes, ts, qs, vs, &mut self.kv[stage]);
+            for l in 0..w {
+                failed[l] = failed[l].or(p.failed[l]);
+                let powers = Powers {
+                    external: p.external.get(l),
+                    dissipated: p.dissipated.get(l),
+                    neglected_inertia: p.neglected.get(l),
+                };
+                ka[stage][l] = aux_rates(self.lanes[l].model, ts.get(l), &aux[l], powers);
+            }
+        }
+        let h6 = h / L::splat(6.0);
+        let [_, k2, k3, k4] = &self.kq;
+        let [v1, v2, v3, v4] = &self.kv;
+        let (k2, k3, k4) = (&k2[..n], &k3[..n], &k4[..n]);
+        let (v1, v2, v3, v4) = (&v1[..n], &v2[..n], &v3[..n], &v4[..n]);
+        let (q, qd) = (&mut self.q[..n], &mut self.qd[..n]);
+        let two = L::splat(2.0);
+        for i in 0..n {
+            q[i] = q[i] + h6 * (qd[i] + two * k2[i] + two * k3[i] + k4[i]);
+            qd[i] = qd[i] + h6 * (v1[i] + two * v2[i] + two * v3[i] + v4[i]);
+        }
+        for l in 0..w {
+            let h6 = h6.get(l);
+            for i in 0..N_AUX {
+                self.aux[l][i] +=
+                    h6 * (ka[0][l][i] + 2.0 * ka[1][l][i] + 2.0 * ka[2][l][i] + ka[3][l][i]);
+            }
+        }
+        failed
+    }
+}
+
+impl<L: Lanes> LaneSystem<L> {
+    fn new(models: &[&Model], top: &Topology) -> LaneSystem<L> {
+        let n_el = top.elements;
+        let wss: Vec<Workspace> = models.iter().map(|m| Workspace::new(m)).collect();
+        let lane = |f: &dyn Fn(usize) -> f64| L::from_fn(f);
+        let consts = (0..n_el)
+            .map(|e| {
+                let k: Vec<KernelConsts<f64>> = models
+                    .iter()
+                    .map(|m| KernelConsts::of(&m.mesh.elements[e].props, &m.local_mass[e]))
+                    .collect();
+                KernelConsts {
+                    leo: lane(&|l| k[l].leo),
+                    lrr: lane(&|l| k[l].lrr),
+                    lf: lane(&|l| k[l].lf),
+                    ka: lane(&|l| k[l].ka),
+                    kb1: lane(&|l| k[l].kb1),
+                    kb2: lane(&|l| k[l].kb2),
+                    kb3: lane(&|l| k[l].kb3),
+                    alpha: lane(&|l| k[l].alpha),
+                    beta: lane(&|l| k[l].beta),
+                    me: std::array::from_fn(|i| lane(&|l| k[l].me[i])),
+                }
+            })
+            .collect();
+        let local_mass = (0..n_el)
+            .map(|e| {
+                std::array::from_fn(|a| {
+                    std::array::from_fn(|b| lane(&|l| models[l].local_mass[e][a][b]))
+                })
+            })
+            .collect();
+        let nf = 3 * (n_el + 1);
+        let blk = || vec![[[L::default(); 3]; 3]; 2 * n_el];
+        LaneSystem {
+            strain: top.strain.clone(),
+            consts,
+            local_mass,
+            x: (0..nf).map(|d| lane(&|l| wss[l].x[d])).collect(),
+            xd: (0..nf).map(|d| lane(&|l| wss[l].xd[d])).collect(),
+            cs: (0..=n_el)
+                .map(|k| (lane(&|l| wss[l].cs[k].0), lane(&|l| wss[l].cs[k].1)))
+                .collect(),
+            base: (0..=n_el)
+                .map(|k| wss.iter().map(|ws| ws.cs_base[k]).collect())
+                .collect(),
+            a: blk(),
+            w: vec![[[L::default(); 3]; 3]; n_el],
+            sinv: vec![[[L::default(); 3]; 3]; n_el],
+        }
+    }
+
+    /// Reduced accelerations `q̈` of every lane at its time `t`: the clamped
+    /// chain path of [`crate::dynamics::accelerations`], lane by lane.
+    fn accelerations(
+        &mut self,
+        lanes: &[LaneRun],
+        t: L,
+        q: &[L],
+        qd: &[L],
+        qdd: &mut [L],
+    ) -> LanePowers<L> {
+        let n_el = self.consts.len();
+        let n = 3 * n_el;
+        // free nodes 1..=n_el: coordinates, and (cos, sin) from each lane's base
+        self.x[3..3 + n].copy_from_slice(&q[..n]);
+        self.xd[3..3 + n].copy_from_slice(&qd[..n]);
+        for k in 1..=n_el {
+            let theta = self.x[3 * k + 2];
+            let (mut c, mut s) = (L::default(), L::default());
+            for (l, base) in self.base[k].iter_mut().enumerate() {
+                let (cl, sl) = sin_cos_near(theta.get(l), base);
+                c.set(l, cl);
+                s.set(l, sl);
+            }
+            self.cs[k] = (c, s);
+        }
+        self.assemble_chain();
+        let failed = factor_lanes(&self.a, &mut self.w, &mut self.sinv);
+        let (mut dissipated, mut neglected) = (L::splat(0.0), L::splat(0.0));
+        let mut pending = [L::splat(0.0); 3];
+        for e in 0..n_el {
+            let node = |v: &[L]| std::array::from_fn(|a| v[3 * e + a]);
+            let (x, xd) = (node(&self.x), node(&self.xd));
+            let terms = element_terms(
+                self.strain[e],
+                &self.consts[e],
+                &x,
+                &xd,
+                self.cs[e],
+                self.cs[e + 1],
+            );
+            dissipated = dissipated + terms.dissipated;
+            neglected = neglected + terms.neglected;
+            let f = terms.force;
+            if e > 0 {
+                for a in 0..3 {
+                    qdd[3 * (e - 1) + a] = pending[a] + f[a];
+                }
+            }
+            pending = [f[3], f[4], f[5]];
+        }
+        qdd[n - 3..n].copy_from_slice(&pending);
+        let external = self.loads(lanes, t, qdd);
+        solve_lanes(&self.w, &self.sinv, &mut qdd[..n]);
+        LanePowers {
+            external,
+            // the flexible joints' damping power (none here) is added as
+            // the scalar path adds it
+            dissipated: dissipated + L::splat(0.0),
+            neglected,
+            failed,
+        }
+    }
+
+    /// Each lane's nodal loads into `qdd` ([`crate::dynamics::applied_forces`]
+    /// lane by lane); their powers.
+    fn loads(&self, lanes: &[LaneRun], t: L, qdd: &mut [L]) -> L {
+        let mut power = L::splat(0.0);
+        for (l, r) in lanes.iter().enumerate() {
+            let mut p = 0.0;
+            for ld in &r.model.loads {
+                let f = ld.force(t.get(l), self.x[3 * ld.node + 2].get(l));
+                for a in 0..3 {
+                    let d = 3 * ld.node + a;
+                    p += f[a] * self.xd[d].get(l);
+                    let red = r.model.reduction.full_to_red[d];
+                    if red != FIXED {
+                        let v = &mut qdd[red as usize];
+                        v.set(l, v.get(l) + f[a]);
+                    }
+                }
+            }
+            power.set(l, p);
+        }
+        power
+    }
+
+    /// Eqs. (2)–(4) into the chain's blocks, in the order of
+    /// `BlockTri::assemble_chain`.
+    fn assemble_chain(&mut self) {
+        let n_el = self.consts.len();
+        let blocks = |e: usize| {
+            let ((c, s), me) = (self.cs[e], &self.local_mass[e]);
+            [
+                rotated_block(me, 0, 0, c, s),
+                rotated_block(me, 3, 3, c, s),
+                rotated_block(me, 3, 0, c, s),
+            ]
+        };
+        let mut d = blocks(0)[1];
+        let mut a = std::mem::take(&mut self.a);
+        for e in 1..n_el {
+            let (dk, lk) = (2 * e - 2, 2 * e + 1);
+            let b = blocks(e);
+            for r in 0..3 {
+                for c in 0..3 {
+                    a[dk][r][c] = d[r][c] + b[0][r][c];
+                    a[lk][r][c] = b[2][r][c];
+                }
+            }
+            d = b[1];
+        }
+        a[2 * n_el - 2] = d;
+        self.a = a;
+    }
+}
+
+/// The element kernel of measure `strain` on lanes.
+#[inline(always)]
+fn element_terms<L: Lanes>(
+    strain: AxialStrain,
+    k: &KernelConsts<L>,
+    q: &[L; 6],
+    qd: &[L; 6],
+    csi: (L, L),
+    csj: (L, L),
+) -> StageTerms<L> {
+    match strain {
+        AxialStrain::Paper => element_terms_of::<L, PaperStrain>(k, q, qd, csi, csj),
+        AxialStrain::Chord => element_terms_of::<L, ChordStrain>(k, q, qd, csi, csj),
+    }
+}
+
+/// [`stage_kernel`] of measure `S` on lanes; out of line, as the scalar
+/// path's pair kernel.
+#[inline(never)]
+fn element_terms_of<L: Lanes, S: StrainMeasure>(
+    k: &KernelConsts<L>,
+    q: &[L; 6],
+    qd: &[L; 6],
+    csi: (L, L),
+    csj: (L, L),
+) -> StageTerms<L> {
+    stage_kernel::<L, S>(k, q, qd, csi, csj)
+}
+
+/// Block LDLᵀ of the block-tridiagonal `a` (diagonal blocks at `2k`,
+/// sub-diagonal at `2k + 1`) lane by lane: `BlockTri::factor3`'s
+/// operations in its order, the inverse of each Schur complement as its
+/// adjugate times the reciprocal of its determinant. Returns, for each lane,
+/// the first block whose complement is not positive definite (whose lane
+/// values are then meaningless).
+pub fn factor_lanes<L: Lanes>(
+    a: &[[[L; 3]; 3]],
+    w: &mut [[[L; 3]; 3]],
+    sinv: &mut [[[L; 3]; 3]],
+) -> [Option<usize>; 8] {
+    let nb = w.len();
+    let mut failed = [None; 8];
+    let zero = L::splat(0.0);
+    let mut adj = [[zero; 3]; 3];
+    let mut r = zero;
+    for k in 0..nb {
+        let d = &a[2 * k];
+        let (mut s00, mut s10, mut s11) = (d[0][0], d[1][0], d[1][1]);
+        let (mut s20, mut s21, mut s22) = (d[2][0], d[2][1], d[2][2]);
+        if k > 0 {
+            let l = &a[2 * k + 1];
+            // la = l·adj, row by row
+            let la: [[L; 3]; 3] = std::array::from_fn(|i| {
+                std::array::from_fn(|c| {
+                    (l[i][0] * adj[0][c] + l[i][1] * adj[1][c]) + l[i][2] * adj[2][c]
+                })
+            });
+            let dot =
+                |i: usize, j: usize| (la[i][0] * l[j][0] + la[i][1] * l[j][1]) + la[i][2] * l[j][2];
+            s00 = s00 - dot(0, 0) * r;
+            s10 = s10 - dot(1, 0) * r;
+            s11 = s11 - dot(1, 1) * r;
+            s20 = s20 - dot(2, 0) * r;
+            s21 = s21 - dot(2, 1) * r;
+            s22 = s22 - dot(2, 2) * r;
+            w[k] = la.map(|row| row.map(|v| v * r));
+        }
+        let c00 = s11 * s22 - s21 * s21;
+        let c10 = s20 * s21 - s10 * s22;
+        let c20 = s10 * s21 - s20 * s11;
+        let c11 = s00 * s22 - s20 * s20;
+        let c21 = s10 * s20 - s00 * s21;
+        let c22 = s00 * s11 - s10 * s10;
+        let det = s00 * c00 + s10 * c10 + s20 * c20;
+        for (l, f) in failed.iter_mut().enumerate().take(L::W) {
+            if f.is_none() && !(s00.get(l) > 0.0 && c22.get(l) > 0.0 && det.get(l) > 0.0) {
+                *f = Some(3 * k);
+            }
+        }
+        r = L::splat(1.0) / det;
+        adj = [[c00, c10, c20], [c10, c11, c21], [c20, c21, c22]];
+        sinv[k] = adj.map(|row| row.map(|v| v * r));
+    }
+    failed
+}
+
+/// Solves `M·x = b` in place after [`factor_lanes`]: `BlockTri::sweep`'s
+/// forward and backward substitution, lane by lane.
+pub fn solve_lanes<L: Lanes>(w: &[[[L; 3]; 3]], sinv: &[[[L; 3]; 3]], x: &mut [L]) {
+    let nb = w.len();
+    let (zb, _) = x.as_chunks_mut::<3>();
+    let zb = &mut zb[..nb];
+    let dot = |a: &[L; 3], v: &[L; 3]| ((L::splat(-0.0) + a[0] * v[0]) + a[1] * v[1]) + a[2] * v[2];
+    let matvec = |m: &[[L; 3]; 3], v: &[L; 3]| [dot(&m[0], v), dot(&m[1], v), dot(&m[2], v)];
+    let mut prev = zb[0];
+    for k in 1..nb {
+        let mut cur = zb[k];
+        for i in 0..3 {
+            cur[i] = cur[i] - dot(&w[k][i], &prev);
+        }
+        zb[k] = cur;
+        prev = cur;
+    }
+    let mut next = matvec(&sinv[nb - 1], &prev);
+    zb[nb - 1] = next;
+    for k in (0..nb - 1).rev() {
+        let wn = &w[k + 1];
+        let mut t = matvec(&sinv[k], &zb[k]);
+        for i in 0..3 {
+            let col = [wn[0][i], wn[1][i], wn[2][i]];
+            t[i] = t[i] - dot(&col, &next);
+        }
+        next = t;
+        zb[k] = next;
+    }
+}

@@ -1,0 +1,158 @@
+//! Batch lanes (`flexlink_solver::batch`): a run's outcome and history are
+//! those of the scalar path, bit for bit, in every lane beside any
+//! neighbours; the topologies the lanes take and refuse.
+
+use crate::common::{cantilever_toml, model};
+use flexlink_solver::batch::{simulate_batch, simulate_lanes, topology};
+use flexlink_solver::lanes::{Lanes, F2, F4};
+use flexlink_solver::{simulate_until, Cancel, History, Model, Outcome};
+
+/// Cantilevers of one topology (4 elements, eq. (6)) that differ in every
+/// number the lanes keep apart: rigid zones, EA, damping, load, time step,
+/// end time, sample interval; one steps above its RK4 limit and blows up.
+fn varied(strain: &str) -> Vec<Model> {
+    let texts = [
+        cantilever_toml(0.05, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 0.01),
+        cantilever_toml(0.0, 4, 1.8e7, 0.2, 1.6e-4, 2e-6, 0.012),
+        cantilever_toml(0.02, 4, 1.8e7, 0.1, 1.6e-4, 6e-6, 0.01),
+        cantilever_toml(0.03, 4, 3.0e7, 0.0, 0.0, 1.5e-6, 0.008).replace("fy = 1.0", "fy = -2.5"),
+        cantilever_toml(0.04, 4, 1.8e7, 0.1, 1.0e-4, 1.25e-6, 0.0113),
+    ];
+    texts
+        .iter()
+        .map(|t| {
+            model(&t.replace(
+                "elements = 4",
+                &format!("elements = 4\naxial_strain = \"{strain}\""),
+            ))
+        })
+        .collect()
+}
+
+/// Every sample time, column, count and the outcome, bit for bit.
+fn assert_same(a: &(Outcome, History), b: &(Outcome, History), what: &str) {
+    assert_eq!(a.0, b.0, "{what}: outcome");
+    assert_eq!(a.1.stats, b.1.stats, "{what}: counts");
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&a.1.t), bits(&b.1.t), "{what}: sample times");
+    assert_eq!(a.1.columns.len(), b.1.columns.len(), "{what}: columns");
+    for (k, (ca, cb)) in a.1.columns.iter().zip(&b.1.columns).enumerate() {
+        assert_eq!(bits(ca), bits(cb), "{what}: column {}", a.1.signals[k].name);
+    }
+}
+
+/// Each run alone on the scalar path, then in every lane of batches of `L`
+/// beside each choice of neighbours (a rotation of the others).
+fn check_lanes<L: Lanes>(models: &[Model]) {
+    let alone: Vec<_> = models
+        .iter()
+        .map(|m| simulate_until(m, &Cancel::never()))
+        .collect();
+    assert!(
+        alone
+            .iter()
+            .any(|r| matches!(r.0, Outcome::Unstable { .. })),
+        "one run blows up"
+    );
+    assert!(alone
+        .iter()
+        .any(|r| matches!(r.0, Outcome::Completed { .. })));
+    let n = models.len();
+    for shift in 0..n {
+        let batch: Vec<&Model> = (0..L::W).map(|l| &models[(shift + l) % n]).collect();
+        let got = simulate_lanes::<L>(&batch, &Cancel::never());
+        for (l, r) in got.iter().enumerate() {
+            let i = (shift + l) % n;
+            assert_same(r, &alone[i], &format!("model {i} in lane {l} of {}", L::W));
+        }
+    }
+    // fewer runs than lanes
+    let got = simulate_lanes::<L>(&[&models[1]], &Cancel::never());
+    assert_same(&got[0], &alone[1], "one run on its own lanes");
+}
+
+#[test]
+fn two_lanes_reproduce_the_scalar_runs_bit_for_bit() {
+    check_lanes::<F2>(&varied("paper"));
+}
+
+#[test]
+fn four_lanes_reproduce_the_scalar_runs_bit_for_bit() {
+    check_lanes::<F4>(&varied("paper"));
+}
+
+#[test]
+fn lanes_of_chord_elements_reproduce_the_scalar_runs() {
+    check_lanes::<F4>(&varied("chord"));
+}
+
+#[test]
+fn a_batch_of_any_size_returns_each_run_in_order() {
+    let models = varied("paper");
+    let refs: Vec<&Model> = models.iter().collect();
+    let got = simulate_batch(&refs, &Cancel::never());
+    assert_eq!(got.len(), models.len());
+    for (i, (m, r)) in models.iter().zip(&got).enumerate() {
+        assert_same(
+            r,
+            &simulate_until(m, &Cancel::never()),
+            &format!("model {i}"),
+        );
+    }
+}
+
+#[test]
+fn a_cancelled_batch_stops_where_a_scalar_run_stops() {
+    let m = model(&cantilever_toml(0.05, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 0.01));
+    let cancel = Cancel::new();
+    cancel.cancel();
+    let alone = simulate_until(&m, &cancel);
+    assert!(
+        matches!(alone.0, Outcome::Cancelled { steps: 1024, .. }),
+        "{:?}",
+        alone.0
+    );
+    let got = simulate_lanes::<F2>(&[&m, &m], &cancel);
+    assert_same(&got[0], &alone, "cancelled lane 0");
+    assert_same(&got[1], &alone, "cancelled lane 1");
+}
+
+#[test]
+fn lanes_take_clamped_chains_under_loads_only() {
+    let base = cantilever_toml(0.05, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 0.01);
+    let top = topology(&model(&base)).expect("a cantilever under a step at 0 takes lanes");
+    assert_eq!(top.elements, 4);
+    let eight = topology(&model(&base.replace("elements = 4", "elements = 8"))).unwrap();
+    assert_ne!(top, eight, "the number of elements is part of the topology");
+    let scalar = [
+        (
+            "a pinned base",
+            base.replace("support = \"clamped\"", "support = \"pinned\""),
+        ),
+        (
+            "generalized-α",
+            base.replace(
+                "[simulation]",
+                "[simulation]\nintegrator = \"generalized_alpha\"",
+            ),
+        ),
+        (
+            "the conventional formulation",
+            base.replace(
+                "[simulation]",
+                "formulation = \"conventional\"\n[simulation]",
+            ),
+        ),
+        (
+            "a step inside the run",
+            base.replace("t0 = 0.0", "t0 = 0.004"),
+        ),
+    ];
+    for (what, text) in scalar {
+        assert_eq!(
+            topology(&model(&text)),
+            None,
+            "{what} takes the scalar path"
+        );
+    }
+}
