@@ -19,7 +19,7 @@
 //! number type); the block factorization is [`factor_lanes`], the scalar
 //! `BlockTri::factor3`'s operations on lanes.
 
-use crate::dynamics::{sin_cos_near, Powers, Workspace};
+use crate::dynamics::{sin_cos_near, Powers, Workspace, NEAR_ANGLE};
 use crate::element::{
     rotated_block, stage_kernel, ChordStrain, KernelConsts, PaperStrain, StageTerms, StrainMeasure,
 };
@@ -199,6 +199,11 @@ struct Batch<'m, L: Lanes> {
     aux: Vec<Aux>,
     /// The time step of each lane (s).
     h: L,
+    /// The initial coordinates, 1 for a translation and 0 for an angle, and
+    /// the blow-up bound (m), lane by lane.
+    reference: Vec<L>,
+    translational: Vec<L>,
+    bound: L,
     sys: LaneSystem<L>,
     qs: Vec<L>,
     kq: [Vec<L>; 4],
@@ -211,12 +216,18 @@ struct LaneSystem<L: Lanes> {
     strain: Vec<AxialStrain>,
     consts: Vec<KernelConsts<L>>,
     local_mass: Vec<[[L; 6]; 6]>,
-    /// Full coordinates and rates (node 0's are the clamp's).
-    x: Vec<L>,
-    xd: Vec<L>,
-    /// (cos θ, sin θ) of each node, and each node's sine/cosine base per lane.
+    /// Node 0's coordinates and rates (the clamp's).
+    x0: [L; 3],
+    xd0: [L; 3],
+    /// (cos θ, sin θ) of each node, and each node's sine/cosine base
+    /// `(θ_b, cos θ_b, sin θ_b)` ([`sin_cos_near`]).
     cs: Vec<(L, L)>,
-    base: Vec<Vec<(f64, f64, f64)>>,
+    base: Vec<(L, L, L)>,
+    /// The reduced coordinates some lane's loads act on, and the index of
+    /// each reduced coordinate among them (`u32::MAX`: none).
+    load_rows: Vec<usize>,
+    load_slot: Vec<u32>,
+    load_buf: Vec<[f64; 8]>,
     /// The block-tridiagonal matrix: diagonal blocks at `2k`, sub-diagonal
     /// at `2k + 1`; the factor's `W_k` and `S_k⁻¹`.
     a: Vec<[[L; 3]; 3]>,
@@ -242,6 +253,9 @@ impl<'m, L: Lanes> Batch<'m, L> {
         let qd = (0..n).map(|i| gather(&|r| r.state.qd[i])).collect();
         let aux = lanes.iter().map(|r| r.state.aux).collect();
         let h = gather(&|r| r.model.settings.dt);
+        let reference = (0..n).map(|i| gather(&|r| r.reference[i])).collect();
+        let translational = (0..n).map(|i| gather(&|r| r.translational[i])).collect();
+        let bound = gather(&|r| r.model.settings.blowup_bound);
         let sys = LaneSystem::new(models, top);
         let z = || vec![L::default(); n];
         Batch {
@@ -250,6 +264,9 @@ impl<'m, L: Lanes> Batch<'m, L> {
             qd,
             aux,
             h,
+            reference,
+            translational,
+            bound,
             sys,
             qs: z(),
             kq: [z(), z(), z(), z()],
@@ -272,9 +289,10 @@ impl<'m, L: Lanes> Batch<'m, L> {
         while self.lanes.iter().any(|r| r.outcome.is_none()) {
             let t = L::from_fn(|l| k as f64 * self.lanes[l].model.settings.dt);
             let failed = self.advance(t);
+            let calm = self.calm();
             for l in 0..w {
                 if self.lanes[l].outcome.is_none() {
-                    self.after_step(l, k, failed[l], cancel, &mut scratch);
+                    self.after_step(l, k, failed[l], calm[l], cancel, &mut scratch);
                 }
             }
             k += 1;
@@ -288,6 +306,7 @@ impl<'m, L: Lanes> Batch<'m, L> {
         l: usize,
         k: u64,
         failed: Option<usize>,
+        calm: bool,
         cancel: &Cancel,
         scratch: &mut (Vec<f64>, Vec<f64>),
     ) {
@@ -308,14 +327,7 @@ impl<'m, L: Lanes> Batch<'m, L> {
         }
         let t = (k + 1) as f64 * dt;
         self.lanes[l].state.t = t;
-        let (q, qd) = scratch;
-        q.clear();
-        q.extend(self.q.iter().map(|v| v.get(l)));
-        qd.clear();
-        qd.extend(self.qd.iter().map(|v| v.get(l)));
-        let r = &self.lanes[l];
-        if let Some(reason) = blown_up(settings.blowup_bound, q, qd, &r.reference, &r.translational)
-        {
+        if let Some(reason) = (!calm).then(|| self.blown_up(l, scratch)).flatten() {
             self.lanes[l].end(
                 Outcome::Unstable {
                     t,
@@ -337,6 +349,44 @@ impl<'m, L: Lanes> Batch<'m, L> {
         }
     }
 
+    /// Whether each lane's state is surely not blown up, on lanes: every
+    /// value finite and below 1e300 in magnitude (so that no sum of them
+    /// overflows) and every translation within the bound. Lanes that are not
+    /// calm get the scalar path's check ([`blown_up`]), which alone decides.
+    fn calm(&self) -> [bool; 8] {
+        let zero = L::splat(0.0);
+        let (mut sum, mut big, mut worst) = (zero, zero, zero);
+        let n = self.q.len();
+        let (q, qd) = (&self.q[..n], &self.qd[..n]);
+        let (r, m) = (&self.reference[..n], &self.translational[..n]);
+        for i in 0..n {
+            sum = sum + (q[i] + qd[i]);
+            big = big.max(q[i].abs()).max(qd[i].abs());
+            worst = worst.max((q[i] - r[i]).abs() * m[i]);
+        }
+        let mut calm = [false; 8];
+        for (l, c) in calm.iter_mut().enumerate().take(L::W) {
+            *c = sum.get(l).is_finite() && big.get(l) < 1e300 && worst.get(l) <= self.bound.get(l);
+        }
+        calm
+    }
+
+    /// The scalar path's blow-up check of lane `l` ([`blown_up`]).
+    fn blown_up(&self, l: usize, (q, qd): &mut (Vec<f64>, Vec<f64>)) -> Option<String> {
+        q.clear();
+        q.extend(self.q.iter().map(|v| v.get(l)));
+        qd.clear();
+        qd.extend(self.qd.iter().map(|v| v.get(l)));
+        let r = &self.lanes[l];
+        blown_up(
+            r.model.settings.blowup_bound,
+            q,
+            qd,
+            &r.reference,
+            &r.translational,
+        )
+    }
+
     /// Records lane `l`'s current state as a sample.
     fn sample(&mut self, l: usize) {
         let r = &mut self.lanes[l];
@@ -347,7 +397,11 @@ impl<'m, L: Lanes> Batch<'m, L> {
             *s = v.get(l);
         }
         r.state.aux = self.aux[l];
-        let base = self.sys.base.iter().map(|b| b[l]);
+        let base = self
+            .sys
+            .base
+            .iter()
+            .map(|b| (b.0.get(l), b.1.get(l), b.2.get(l)));
         r.observe(base);
     }
 
@@ -466,20 +520,40 @@ impl<L: Lanes> LaneSystem<L> {
                 })
             })
             .collect();
-        let nf = 3 * (n_el + 1);
+        let mut load_rows: Vec<usize> = models
+            .iter()
+            .flat_map(|m| {
+                m.loads
+                    .iter()
+                    .flat_map(|ld| (0..3).map(move |a| 3 * ld.node + a))
+            })
+            .filter_map(|d| m_red(models[0], d))
+            .collect();
+        load_rows.sort_unstable();
+        load_rows.dedup();
+        let mut load_slot = vec![u32::MAX; 3 * n_el];
+        for (i, &r) in load_rows.iter().enumerate() {
+            load_slot[r] = i as u32;
+        }
         let blk = || vec![[[L::default(); 3]; 3]; 2 * n_el];
         LaneSystem {
             strain: top.strain.clone(),
             consts,
             local_mass,
-            x: (0..nf).map(|d| lane(&|l| wss[l].x[d])).collect(),
-            xd: (0..nf).map(|d| lane(&|l| wss[l].xd[d])).collect(),
+            x0: std::array::from_fn(|d| lane(&|l| wss[l].x[d])),
+            xd0: std::array::from_fn(|d| lane(&|l| wss[l].xd[d])),
             cs: (0..=n_el)
                 .map(|k| (lane(&|l| wss[l].cs[k].0), lane(&|l| wss[l].cs[k].1)))
                 .collect(),
             base: (0..=n_el)
-                .map(|k| wss.iter().map(|ws| ws.cs_base[k]).collect())
+                .map(|k| {
+                    let b = |f: fn(&(f64, f64, f64)) -> f64| lane(&|l| f(&wss[l].cs_base[k]));
+                    (b(|b| b.0), b(|b| b.1), b(|b| b.2))
+                })
                 .collect(),
+            load_buf: vec![[0.0; 8]; load_rows.len()],
+            load_slot,
+            load_rows,
             a: blk(),
             w: vec![[[L::default(); 3]; 3]; n_el],
             sinv: vec![[[L::default(); 3]; 3]; n_el],
@@ -498,34 +572,23 @@ impl<L: Lanes> LaneSystem<L> {
     ) -> LanePowers<L> {
         let n_el = self.consts.len();
         let n = 3 * n_el;
-        // free nodes 1..=n_el: coordinates, and (cos, sin) from each lane's base
-        self.x[3..3 + n].copy_from_slice(&q[..n]);
-        self.xd[3..3 + n].copy_from_slice(&qd[..n]);
+        let (q, qd) = (&q[..n], &qd[..n]);
+        // free nodes 1..=n_el: (cos, sin) from each lane's base
         for k in 1..=n_el {
-            let theta = self.x[3 * k + 2];
-            let (mut c, mut s) = (L::default(), L::default());
-            for (l, base) in self.base[k].iter_mut().enumerate() {
-                let (cl, sl) = sin_cos_near(theta.get(l), base);
-                c.set(l, cl);
-                s.set(l, sl);
-            }
-            self.cs[k] = (c, s);
+            self.cs[k] = sin_cos_lanes(q[3 * k - 1], &mut self.base[k]);
         }
         self.assemble_chain();
         let failed = factor_lanes(&self.a, &mut self.w, &mut self.sinv);
-        let (mut dissipated, mut neglected) = (L::splat(0.0), L::splat(0.0));
-        let mut pending = [L::splat(0.0); 3];
+        let zero = L::splat(0.0);
+        let (mut dissipated, mut neglected) = (zero, zero);
+        let mut pending = [zero; 3];
+        let (mut xi, mut vi) = (self.x0, self.xd0);
         for e in 0..n_el {
-            let node = |v: &[L]| std::array::from_fn(|a| v[3 * e + a]);
-            let (x, xd) = (node(&self.x), node(&self.xd));
-            let terms = element_terms(
-                self.strain[e],
-                &self.consts[e],
-                &x,
-                &xd,
-                self.cs[e],
-                self.cs[e + 1],
-            );
+            let (xj, vj) = (node(q, e), node(qd, e));
+            let x = [xi[0], xi[1], xi[2], xj[0], xj[1], xj[2]];
+            let xd = [vi[0], vi[1], vi[2], vj[0], vj[1], vj[2]];
+            let (k, cs) = (&self.consts[e], (self.cs[e], self.cs[e + 1]));
+            let terms = element_terms(self.strain[e], k, &x, &xd, cs.0, cs.1);
             dissipated = dissipated + terms.dissipated;
             neglected = neglected + terms.neglected;
             let f = terms.force;
@@ -535,71 +598,122 @@ impl<L: Lanes> LaneSystem<L> {
                 }
             }
             pending = [f[3], f[4], f[5]];
+            (xi, vi) = (xj, vj);
         }
-        qdd[n - 3..n].copy_from_slice(&pending);
-        let external = self.loads(lanes, t, qdd);
+        qdd[n - 3] = pending[0];
+        qdd[n - 2] = pending[1];
+        qdd[n - 1] = pending[2];
+        let external = self.loads(lanes, t, q, qd, qdd);
         solve_lanes(&self.w, &self.sinv, &mut qdd[..n]);
         LanePowers {
             external,
             // the flexible joints' damping power (none here) is added as
             // the scalar path adds it
-            dissipated: dissipated + L::splat(0.0),
+            dissipated: dissipated + zero,
             neglected,
             failed,
         }
     }
 
     /// Each lane's nodal loads into `qdd` ([`crate::dynamics::applied_forces`]
-    /// lane by lane); their powers.
-    fn loads(&self, lanes: &[LaneRun], t: L, qdd: &mut [L]) -> L {
-        let mut power = L::splat(0.0);
+    /// lane by lane, in its order); their powers. The rows loads act on are
+    /// read into arrays once, so that no lane is written alone.
+    fn loads(&mut self, lanes: &[LaneRun], t: L, q: &[L], qd: &[L], qdd: &mut [L]) -> L {
+        let mut rows = std::mem::take(&mut self.load_buf);
+        for (row, &r) in rows.iter_mut().zip(&self.load_rows) {
+            for (l, x) in row.iter_mut().enumerate().take(L::W) {
+                *x = qdd[r].get(l);
+            }
+        }
+        let mut power = [0.0f64; 8];
         for (l, r) in lanes.iter().enumerate() {
+            let full = |v: &[L], x0: &[L; 3], d: usize| {
+                if d < 3 {
+                    x0[d].get(l)
+                } else {
+                    v[d - 3].get(l)
+                }
+            };
             let mut p = 0.0;
             for ld in &r.model.loads {
-                let f = ld.force(t.get(l), self.x[3 * ld.node + 2].get(l));
+                let f = ld.force(t.get(l), full(q, &self.x0, 3 * ld.node + 2));
                 for a in 0..3 {
                     let d = 3 * ld.node + a;
-                    p += f[a] * self.xd[d].get(l);
-                    let red = r.model.reduction.full_to_red[d];
-                    if red != FIXED {
-                        let v = &mut qdd[red as usize];
-                        v.set(l, v.get(l) + f[a]);
+                    p += f[a] * full(qd, &self.xd0, d);
+                    if d >= 3 {
+                        rows[self.load_slot[d - 3] as usize][l] += f[a];
                     }
                 }
             }
-            power.set(l, p);
+            power[l] = p;
         }
-        power
+        for (row, &r) in rows.iter().zip(&self.load_rows) {
+            qdd[r] = L::from_fn(|l| row[l]);
+        }
+        self.load_buf = rows;
+        L::from_fn(|l| power[l])
     }
 
     /// Eqs. (2)–(4) into the chain's blocks, in the order of
-    /// `BlockTri::assemble_chain`.
+    /// `BlockTri::assemble_chain` (one block live at a time).
     fn assemble_chain(&mut self) {
         let n_el = self.consts.len();
-        let blocks = |e: usize| {
-            let ((c, s), me) = (self.cs[e], &self.local_mass[e]);
-            [
-                rotated_block(me, 0, 0, c, s),
-                rotated_block(me, 3, 3, c, s),
-                rotated_block(me, 3, 0, c, s),
-            ]
-        };
-        let mut d = blocks(0)[1];
-        let mut a = std::mem::take(&mut self.a);
+        let (cs, lm, a) = (&self.cs, &self.local_mass, &mut self.a);
+        let mut d = rotated_block(&lm[0], 3, 3, cs[0].0, cs[0].1);
         for e in 1..n_el {
-            let (dk, lk) = (2 * e - 2, 2 * e + 1);
-            let b = blocks(e);
+            let ((c, s), me) = (cs[e], &lm[e]);
+            let bi = rotated_block(me, 0, 0, c, s);
+            let dk = &mut a[2 * e - 2];
             for r in 0..3 {
-                for c in 0..3 {
-                    a[dk][r][c] = d[r][c] + b[0][r][c];
-                    a[lk][r][c] = b[2][r][c];
+                for k in 0..3 {
+                    dk[r][k] = d[r][k] + bi[r][k];
                 }
             }
-            d = b[1];
+            a[2 * e + 1] = rotated_block(me, 3, 0, c, s);
+            d = rotated_block(me, 3, 3, c, s);
         }
         a[2 * n_el - 2] = d;
-        self.a = a;
     }
+}
+
+/// Node `e + 1`'s three values in the reduced vector `v`.
+#[inline(always)]
+fn node<L: Lanes>(v: &[L], e: usize) -> [L; 3] {
+    [v[3 * e], v[3 * e + 1], v[3 * e + 2]]
+}
+
+/// The reduced coordinate of full coordinate `d` of `model`, if free.
+fn m_red(model: &Model, d: usize) -> Option<usize> {
+    let r = model.reduction.full_to_red[d];
+    (r != FIXED).then_some(r as usize)
+}
+
+/// [`sin_cos_near`] lane by lane: the series about each lane's base, on
+/// lanes when every lane is within [`NEAR_ANGLE`] of its base (the same
+/// operations), else lane by lane.
+#[inline(always)]
+fn sin_cos_lanes<L: Lanes>(theta: L, base: &mut (L, L, L)) -> (L, L) {
+    let d = theta - base.0;
+    if (0..L::W).all(|l| d.get(l).abs() <= NEAR_ANGLE) {
+        let one = L::splat(1.0);
+        let d2 = d * d;
+        let sd = d * (one - d2 * L::splat(1.0 / 6.0) * (one - d2 * L::splat(1.0 / 20.0)));
+        let cd = one - d2 * L::splat(0.5) * (one - d2 * L::splat(1.0 / 12.0));
+        let (cb, sb) = (base.1, base.2);
+        return (cb * cd - sb * sd, sb * cd + cb * sd);
+    }
+    let (mut c, mut s) = ([0.0f64; 8], [0.0f64; 8]);
+    let mut b = [(0.0f64, 0.0f64, 0.0f64); 8];
+    for l in 0..L::W {
+        b[l] = (base.0.get(l), base.1.get(l), base.2.get(l));
+        (c[l], s[l]) = sin_cos_near(theta.get(l), &mut b[l]);
+    }
+    *base = (
+        L::from_fn(|l| b[l].0),
+        L::from_fn(|l| b[l].1),
+        L::from_fn(|l| b[l].2),
+    );
+    (L::from_fn(|l| c[l]), L::from_fn(|l| s[l]))
 }
 
 /// The element kernel of measure `strain` on lanes.
@@ -654,11 +768,12 @@ pub fn factor_lanes<L: Lanes>(
         if k > 0 {
             let l = &a[2 * k + 1];
             // la = l·adj, row by row
-            let la: [[L; 3]; 3] = std::array::from_fn(|i| {
-                std::array::from_fn(|c| {
-                    (l[i][0] * adj[0][c] + l[i][1] * adj[1][c]) + l[i][2] * adj[2][c]
-                })
-            });
+            let mut la = [[zero; 3]; 3];
+            for i in 0..3 {
+                for c in 0..3 {
+                    la[i][c] = (l[i][0] * adj[0][c] + l[i][1] * adj[1][c]) + l[i][2] * adj[2][c];
+                }
+            }
             let dot =
                 |i: usize, j: usize| (la[i][0] * l[j][0] + la[i][1] * l[j][1]) + la[i][2] * l[j][2];
             s00 = s00 - dot(0, 0) * r;
@@ -667,7 +782,7 @@ pub fn factor_lanes<L: Lanes>(
             s20 = s20 - dot(2, 0) * r;
             s21 = s21 - dot(2, 1) * r;
             s22 = s22 - dot(2, 2) * r;
-            w[k] = la.map(|row| row.map(|v| v * r));
+            scale(&la, r, &mut w[k]);
         }
         let c00 = s11 * s22 - s21 * s21;
         let c10 = s20 * s21 - s10 * s22;
@@ -683,9 +798,19 @@ pub fn factor_lanes<L: Lanes>(
         }
         r = L::splat(1.0) / det;
         adj = [[c00, c10, c20], [c10, c11, c21], [c20, c21, c22]];
-        sinv[k] = adj.map(|row| row.map(|v| v * r));
+        scale(&adj, r, &mut sinv[k]);
     }
     failed
+}
+
+/// `out = m·r`.
+#[inline(always)]
+fn scale<L: Lanes>(m: &[[L; 3]; 3], r: L, out: &mut [[L; 3]; 3]) {
+    for i in 0..3 {
+        for j in 0..3 {
+            out[i][j] = m[i][j] * r;
+        }
+    }
 }
 
 /// Solves `M·x = b` in place after [`factor_lanes`]: `BlockTri::sweep`'s

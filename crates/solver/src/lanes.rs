@@ -197,6 +197,10 @@ pub trait Lanes: Lane + Default + std::fmt::Debug + Send + Sync + 'static {
     fn get(&self, l: usize) -> f64;
     /// Sets lane `l`.
     fn set(&mut self, l: usize, v: f64);
+    /// `|x|`, lane by lane.
+    fn abs(self) -> Self;
+    /// The larger of `self` and `o`, lane by lane (either when one is NaN).
+    fn max(self, o: Self) -> Self;
 }
 
 impl Lanes for F2 {
@@ -213,65 +217,217 @@ impl Lanes for F2 {
     fn set(&mut self, l: usize, v: f64) {
         self.0[l] = v;
     }
+    #[inline(always)]
+    fn abs(self) -> F2 {
+        F2(self.0.map(f64::abs))
+    }
+    #[inline(always)]
+    fn max(self, o: F2) -> F2 {
+        F2([self.0[0].max(o.0[0]), self.0[1].max(o.0[1])])
+    }
 }
 
-/// Four `f64` lanes: one AVX register, or two SSE2 registers.
+/// Four `f64` lanes: one AVX register (`__m256d`) where the build has
+/// AVX, else an array that the compiler packs into SSE2 registers. Every
+/// operation is the IEEE operation of each lane (no fused multiply-add).
+#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+#[derive(Clone, Copy, Debug)]
+#[repr(transparent)]
+pub struct F4(std::arch::x86_64::__m256d);
+
+#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+mod f4_avx {
+    use super::{Lane, Lanes, F4};
+    use std::arch::x86_64::*;
+    use std::ops::{Add, Div, Mul, Neg, Sub};
+
+    impl F4 {
+        /// The four lanes.
+        #[inline(always)]
+        pub fn to_array(self) -> [f64; 4] {
+            // SAFETY: __m256d and [f64; 4] have the same size, any bits are valid
+            unsafe { std::mem::transmute::<__m256d, [f64; 4]>(self.0) }
+        }
+        /// Lanes `a`.
+        #[inline(always)]
+        pub fn from_array(a: [f64; 4]) -> F4 {
+            // SAFETY: as in `to_array`
+            F4(unsafe { std::mem::transmute::<[f64; 4], __m256d>(a) })
+        }
+    }
+
+    impl Default for F4 {
+        #[inline(always)]
+        fn default() -> F4 {
+            F4::from_array([0.0; 4])
+        }
+    }
+
+    impl PartialEq for F4 {
+        fn eq(&self, o: &F4) -> bool {
+            self.to_array() == o.to_array()
+        }
+    }
+
+    macro_rules! avx_op {
+        ($tr:ident, $f:ident, $intr:ident) => {
+            impl $tr for F4 {
+                type Output = F4;
+                #[inline(always)]
+                fn $f(self, o: F4) -> F4 {
+                    // SAFETY: the build enables AVX (cfg above)
+                    F4(unsafe { $intr(self.0, o.0) })
+                }
+            }
+        };
+    }
+    avx_op!(Add, add, _mm256_add_pd);
+    avx_op!(Sub, sub, _mm256_sub_pd);
+    avx_op!(Mul, mul, _mm256_mul_pd);
+    avx_op!(Div, div, _mm256_div_pd);
+
+    impl Neg for F4 {
+        type Output = F4;
+        #[inline(always)]
+        fn neg(self) -> F4 {
+            // the sign bit flipped, as scalar negation does
+            // SAFETY: the build enables AVX
+            F4(unsafe { _mm256_xor_pd(self.0, _mm256_set1_pd(-0.0)) })
+        }
+    }
+
+    impl Lane for F4 {
+        #[inline(always)]
+        fn splat(v: f64) -> F4 {
+            // SAFETY: the build enables AVX
+            F4(unsafe { _mm256_set1_pd(v) })
+        }
+        #[inline(always)]
+        fn sqrt(self) -> F4 {
+            // SAFETY: the build enables AVX; correctly rounded, as f64::sqrt
+            F4(unsafe { _mm256_sqrt_pd(self.0) })
+        }
+        #[inline(always)]
+        fn atan2(self, x: F4) -> F4 {
+            let (y, x) = (self.to_array(), x.to_array());
+            F4::from_array(std::array::from_fn(|l| y[l].atan2(x[l])))
+        }
+    }
+
+    impl Lanes for F4 {
+        const W: usize = 4;
+        #[inline(always)]
+        fn from_fn(f: impl FnMut(usize) -> f64) -> F4 {
+            F4::from_array(std::array::from_fn(f))
+        }
+        #[inline(always)]
+        fn get(&self, l: usize) -> f64 {
+            self.to_array()[l]
+        }
+        #[inline(always)]
+        fn set(&mut self, l: usize, v: f64) {
+            let mut a = self.to_array();
+            a[l] = v;
+            *self = F4::from_array(a);
+        }
+        #[inline(always)]
+        fn abs(self) -> F4 {
+            // SAFETY: the build enables AVX
+            F4(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0) })
+        }
+        #[inline(always)]
+        fn max(self, o: F4) -> F4 {
+            // SAFETY: the build enables AVX
+            F4(unsafe { _mm256_max_pd(self.0, o.0) })
+        }
+    }
+}
+
+/// Four `f64` lanes (see the AVX definition).
+#[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[repr(align(32))]
-pub struct F4(pub [f64; 4]);
+pub struct F4([f64; 4]);
 
-macro_rules! lanewise4 {
-    ($tr:ident, $f:ident, $op:tt) => {
-        impl $tr for F4 {
-            type Output = F4;
-            #[inline(always)]
-            fn $f(self, o: F4) -> F4 {
-                let (a, b) = (self.0, o.0);
-                F4([a[0] $op b[0], a[1] $op b[1], a[2] $op b[2], a[3] $op b[3]])
-            }
+#[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+mod f4_array {
+    use super::{Lane, Lanes, F4};
+    use std::ops::{Add, Div, Mul, Neg, Sub};
+
+    impl F4 {
+        /// The four lanes.
+        #[inline(always)]
+        pub fn to_array(self) -> [f64; 4] {
+            self.0
         }
-    };
-}
-lanewise4!(Add, add, +);
-lanewise4!(Sub, sub, -);
-lanewise4!(Mul, mul, *);
-lanewise4!(Div, div, /);
+        /// Lanes `a`.
+        #[inline(always)]
+        pub fn from_array(a: [f64; 4]) -> F4 {
+            F4(a)
+        }
+    }
 
-impl Neg for F4 {
-    type Output = F4;
-    #[inline(always)]
-    fn neg(self) -> F4 {
-        F4(self.0.map(|v| -v))
+    macro_rules! lanewise4 {
+        ($tr:ident, $f:ident, $op:tt) => {
+            impl $tr for F4 {
+                type Output = F4;
+                #[inline(always)]
+                fn $f(self, o: F4) -> F4 {
+                    let (a, b) = (self.0, o.0);
+                    F4([a[0] $op b[0], a[1] $op b[1], a[2] $op b[2], a[3] $op b[3]])
+                }
+            }
+        };
     }
-}
+    lanewise4!(Add, add, +);
+    lanewise4!(Sub, sub, -);
+    lanewise4!(Mul, mul, *);
+    lanewise4!(Div, div, /);
 
-impl Lane for F4 {
-    #[inline(always)]
-    fn splat(v: f64) -> F4 {
-        F4([v; 4])
+    impl Neg for F4 {
+        type Output = F4;
+        #[inline(always)]
+        fn neg(self) -> F4 {
+            F4(self.0.map(|v| -v))
+        }
     }
-    #[inline(always)]
-    fn sqrt(self) -> F4 {
-        F4(self.0.map(f64::sqrt))
-    }
-    #[inline(always)]
-    fn atan2(self, x: F4) -> F4 {
-        F4(std::array::from_fn(|l| self.0[l].atan2(x.0[l])))
-    }
-}
 
-impl Lanes for F4 {
-    const W: usize = 4;
-    #[inline(always)]
-    fn from_fn(f: impl FnMut(usize) -> f64) -> F4 {
-        F4(std::array::from_fn(f))
+    impl Lane for F4 {
+        #[inline(always)]
+        fn splat(v: f64) -> F4 {
+            F4([v; 4])
+        }
+        #[inline(always)]
+        fn sqrt(self) -> F4 {
+            F4(self.0.map(f64::sqrt))
+        }
+        #[inline(always)]
+        fn atan2(self, x: F4) -> F4 {
+            F4(std::array::from_fn(|l| self.0[l].atan2(x.0[l])))
+        }
     }
-    #[inline(always)]
-    fn get(&self, l: usize) -> f64 {
-        self.0[l]
-    }
-    #[inline(always)]
-    fn set(&mut self, l: usize, v: f64) {
-        self.0[l] = v;
+
+    impl Lanes for F4 {
+        const W: usize = 4;
+        #[inline(always)]
+        fn from_fn(f: impl FnMut(usize) -> f64) -> F4 {
+            F4(std::array::from_fn(f))
+        }
+        #[inline(always)]
+        fn get(&self, l: usize) -> f64 {
+            self.0[l]
+        }
+        #[inline(always)]
+        fn set(&mut self, l: usize, v: f64) {
+            self.0[l] = v;
+        }
+        #[inline(always)]
+        fn abs(self) -> F4 {
+            F4(self.0.map(f64::abs))
+        }
+        #[inline(always)]
+        fn max(self, o: F4) -> F4 {
+            F4(std::array::from_fn(|l| self.0[l].max(o.0[l])))
+        }
     }
 }
