@@ -28,6 +28,7 @@ fn run(plan: &Plan, threads: usize, name: &str) -> f64 {
         quiet: true,
         cancel: flexlink_solver::Cancel::never(),
         progress_interval: std::time::Duration::from_secs(10),
+        lanes: 4,
     };
     let t = Instant::now();
     let s = run_grid(plan, &opts).expect("grid runs");

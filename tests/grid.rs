@@ -1411,3 +1411,59 @@ fn verify_complete_finds_the_cases_without_a_row() {
     assert_eq!(sweep(&["verify", "--complete", os]).unwrap(), 0);
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// A stability grid's rows are the same, value for value (but the cells'
+/// `wall_time`), whether its verification runs share batch lanes (on one
+/// thread, so that they do) or each runs alone on the scalar path.
+#[test]
+fn stability_rows_do_not_depend_on_the_lanes() {
+    let d = tmpdir("stab-lanes");
+    let text = small_grid("").replace("histories = true", "").replace(
+        "reference = { rigid_ratio = 0.0, elements_per_link = 4 }",
+        "",
+    ) + "\n[stability]\npaper = \"table3\"\n";
+    let g = write(&d, "g.toml", &text);
+    let mut tables = Vec::new();
+    for (lanes, threads) in [("1", "2"), ("2", "1"), ("4", "1"), ("4", "2")] {
+        let out = d.join(format!("out-{lanes}-{threads}"));
+        sweep(&[
+            "run",
+            g.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "-q",
+            "--lanes",
+            lanes,
+            "--threads",
+            threads,
+        ])
+        .unwrap();
+        let mut rows = read_rows(&out);
+        for r in &mut rows {
+            assert!(r.remove("wall_time").is_some());
+        }
+        rows.sort_by_key(|r| r["case_index"].parse::<u64>().unwrap());
+        tables.push(rows);
+    }
+    assert_eq!(tables[0].len(), 6);
+    assert!(
+        tables[0].iter().all(|r| r["verified"] == "true"),
+        "{:?}",
+        tables[0]
+    );
+    for t in &tables[1..] {
+        assert_eq!(t, &tables[0]);
+    }
+    let e = sweep(&[
+        "run",
+        g.to_str().unwrap(),
+        "--out",
+        d.join("x").to_str().unwrap(),
+        "-q",
+        "--lanes",
+        "3",
+    ])
+    .expect_err("3 lanes are refused");
+    assert!(e.to_string().contains("--lanes 3: must be 1"), "{e}");
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -86,8 +86,18 @@ pub fn topology(model: &Model) -> Option<Topology> {
 /// that pay ([`F4`] for three or four runs, [`F2`] for two), alone on the
 /// scalar path for one. Returns each model's outcome and history, in order.
 pub fn simulate_batch(models: &[&Model], cancel: &Cancel) -> Vec<(Outcome, History)> {
+    simulate_batch_of(models, 4, cancel)
+}
+
+/// [`simulate_batch`] on at most `lanes` lanes (1: every run alone on the
+/// scalar path; 2: on [`F2`]; 3 or more: on [`F4`]).
+pub fn simulate_batch_of(
+    models: &[&Model],
+    lanes: usize,
+    cancel: &Cancel,
+) -> Vec<(Outcome, History)> {
     let mut out = Vec::with_capacity(models.len());
-    for chunk in models.chunks(4) {
+    for chunk in models.chunks(lanes.clamp(1, 4)) {
         match chunk.len() {
             1 => out.push(crate::simulate_until(chunk[0], cancel)),
             2 => out.extend(simulate_lanes::<F2>(chunk, cancel)),
@@ -204,6 +214,9 @@ struct Batch<'m, L: Lanes> {
     reference: Vec<L>,
     translational: Vec<L>,
     bound: L,
+    /// The initial rates and auxiliary states.
+    qd0: Vec<L>,
+    aux0: Vec<Aux>,
     sys: LaneSystem<L>,
     qs: Vec<L>,
     kq: [Vec<L>; 4],
@@ -250,8 +263,8 @@ impl<'m, L: Lanes> Batch<'m, L> {
         let n = 3 * top.elements;
         let gather = |f: &dyn Fn(&LaneRun) -> f64| L::from_fn(|l| f(&lanes[l]));
         let q = (0..n).map(|i| gather(&|r| r.state.q[i])).collect();
-        let qd = (0..n).map(|i| gather(&|r| r.state.qd[i])).collect();
-        let aux = lanes.iter().map(|r| r.state.aux).collect();
+        let qd: Vec<L> = (0..n).map(|i| gather(&|r| r.state.qd[i])).collect();
+        let aux: Vec<Aux> = lanes.iter().map(|r| r.state.aux).collect();
         let h = gather(&|r| r.model.settings.dt);
         let reference = (0..n).map(|i| gather(&|r| r.reference[i])).collect();
         let translational = (0..n).map(|i| gather(&|r| r.translational[i])).collect();
@@ -261,7 +274,9 @@ impl<'m, L: Lanes> Batch<'m, L> {
         Batch {
             lanes,
             q,
+            qd0: qd.clone(),
             qd,
+            aux0: aux.clone(),
             aux,
             h,
             reference,
@@ -293,6 +308,9 @@ impl<'m, L: Lanes> Batch<'m, L> {
             for l in 0..w {
                 if self.lanes[l].outcome.is_none() {
                     self.after_step(l, k, failed[l], calm[l], cancel, &mut scratch);
+                    if self.lanes[l].outcome.is_some() {
+                        self.retire(l);
+                    }
                 }
             }
             k += 1;
@@ -347,6 +365,18 @@ impl<'m, L: Lanes> Batch<'m, L> {
         } else if last {
             self.lanes[l].end(Outcome::Completed { steps: n_steps }, n_steps);
         }
+    }
+
+    /// Parks lane `l`, whose run has ended: back at its initial state with
+    /// a zero step, so that it stays finite and calm (a blown-up lane would
+    /// otherwise send every stage down the lane-by-lane paths).
+    fn retire(&mut self, l: usize) {
+        for i in 0..self.q.len() {
+            self.q[i].set(l, self.reference[i].get(l));
+            self.qd[i].set(l, self.qd0[i].get(l));
+        }
+        self.aux[l] = self.aux0[l];
+        self.h.set(l, 0.0);
     }
 
     /// Whether each lane's state is surely not blown up, on lanes: every

@@ -118,6 +118,12 @@ pub enum Command {
         /// terminal (> 0, at most 86400); default 10.
         #[arg(long, value_name = "SECONDS", value_parser = parse_interval, allow_negative_numbers = true)]
         progress_interval: Option<f64>,
+        /// Runs per batch on SIMD lanes: 1 (every run alone, on the scalar
+        /// path), 2 or 4. Runs of one batch topology (RK4 cantilevers of the
+        /// proposed formulation under loads) share a batch; results are
+        /// bit-identical whatever the lanes.
+        #[arg(long, default_value_t = 4)]
+        lanes: usize,
     },
     /// Check a results folder: checksums, duplicate case ids, mixed grids,
     /// stale temporary files.
@@ -202,13 +208,17 @@ pub fn run(cli: Cli) -> Result<i32, SweepError> {
             resume,
             quiet,
             progress_interval,
+            lanes,
         } => run_cmd(
             &grid,
             out,
-            threads,
+            RunFlags {
+                threads,
+                resume,
+                quiet,
+                lanes,
+            },
             &shard,
-            resume,
-            quiet,
             interval(progress_interval),
         ),
         Command::Params { format } => {
@@ -273,17 +283,34 @@ fn check_threads(threads: Option<usize>) -> Result<(), SweepError> {
     Ok(())
 }
 
+/// The switches of `sweep run`.
+struct RunFlags {
+    threads: Option<usize>,
+    resume: bool,
+    quiet: bool,
+    lanes: usize,
+}
+
 fn run_cmd(
     path: &Path,
     out: Option<PathBuf>,
-    threads: Option<usize>,
+    flags: RunFlags,
     shard: &str,
-    resume: bool,
-    quiet: bool,
     progress_interval: std::time::Duration,
 ) -> Result<i32, SweepError> {
+    let RunFlags {
+        threads,
+        resume,
+        quiet,
+        lanes,
+    } = flags;
     let shard: crate::exec::Shard = shard.parse().map_err(SweepError::Usage)?;
     check_threads(threads)?;
+    if !crate::exec::LANES.contains(&lanes) {
+        return Err(SweepError::Usage(format!(
+            "--lanes {lanes}: must be 1 (the scalar path), 2 or 4"
+        )));
+    }
     let cancel = crate::signals::install();
     let plan = crate::grid::Plan::from_file(path)?;
     let out = out.unwrap_or_else(|| PathBuf::from("results").join(&plan.grid.grid.name));
@@ -295,6 +322,7 @@ fn run_cmd(
         quiet,
         cancel,
         progress_interval,
+        lanes,
     };
     let start = Instant::now();
     let s = crate::exec::run_grid(&plan, &opts)?;

@@ -171,7 +171,12 @@ pub fn stability_columns() -> Vec<Column> {
             "1",
             "dt_stable / dt_paper (dt_predicted / dt_paper when not verified)",
         ),
-        Column::new("wall_time", F64, "s", "wall-clock time of the cell"),
+        Column::new(
+            "wall_time",
+            F64,
+            "s",
+            "wall-clock time of the cell's computations (a batch's time shared equally by its runs)",
+        ),
         Column::new("note", Str, "", "why a cell is not verified, if it is not"),
     ]
 }
@@ -392,18 +397,29 @@ pub fn run_case(
 /// coordinate leaves its start by more than the scenario's blow-up bound or
 /// a value is not finite ([`flexlink_solver::simulate`]).
 pub fn bounded(model: &Model, dt: f64, cancel: &Cancel) -> Option<Option<f64>> {
+    let m = at_step(model, dt);
+    let (outcome, h) = simulate_until(&m, cancel);
+    bounded_result(&m, &outcome, &h)
+}
+
+/// `model` run at step `dt` over its end time, sampled at its scenario's
+/// interval (as `Model::build` does).
+pub fn at_step(model: &Model, dt: f64) -> Model {
     let mut m = model.clone();
     let sim = &m.scenario.simulation;
-    // the scenario's sample interval at this step (as `Model::build` does)
     let interval = sim.sample_interval.unwrap_or(sim.end_time / 500.0);
     m.settings.n_steps = ((sim.end_time / dt) - 1e-9).ceil().max(1.0) as u64;
     m.settings.sample_every = ((interval / dt).round() as u64).max(1);
     m.settings.dt = dt;
-    let (outcome, h) = simulate_until(&m, cancel);
+    m
+}
+
+/// [`bounded`]'s answer from the run of `m` ([`at_step`]).
+pub fn bounded_result(m: &Model, outcome: &Outcome, h: &History) -> Option<Option<f64>> {
     match outcome {
         Outcome::Completed { .. } => {
             // every model has its last link's tip signal; NaN if not
-            let max = h.column(&tip_signal(&m)).map_or(f64::NAN, |tip| {
+            let max = h.column(&tip_signal(m)).map_or(f64::NAN, |tip| {
                 tip.iter().fold(0.0f64, |a, v| a.max(v.abs()))
             });
             Some(Some(max))
@@ -426,13 +442,71 @@ fn table3_value(sc: &flexlink_solver::Scenario) -> Option<f64> {
     paper::table3((ratio * 1e6).round() / 1e6, link.elements)
 }
 
-/// Searches one stability cell: cells in [`stability_columns`] order;
-/// `None` when `cancel` stopped it.
-pub fn run_stability(
-    case: &Resolved,
-    cfg: &StabilitySection,
-    cancel: &Cancel,
-) -> Option<(Vec<Cell>, Status)> {
+/// The bracket of a cell's search: runs so far, the largest step that
+/// stayed bounded (with its largest tip deflection), the smallest that blew
+/// up.
+#[derive(Debug, Default)]
+struct Bracket {
+    runs: u32,
+    lo: Option<f64>,
+    hi: Option<f64>,
+    tip_at_lo: Option<f64>,
+}
+
+impl Bracket {
+    /// A run at `dt` that stayed bounded with largest tip deflection
+    /// `Some(tip)`, or blew up (`None`).
+    fn record(&mut self, dt: f64, r: Option<f64>) {
+        self.runs += 1;
+        match r {
+            Some(tip) => {
+                if self.lo.is_none_or(|l| dt > l) {
+                    (self.lo, self.tip_at_lo) = (Some(dt), Some(tip));
+                }
+            }
+            None => self.hi = Some(self.hi.map_or(dt, |u: f64| u.min(dt))),
+        }
+    }
+}
+
+/// A stability cell after its prediction, before its verification runs.
+#[derive(Debug)]
+pub struct CellSearch {
+    /// Wall time spent on the cell so far (s).
+    spent: f64,
+    /// Table III's step, when the grid compares with it (s).
+    paper: Option<f64>,
+    /// The predicted limit and its eigenvalue.
+    pred: flexlink_solver::stability::Prediction,
+    /// Whether the verification runs fit in `max_verify_steps`.
+    attempt: bool,
+}
+
+/// What [`start_stability`] found.
+#[derive(Debug)]
+pub enum CellStart {
+    /// The prediction failed: the cell's row.
+    Done(Vec<Cell>, Status),
+    /// The search goes on with the verification runs.
+    Search(CellSearch),
+}
+
+impl CellSearch {
+    /// The steps of the two verification runs, at (1 ∓ ε) times the
+    /// predicted step (none when they would exceed `max_verify_steps`).
+    pub fn verification_steps(&self, cfg: &StabilitySection) -> Vec<f64> {
+        let h = self.pred.dt;
+        if self.attempt {
+            vec![(1.0 - cfg.epsilon) * h, (1.0 + cfg.epsilon) * h]
+        } else {
+            Vec::new()
+        }
+    }
+}
+
+/// Predicts one stability cell's step limit: its row when the prediction
+/// fails, else the search to continue.
+pub fn start_stability(case: &Resolved, cfg: &StabilitySection) -> CellStart {
     let start = Instant::now();
     let m = &case.model;
     let end = case.scenario.simulation.end_time;
@@ -440,14 +514,12 @@ pub fn run_stability(
         Some("table3") => table3_value(&case.scenario),
         _ => None,
     };
-    let signal = Cell::Str(Some(tip_signal(m)));
-    let pred = flexlink_solver::stability::predict(m);
-    let (pred, status) = match pred {
-        Ok(p) => (p, Status::Completed),
+    let pred = match flexlink_solver::stability::predict(m) {
+        Ok(p) => p,
         Err(_) => {
             let row = vec![
                 Cell::F64(Some(end)),
-                signal,
+                Cell::Str(Some(tip_signal(m))),
                 Cell::F64(None),
                 Cell::F64(None),
                 Cell::F64(None),
@@ -462,39 +534,77 @@ pub fn run_stability(
                 Cell::F64(Some(start.elapsed().as_secs_f64())),
                 Cell::Str(Some("prediction failed".into())),
             ];
-            return Some((row, Status::Failed));
+            return CellStart::Done(row, Status::Failed);
         }
     };
     let h = pred.dt;
-    let mut runs = 0u32;
-    let (mut lo, mut hi): (Option<f64>, Option<f64>) = (None, None);
-    let mut tip_at_lo: Option<f64> = None;
     let attempt = h.is_finite() && h > 0.0 && end / h <= cfg.max_verify_steps;
+    CellStart::Search(CellSearch {
+        spent: start.elapsed().as_secs_f64(),
+        paper,
+        pred,
+        attempt,
+    })
+}
+
+/// Searches one stability cell: cells in [`stability_columns`] order;
+/// `None` when `cancel` stopped it. The verification runs one after the
+/// other; `sweep run` runs those of many cells on batch lanes
+/// ([`start_stability`], [`finish_stability`]), with the same results.
+pub fn run_stability(
+    case: &Resolved,
+    cfg: &StabilitySection,
+    cancel: &Cancel,
+) -> Option<(Vec<Cell>, Status)> {
+    match start_stability(case, cfg) {
+        CellStart::Done(row, status) => Some((row, status)),
+        CellStart::Search(search) => {
+            let start = Instant::now();
+            let first = search
+                .verification_steps(cfg)
+                .iter()
+                .map(|&dt| bounded(&case.model, dt, cancel))
+                .collect::<Option<Vec<_>>>()?;
+            let spent = start.elapsed().as_secs_f64();
+            finish_stability(case, cfg, search, &first, spent, cancel)
+        }
+    }
+}
+
+/// The rest of a cell's search after its verification runs, whose results
+/// ([`bounded`], in [`CellSearch::verification_steps`] order) are `first`
+/// and whose wall time was `first_secs` (s): the bisection runs when the
+/// verification did not bracket the prediction, then the row.
+pub fn finish_stability(
+    case: &Resolved,
+    cfg: &StabilitySection,
+    search: CellSearch,
+    first: &[Option<f64>],
+    first_secs: f64,
+    cancel: &Cancel,
+) -> Option<(Vec<Cell>, Status)> {
+    let start = Instant::now();
+    let m = &case.model;
+    let end = case.scenario.simulation.end_time;
+    let steps = search.verification_steps(cfg);
+    let (spent, paper, pred, attempt) = (search.spent, search.paper, search.pred, search.attempt);
+    let signal = Cell::Str(Some(tip_signal(m)));
+    let h = pred.dt;
+    let mut b = Bracket::default();
     let mut note = if attempt {
         String::new()
     } else {
         "predicted only: verification exceeds max_verify_steps".to_string()
     };
     if attempt {
-        let mut test = |dt: f64, lo: &mut Option<f64>, hi: &mut Option<f64>, runs: &mut u32| {
-            *runs += 1;
-            match bounded(m, dt, cancel)? {
-                Some(tip) => {
-                    if lo.is_none_or(|l| dt > l) {
-                        (*lo, tip_at_lo) = (Some(dt), Some(tip));
-                    }
-                }
-                None => *hi = Some(hi.map_or(dt, |u: f64| u.min(dt))),
-            }
-            Some(())
-        };
-        test((1.0 - cfg.epsilon) * h, &mut lo, &mut hi, &mut runs)?;
-        test((1.0 + cfg.epsilon) * h, &mut lo, &mut hi, &mut runs)?;
+        for (&dt, &r) in steps.iter().zip(first) {
+            b.record(dt, r);
+        }
         let both_as_predicted =
-            lo == Some((1.0 - cfg.epsilon) * h) && hi == Some((1.0 + cfg.epsilon) * h);
+            b.lo == Some((1.0 - cfg.epsilon) * h) && b.hi == Some((1.0 + cfg.epsilon) * h);
         if !both_as_predicted {
-            while runs < cfg.max_runs {
-                let cand = match (lo, hi) {
+            while b.runs < cfg.max_runs {
+                let cand = match (b.lo, b.hi) {
                     (Some(l), Some(u)) if u > l => {
                         if u / l - 1.0 <= cfg.rel_width {
                             break;
@@ -513,13 +623,14 @@ pub fn run_stability(
                 if end / cand > cfg.max_verify_steps {
                     break;
                 }
-                test(cand, &mut lo, &mut hi, &mut runs)?;
+                b.record(cand, bounded(m, cand, cancel)?);
             }
         }
     }
     // verified only with a proper bracket, as narrow as asked (or as the
     // two verification runs at (1 ∓ ε)·h make it)
     let width = cfg.rel_width.max(2.0 * cfg.epsilon / (1.0 - cfg.epsilon)) * (1.0 + 1e-9);
+    let (lo, hi, tip_at_lo, runs) = (b.lo, b.hi, b.tip_at_lo, b.runs);
     let verified = match (lo, hi) {
         (Some(l), Some(u)) => u > l && u / l - 1.0 <= width,
         _ => false,
@@ -554,8 +665,8 @@ pub fn run_stability(
         Cell::Bool(Some(verified)),
         Cell::F64(paper),
         Cell::F64(ratio_paper),
-        Cell::F64(Some(start.elapsed().as_secs_f64())),
+        Cell::F64(Some(spent + first_secs + start.elapsed().as_secs_f64())),
         Cell::Str(Some(note)),
     ];
-    Some((row, status))
+    Some((row, Status::Completed))
 }

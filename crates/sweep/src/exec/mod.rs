@@ -61,7 +61,13 @@ pub struct RunOptions {
     pub cancel: Cancel,
     /// Time between two progress lines when stderr is not a terminal.
     pub progress_interval: Duration,
+    /// Runs per batch on SIMD lanes (`--lanes`): 1 (every run alone, on the
+    /// scalar path), 2 or 4 ([`LANES`]).
+    pub lanes: usize,
 }
+
+/// The lane counts `--lanes` accepts; the last is the default.
+pub const LANES: [usize; 3] = [1, 2, 4];
 
 /// What a run did.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -131,6 +137,12 @@ pub fn run_grid(plan: &Plan, opts: &RunOptions) -> Result<Summary, SweepError> {
         return Err(SweepError::Usage(format!(
             "--threads {}: must be from 1 to {MAX_THREADS}",
             opts.threads.unwrap_or(0)
+        )));
+    }
+    if !LANES.contains(&opts.lanes) {
+        return Err(SweepError::Usage(format!(
+            "--lanes {}: must be 1 (the scalar path), 2 or 4",
+            opts.lanes
         )));
     }
     let mut lock = prepare(out, opts.shard)?;
@@ -263,7 +275,14 @@ fn execute(
         // a worker blocked on a full channel then sees it closed
         let rx = rx;
         let work = &work;
-        s.spawn(move || pool::run_all(&pool, work, tx));
+        let lanes = opts.lanes;
+        s.spawn(move || {
+            if plan.is_stability() {
+                pool::run_stability_all(&pool, work, tx, lanes)
+            } else {
+                pool::run_all(&pool, work, tx)
+            }
+        });
         loop {
             match rx.recv_timeout(Duration::from_millis(200)) {
                 Ok(Event::Finished {

@@ -174,3 +174,253 @@ pub fn references(
             .collect()
     })
 }
+
+/// Runs the cells of a stability grid with their verification runs on
+/// batch lanes ([`flexlink_solver::batch`]): every cell is predicted, the
+/// two verification runs of all cells are grouped by topology into batches
+/// of up to `lanes` runs (runs of other topologies, and all of them with
+/// `lanes` = 1, run alone), the batches run longest first, and each cell
+/// then finishes its search (bisection runs, if any, alone) and sends its
+/// row. The rows are those of [`runner::run_stability`], value for value
+/// (each run's result is bit-identical on any lane), but for `wall_time`.
+pub fn run_stability_all(
+    pool: &rayon::ThreadPool,
+    work: &Work<'_>,
+    tx: SyncSender<Event>,
+    lanes: usize,
+) {
+    let plan = work.plan;
+    let Some(st) = &plan.grid.stability else {
+        return;
+    };
+    let stop = || work.cancel.is_cancelled() || work.halt.load(Ordering::SeqCst);
+    let send = |e: Event| drop(tx.send(e));
+    // 1. predictions
+    let started = longest_first(
+        pool,
+        work.todo.len(),
+        |k| work.todo[k].cost,
+        |k| {
+            caught(|| {
+                let resolved = plan.resolve(work.todo[k]);
+                let start = runner::start_stability(&resolved, st);
+                (resolved, start)
+            })
+        },
+        &stop,
+    );
+    let mut searches = Vec::new();
+    for (k, s) in started.into_iter().enumerate() {
+        let case = work.todo[k];
+        match s {
+            None => send(Event::Abandoned { index: case.index }),
+            Some(Err(msg)) => send(failed_event(plan, work.cols, case, &msg)),
+            Some(Ok((resolved, runner::CellStart::Done(cells, status)))) => send(Event::Finished {
+                index: case.index,
+                row: full_row(plan, work.cols, case, Some(&resolved.scenario), cells),
+                history: Vec::new(),
+                status,
+            }),
+            Some(Ok((resolved, runner::CellStart::Search(search)))) => {
+                searches.push((k, resolved, search))
+            }
+        }
+    }
+    // 2. the verification runs, in batches of one topology
+    // (cell, which verification run, model at its step)
+    let runs: Vec<(usize, usize, flexlink_solver::Model)> = searches
+        .iter()
+        .enumerate()
+        .flat_map(|(s, (_, resolved, search))| {
+            let steps = search.verification_steps(st).into_iter().enumerate();
+            steps.map(move |(j, dt)| (s, j, runner::at_step(&resolved.model, dt)))
+        })
+        .collect();
+    let batches = batches_of(&runs, lanes, pool.current_num_threads());
+    let results = longest_first(
+        pool,
+        batches.len(),
+        |b| {
+            batches[b]
+                .iter()
+                .map(|&r| run_cost(&runs[r].2))
+                .fold(0.0, f64::max)
+        },
+        |b| {
+            caught(|| {
+                let t = std::time::Instant::now();
+                let models: Vec<&flexlink_solver::Model> =
+                    batches[b].iter().map(|&r| &runs[r].2).collect();
+                let out = flexlink_solver::batch::simulate_batch_of(&models, lanes, work.cancel);
+                let share = t.elapsed().as_secs_f64() / models.len() as f64;
+                let found: Vec<_> = models
+                    .iter()
+                    .zip(&out)
+                    .map(|(m, (o, h))| runner::bounded_result(m, o, h))
+                    .collect();
+                (found, share)
+            })
+        },
+        &stop,
+    );
+    // each cell's results in its runs' order, the time of its share, and a
+    // panic's message if a batch of its runs panicked
+    type First = (Vec<Option<Option<f64>>>, f64, Option<String>);
+    let mut first: Vec<First> = (0..searches.len())
+        .map(|_| (Vec::new(), 0.0, None))
+        .collect();
+    let mut found: Vec<(usize, Option<Option<f64>>, f64, Option<String>)> = Vec::new();
+    for (b, res) in batches.iter().zip(results) {
+        for (slot, &r) in b.iter().enumerate() {
+            found.push(match &res {
+                Some(Ok((f, share))) => (r, f[slot], *share, None),
+                Some(Err(msg)) => (r, None, 0.0, Some(msg.clone())),
+                None => (r, None, 0.0, None),
+            });
+        }
+    }
+    found.sort_by_key(|f| f.0);
+    for (r, f, share, panic) in found {
+        let c = &mut first[runs[r].0];
+        c.0.push(f);
+        c.1 += share;
+        c.2 = c.2.take().or(panic);
+    }
+    // 3. the rest of each search (longest verification first), and its row
+    let costs: Vec<f64> = first.iter().map(|f| f.1).collect();
+    let cells: Vec<std::sync::Mutex<Option<_>>> = searches
+        .into_iter()
+        .zip(first)
+        .map(|c| std::sync::Mutex::new(Some(c)))
+        .collect();
+    longest_first(
+        pool,
+        cells.len(),
+        |i| costs[i],
+        |i| {
+            let Some(((k, resolved, search), (first, secs, panic))) =
+                cells[i].lock().ok().and_then(|mut c| c.take())
+            else {
+                return;
+            };
+            let case = work.todo[k];
+            if let Some(msg) = panic {
+                return send(failed_event(plan, work.cols, case, &msg));
+            }
+            let done = caught(|| {
+                let first = first.into_iter().collect::<Option<Vec<_>>>()?;
+                runner::finish_stability(&resolved, st, search, &first, secs, work.cancel)
+            });
+            send(match done {
+                Ok(Some((cells, status))) => Event::Finished {
+                    index: case.index,
+                    row: full_row(plan, work.cols, case, Some(&resolved.scenario), cells),
+                    history: Vec::new(),
+                    status,
+                },
+                Ok(None) => Event::Abandoned { index: case.index },
+                Err(msg) => failed_event(plan, work.cols, case, &msg),
+            });
+        },
+        &|| false,
+    );
+}
+
+/// `f()`, or a panic's message.
+fn caught<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|p| {
+        p.downcast_ref::<String>()
+            .cloned()
+            .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+            .unwrap_or_else(|| "panic".into())
+    })
+}
+
+/// The `failed` row of `case` with message `msg`.
+fn failed_event(plan: &Plan, cols: &[Column], case: &Case, msg: &str) -> Event {
+    Event::Finished {
+        index: case.index,
+        row: full_row(plan, cols, case, None, failed_cells(plan, msg)),
+        history: Vec::new(),
+        status: Status::Failed,
+    }
+}
+
+/// RK4 steps × reduced coordinates of a run of `m`, for scheduling.
+fn run_cost(m: &flexlink_solver::Model) -> f64 {
+    m.settings.n_steps as f64 * m.n_red() as f64
+}
+
+/// The runs `runs` (cell, verification run, model) grouped into batches of
+/// up to `lanes` runs of one batch topology and one side of the prediction
+/// (the runs above it mostly blow up early, and a lane whose run has ended
+/// idles until its batch ends), the costliest together; runs without a
+/// topology alone.
+/// A lockstep batch lasts as long as its longest run at the cost of a batch
+/// step (about `lanes / 2.5` times a run's step, for `lanes` times the
+/// work), so a run that alone costs more than a `lanes × threads`-th of all
+/// runs would set the wall time in a batch: it runs alone, on the scalar
+/// path, while the others share lanes.
+fn batches_of(
+    runs: &[(usize, usize, flexlink_solver::Model)],
+    lanes: usize,
+    threads: usize,
+) -> Vec<Vec<usize>> {
+    let total: f64 = runs.iter().map(|(_, _, m)| run_cost(m)).sum();
+    let long = total / (lanes * threads.max(1)) as f64;
+    let mut groups: Vec<((flexlink_solver::batch::Topology, usize), Vec<usize>)> = Vec::new();
+    let mut out = Vec::new();
+    for (r, (_, j, m)) in runs.iter().enumerate() {
+        let alone = lanes == 1 || run_cost(m) > long;
+        match flexlink_solver::batch::topology(m)
+            .filter(|_| !alone)
+            .map(|t| (t, *j))
+        {
+            None => out.push(vec![r]),
+            Some(t) => match groups.iter_mut().find(|(g, _)| *g == t) {
+                Some((_, v)) => v.push(r),
+                None => groups.push((t, vec![r])),
+            },
+        }
+    }
+    for (_, mut v) in groups {
+        v.sort_by(|&a, &b| {
+            run_cost(&runs[b].2)
+                .total_cmp(&run_cost(&runs[a].2))
+                .then(a.cmp(&b))
+        });
+        out.extend(v.chunks(lanes).map(|c| c.to_vec()));
+    }
+    out
+}
+
+/// `job(k)` for k in 0..n on `pool`'s threads, costliest first (`cost(k)`),
+/// each thread taking the next; `None` for the jobs not started once
+/// `stop()` holds.
+fn longest_first<T: Send>(
+    pool: &rayon::ThreadPool,
+    n: usize,
+    cost: impl Fn(usize) -> f64 + Sync,
+    job: impl Fn(usize) -> T + Sync,
+    stop: &(dyn Fn() -> bool + Sync),
+) -> Vec<Option<T>> {
+    let mut order: Vec<(f64, usize)> = (0..n).map(|k| (cost(k), k)).collect();
+    order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    let out: Vec<std::sync::Mutex<Option<T>>> =
+        (0..n).map(|_| std::sync::Mutex::new(None)).collect();
+    let next = AtomicUsize::new(0);
+    pool.broadcast(|_| loop {
+        let i = next.fetch_add(1, Ordering::SeqCst);
+        if i >= order.len() || stop() {
+            break;
+        }
+        let k = order[i].1;
+        let v = job(k);
+        if let Ok(mut slot) = out[k].lock() {
+            *slot = Some(v);
+        }
+    });
+    out.into_iter()
+        .map(|m| m.into_inner().ok().flatten())
+        .collect()
+}
