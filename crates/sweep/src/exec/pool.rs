@@ -269,7 +269,9 @@ pub fn run_stability_all(
     let mut first: Vec<First> = (0..searches.len())
         .map(|_| (Vec::new(), 0.0, None))
         .collect();
-    let mut found: Vec<(usize, Option<Option<f64>>, f64, Option<String>)> = Vec::new();
+    // (run, its result, its share of its batch's time, a panic's message)
+    type Found = (usize, Option<Option<f64>>, f64, Option<String>);
+    let mut found: Vec<Found> = Vec::new();
     for (b, res) in batches.iter().zip(results) {
         for (slot, &r) in b.iter().enumerate() {
             found.push(match &res {
