@@ -518,6 +518,10 @@ fn version_prints_the_package_version() {
     assert_eq!(e.exit_code(), 0);
     assert_eq!(
         e.to_string().trim(),
-        format!("sweep {}", env!("CARGO_PKG_VERSION"))
+        format!(
+            "sweep {} (batch lanes: {})",
+            env!("CARGO_PKG_VERSION"),
+            flexlink_solver::batch::INSTRUCTION_SET
+        )
     );
 }

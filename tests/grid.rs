@@ -1467,3 +1467,46 @@ fn stability_rows_do_not_depend_on_the_lanes() {
     assert!(e.to_string().contains("--lanes 3: must be 1"), "{e}");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// An ordinary grid's rows and histories are the same, value for value (but
+/// `wall_time`), whether its cases share batch lanes or run alone.
+#[test]
+fn grid_rows_and_histories_do_not_depend_on_the_lanes() {
+    let d = tmpdir("grid-lanes");
+    let g = write(&d, "g.toml", &small_grid(""));
+    let mut runs = Vec::new();
+    for (lanes, threads) in [("1", "2"), ("4", "1"), ("2", "2")] {
+        let out = d.join(format!("out-{lanes}-{threads}"));
+        sweep(&[
+            "run",
+            g.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "-q",
+            "--lanes",
+            lanes,
+            "--threads",
+            threads,
+        ])
+        .unwrap();
+        let mut rows = read_rows(&out);
+        for r in &mut rows {
+            assert!(r.remove("wall_time").is_some());
+        }
+        rows.sort_by_key(|r| r["case_index"].parse::<u64>().unwrap());
+        let mut hist = read_parts(&out.join("histories"));
+        hist.sort_by(|a, b| {
+            (&a["case_id"], a["t"].parse::<f64>().unwrap())
+                .partial_cmp(&(&b["case_id"], b["t"].parse::<f64>().unwrap()))
+                .unwrap()
+        });
+        runs.push((rows, hist));
+    }
+    assert_eq!(runs[0].0.len(), 6);
+    assert!(runs[0].1.len() > 6);
+    for r in &runs[1..] {
+        assert_eq!(r.0, runs[0].0, "cases");
+        assert_eq!(r.1, runs[0].1, "histories");
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}

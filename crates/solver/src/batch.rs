@@ -34,6 +34,21 @@ use crate::simulate::{
 };
 use crate::system::{aux_rates, Aux, N_AUX};
 
+/// The instruction set of the batch lanes, chosen when the program is
+/// built: four lanes on AVX registers, or arrays in SSE2 (NEON on aarch64)
+/// registers. Neither uses fused multiply-adds, so results are the same
+/// bits on every machine.
+#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+pub const INSTRUCTION_SET: &str = "AVX, 4 lanes of f64 per register, no FMA";
+/// See the AVX definition.
+#[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+pub const INSTRUCTION_SET: &str = "128-bit vectors, 2 lanes of f64 per register, no FMA";
+
+/// [`INSTRUCTION_SET`].
+pub fn instruction_set() -> &'static str {
+    INSTRUCTION_SET
+}
+
 /// What runs of one batch share: the number of elements of the clamped
 /// chain and each element's strain measure.
 #[derive(Clone, Debug, PartialEq)]

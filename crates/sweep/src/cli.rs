@@ -47,11 +47,24 @@ use flexlink_solver::{Model, Outcome, Scenario};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// The version `sweep --version` prints: the package's, and the batch
+/// lanes' instruction set.
+fn version() -> &'static str {
+    static V: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    V.get_or_init(|| {
+        format!(
+            "{} (batch lanes: {})",
+            env!("CARGO_PKG_VERSION"),
+            flexlink_solver::batch::INSTRUCTION_SET
+        )
+    })
+}
+
 /// Command-line arguments.
 #[derive(Debug, Parser)]
 #[command(
     name = "sweep",
-    version,
+    version = version(),
     about = "flexlink: flexible-link manipulator simulations, TOML in, Parquet out"
 )]
 pub struct Cli {
@@ -663,6 +676,14 @@ fn check_cmd(path: &Path, shard: Option<&str>, threads: Option<usize>) -> Result
             "integrator generalized_alpha (implicit, no stability limit on the step): spectral radius {spectral_radius}, Newton tolerance {:e}, at most {} iterations per attempt",
             policy.tolerance, policy.max_iterations
         ),
+    }
+    match flexlink_solver::batch::topology(&model) {
+        Some(t) => println!(
+            "batch lanes: runs of this topology ({} elements) share batches in sweep run, on {}",
+            t.elements,
+            flexlink_solver::batch::instruction_set()
+        ),
+        None => println!("batch lanes: none (runs of this model take the scalar path)"),
     }
     Ok(0)
 }

@@ -313,6 +313,27 @@ pub fn run_case(
     let start = Instant::now();
     let (outcome, h) = simulate_until(&case.model, cancel);
     let wall = start.elapsed().as_secs_f64();
+    case_result(
+        case,
+        compare,
+        reference,
+        keep_history,
+        hist_cols,
+        (outcome, h, wall),
+    )
+}
+
+/// [`run_case`]'s metrics, history rows and status from its run `ran`:
+/// outcome, history and wall time (s; a batch's time shared by its runs).
+pub fn case_result(
+    case: &Resolved,
+    compare: &str,
+    reference: Option<&Reference>,
+    keep_history: bool,
+    hist_cols: &[Column],
+    ran: (Outcome, History, f64),
+) -> Option<CaseResult> {
+    let (outcome, h, wall) = ran;
     let tip = h.column(&tip_signal(&case.model)).unwrap_or(&[]);
     let col = |n: &str| h.column(n).unwrap_or(&[]);
     let (ke, u, w, d, wm) = (

@@ -265,6 +265,7 @@ fn execute(
         keep_hist,
         cancel: &opts.cancel,
         halt: &halt,
+        lanes: opts.lanes,
     };
     let flush_rows = plan.grid.grid.flush_rows;
     let (tx, rx) = mpsc::sync_channel::<Event>((2 * flush_rows).max(4 * threads));

@@ -55,6 +55,8 @@ pub struct Work<'a> {
     pub cancel: &'a Cancel,
     /// Set by the writer when it fails: no new case starts.
     pub halt: &'a AtomicBool,
+    /// Runs per batch on SIMD lanes (1: every case alone).
+    pub lanes: usize,
 }
 
 /// Runs every case of `work.todo` on `pool`, longest first, sending one
@@ -68,16 +70,137 @@ pub fn run_all(pool: &rayon::ThreadPool, work: &Work<'_>, tx: SyncSender<Event>)
         .collect();
     order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     let next = AtomicUsize::new(0);
-    pool.broadcast(|_| loop {
+    let take = || {
         let k = next.fetch_add(1, Ordering::SeqCst);
-        if k >= order.len() || work.cancel.is_cancelled() || work.halt.load(Ordering::SeqCst) {
-            break;
-        }
-        let event = run_one(work, work.todo[order[k].1]);
-        if tx.send(event).is_err() {
-            break; // the writer is gone
+        let stop = work.cancel.is_cancelled() || work.halt.load(Ordering::SeqCst);
+        (k < order.len() && !stop).then(|| work.todo[order[k].1])
+    };
+    pool.broadcast(|_| {
+        while let Some(case) = take() {
+            let events = if work.lanes > 1 {
+                run_batch(work, case, &take)
+            } else {
+                vec![run_one(work, case)]
+            };
+            for event in events {
+                if tx.send(event).is_err() {
+                    return; // the writer is gone
+                }
+            }
         }
     });
+}
+
+/// Runs `case` and, when its model has a batch topology, up to `lanes − 1`
+/// more cases taken next (`take`, longest first) with the same topology,
+/// in one batch ([`flexlink_solver::batch`]); the cases taken with another
+/// topology run alone after it. One event per case, in the order run.
+fn run_batch<'c>(
+    work: &Work<'_>,
+    case: &'c Case,
+    take: &dyn Fn() -> Option<&'c Case>,
+) -> Vec<Event> {
+    let plan = work.plan;
+    let first = match caught(|| plan.resolve(case)) {
+        Ok(r) => r,
+        Err(_) => return vec![run_one(work, case)],
+    };
+    let Some(top) = flexlink_solver::batch::topology(&first.model) else {
+        return vec![run_resolved(work, case, &first)];
+    };
+    let mut batch = vec![(case, first)];
+    let mut others = Vec::new();
+    while batch.len() < work.lanes {
+        let Some(c) = take() else { break };
+        match caught(|| plan.resolve(c)) {
+            Ok(r) if flexlink_solver::batch::topology(&r.model).as_ref() == Some(&top) => {
+                batch.push((c, r))
+            }
+            _ => others.push(c),
+        }
+    }
+    let mut events = run_lanes(work, &batch);
+    events.extend(others.into_iter().map(|c| run_one(work, c)));
+    events
+}
+
+/// The cases `batch` (of one topology, resolved) in one batch of lanes;
+/// if the batch panics, each case alone.
+fn run_lanes(work: &Work<'_>, batch: &[(&Case, crate::grid::Resolved)]) -> Vec<Event> {
+    let plan = work.plan;
+    let t = std::time::Instant::now();
+    let models: Vec<&flexlink_solver::Model> = batch.iter().map(|(_, r)| &r.model).collect();
+    let ran = match caught(|| {
+        flexlink_solver::batch::simulate_batch_of(&models, work.lanes, work.cancel)
+    }) {
+        Ok(ran) => ran,
+        Err(_) => {
+            return batch
+                .iter()
+                .map(|(c, r)| run_resolved(work, c, r))
+                .collect()
+        }
+    };
+    let share = t.elapsed().as_secs_f64() / batch.len() as f64;
+    batch
+        .iter()
+        .zip(ran)
+        .map(|((case, resolved), (outcome, h))| {
+            let reference = plan
+                .reference_of
+                .get(case.index)
+                .and_then(|r| work.references.get(r));
+            let result = caught(|| {
+                runner::case_result(
+                    resolved,
+                    &plan.compare,
+                    reference,
+                    work.keep_hist,
+                    work.hist_cols,
+                    (outcome, h, share),
+                )
+            });
+            finished(work, case, Some(&resolved.scenario), result)
+        })
+        .collect()
+}
+
+/// The event of a case whose run gave `result`: its row, abandoned
+/// (cancelled), or a `failed` row with the panic's message.
+fn finished(
+    work: &Work<'_>,
+    case: &Case,
+    scenario: Option<&flexlink_solver::Scenario>,
+    result: Result<Option<runner::CaseResult>, String>,
+) -> Event {
+    match result {
+        Ok(Some((metrics, history, status))) => Event::Finished {
+            index: case.index,
+            row: full_row(work.plan, work.cols, case, scenario, metrics),
+            history,
+            status,
+        },
+        Ok(None) => Event::Abandoned { index: case.index },
+        Err(msg) => failed_event(work.plan, work.cols, case, &msg),
+    }
+}
+
+/// [`run_one`] for a case already resolved (an ordinary grid's case).
+fn run_resolved(work: &Work<'_>, case: &Case, resolved: &crate::grid::Resolved) -> Event {
+    let plan = work.plan;
+    let result = caught(|| {
+        runner::run_case(
+            resolved,
+            &plan.compare,
+            plan.reference_of
+                .get(case.index)
+                .and_then(|r| work.references.get(r)),
+            work.keep_hist,
+            work.hist_cols,
+            work.cancel,
+        )
+    });
+    finished(work, case, Some(&resolved.scenario), result)
 }
 
 /// Runs one case; a panic becomes a `failed` row with its message.

@@ -572,6 +572,16 @@ profile = { kind = "pulse", t0 = 0.0, t1 = 5e-4, t2 = 1e-3 }
                         .clone();
                 apply(&mut tree, &format!("{head}.profile"), &sine).unwrap();
             }
+            // a motion's rate needs a motion kind that takes one
+            if name.ends_with("motion.rate") {
+                let head = name.rsplit_once(".motion.").unwrap().0;
+                let spin: Value = toml::from_str::<toml::Table>(
+                    "m = { kind = \"spin_up\", rate = 1.0, rise_time = 1.0 }",
+                )
+                .unwrap()["m"]
+                    .clone();
+                apply(&mut tree, &format!("{head}.motion"), &spin).unwrap();
+            }
             let value: Value = toml::from_str::<toml::Table>(&format!("v = {}", d.example))
                 .unwrap_or_else(|e| panic!("{}: example {}: {e}", d.name, d.example))["v"]
                 .clone();
