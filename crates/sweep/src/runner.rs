@@ -82,7 +82,7 @@ pub fn metric_columns() -> Vec<Column> {
         Column::new("blowup_time", F64, "s", "time at which an unstable run was stopped (the end of the failed step for not_converged)"),
         Column::new("message", Str, "", "why a run blew up, did not converge or failed"),
         Column::new("steps", I64, "1", "time steps taken"),
-        Column::new("wall_time", F64, "s", "wall-clock time of the case"),
+        Column::new("wall_time", F64, "s", "wall-clock time of the run (a batch's time shared equally by its runs)"),
         Column::new("tip_deflection_max", F64, "m", "largest |tip deflection| of the last link"),
         Column::new("tip_deflection_final", F64, "m", "tip deflection of the last link at the end"),
         Column::new("static_tip_deflection", F64, "m", "linear static tip deflection under the final loads (clamped base, constant/step/ramp loads)"),
