@@ -32,6 +32,28 @@ fn rate<const W: usize, const C: usize>() -> f64 {
     (2 * W * C * iters) as f64 / best
 }
 
+/// [`rate`] on the batch lanes' `F4` (one AVX register where the build has
+/// AVX), 12 chains.
+fn rate_f4() -> f64 {
+    use flexlink_solver::lanes::{Lane, F4};
+    let b = black_box(F4::splat(0.999_999_9));
+    let c = black_box(F4::splat(1e-9));
+    let mut acc = [F4::splat(1.0); 12];
+    let iters = 20_000_000 / (4 * 12);
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let t = Instant::now();
+        for _ in 0..iters {
+            for a in acc.iter_mut() {
+                *a = *a * b + c;
+            }
+        }
+        black_box(&acc);
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    (2 * 4 * 12 * iters) as f64 / best
+}
+
 fn main() {
     println!(
         "scalar, 1 chain:            {:6.2} GFLOP/s",
@@ -49,4 +71,5 @@ fn main() {
         "4 lanes, 8 chains:          {:6.2} GFLOP/s",
         rate::<4, 8>() / 1e9
     );
+    println!("F4 (batch lanes), 12 chains: {:6.2} GFLOP/s", rate_f4() / 1e9);
 }
