@@ -71,5 +71,8 @@ fn main() {
         "4 lanes, 8 chains:          {:6.2} GFLOP/s",
         rate::<4, 8>() / 1e9
     );
-    println!("F4 (batch lanes), 12 chains: {:6.2} GFLOP/s", rate_f4() / 1e9);
+    println!(
+        "F4 (batch lanes), 12 chains: {:6.2} GFLOP/s",
+        rate_f4() / 1e9
+    );
 }

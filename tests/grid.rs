@@ -1425,25 +1425,12 @@ fn stability_rows_do_not_depend_on_the_lanes() {
     let g = write(&d, "g.toml", &text);
     let mut tables = Vec::new();
     for (lanes, threads) in [("1", "2"), ("2", "1"), ("4", "1"), ("4", "2")] {
-        let out = d.join(format!("out-{lanes}-{threads}"));
-        sweep(&[
-            "run",
-            g.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "-q",
-            "--lanes",
+        tables.push(rows_with_lanes(
+            &g,
+            &d.join(format!("out-{lanes}-{threads}")),
             lanes,
-            "--threads",
             threads,
-        ])
-        .unwrap();
-        let mut rows = read_rows(&out);
-        for r in &mut rows {
-            assert!(r.remove("wall_time").is_some());
-        }
-        rows.sort_by_key(|r| r["case_index"].parse::<u64>().unwrap());
-        tables.push(rows);
+        ));
     }
     assert_eq!(tables[0].len(), 6);
     assert!(
@@ -1477,29 +1464,11 @@ fn grid_rows_and_histories_do_not_depend_on_the_lanes() {
     let mut runs = Vec::new();
     for (lanes, threads) in [("1", "2"), ("4", "1"), ("2", "2")] {
         let out = d.join(format!("out-{lanes}-{threads}"));
-        sweep(&[
-            "run",
-            g.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "-q",
-            "--lanes",
-            lanes,
-            "--threads",
-            threads,
-        ])
-        .unwrap();
-        let mut rows = read_rows(&out);
-        for r in &mut rows {
-            assert!(r.remove("wall_time").is_some());
-        }
-        rows.sort_by_key(|r| r["case_index"].parse::<u64>().unwrap());
+        let rows = rows_with_lanes(&g, &out, lanes, threads);
         let mut hist = read_parts(&out.join("histories"));
-        hist.sort_by(|a, b| {
-            (&a["case_id"], a["t"].parse::<f64>().unwrap())
-                .partial_cmp(&(&b["case_id"], b["t"].parse::<f64>().unwrap()))
-                .unwrap()
-        });
+        let key =
+            |r: &BTreeMap<String, String>| (r["case_id"].clone(), r["t"].parse::<f64>().unwrap());
+        hist.sort_by(|a, b| key(a).partial_cmp(&key(b)).unwrap());
         runs.push((rows, hist));
     }
     assert_eq!(runs[0].0.len(), 6);
@@ -1509,4 +1478,32 @@ fn grid_rows_and_histories_do_not_depend_on_the_lanes() {
         assert_eq!(r.1, runs[0].1, "histories");
     }
     std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// Runs grid file `g` into `out` with `--lanes lanes --threads threads`;
+/// its main table's rows without `wall_time`, in case order.
+fn rows_with_lanes(
+    g: &Path,
+    out: &Path,
+    lanes: &str,
+    threads: &str,
+) -> Vec<BTreeMap<String, String>> {
+    sweep(&[
+        "run",
+        g.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+        "--lanes",
+        lanes,
+        "--threads",
+        threads,
+    ])
+    .unwrap();
+    let mut rows = read_rows(out);
+    for r in &mut rows {
+        assert!(r.remove("wall_time").is_some());
+    }
+    rows.sort_by_key(|r| r["case_index"].parse::<u64>().unwrap());
+    rows
 }

@@ -200,17 +200,17 @@ impl<'m> LaneRun<'m> {
 
     /// Ends the lane's run with `outcome` after `steps` steps.
     fn end(&mut self, outcome: Outcome, steps: u64) {
-        let nc = self.history.signals.len();
-        let ns = self.history.t.len();
-        let flat = std::mem::take(&mut self.flat);
-        self.history.columns = (0..nc)
-            .map(|c| (0..ns).map(|k| flat[k * nc + c]).collect())
-            .collect();
-        self.history.stats = Stats {
+        let stats = Stats {
             steps,
             evaluations: 4 * steps,
             ..Stats::default()
         };
+        let (signals, t) = (
+            std::mem::take(&mut self.history.signals),
+            std::mem::take(&mut self.history.t),
+        );
+        self.history = History::from_samples(signals, t, &self.flat, stats);
+        self.flat = Vec::new();
         self.outcome = Some(outcome);
     }
 }

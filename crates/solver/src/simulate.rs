@@ -159,6 +159,28 @@ pub struct History {
 }
 
 impl History {
+    /// The history of samples at times `t` whose values, sample after
+    /// sample, are `flat` (as `observe::sample` writes them), and the
+    /// integrator's counts.
+    pub fn from_samples(signals: Vec<Signal>, t: Vec<f64>, flat: &[f64], stats: Stats) -> History {
+        let nc = signals.len();
+        let ns = t.len();
+        assert_eq!(
+            flat.len(),
+            ns * nc,
+            "observe::sample and observe::signals disagree"
+        );
+        let columns = (0..nc)
+            .map(|c| (0..ns).map(|k| flat[k * nc + c]).collect())
+            .collect();
+        History {
+            signals,
+            t,
+            columns,
+            stats,
+        }
+    }
+
     /// Column by name.
     pub fn column(&self, name: &str) -> Option<&[f64]> {
         self.signals
@@ -483,23 +505,5 @@ pub fn simulate_observed(
             sample(model, ws, s, &mut flat);
             on_progress(s.t);
         });
-    let nc = sigs.len();
-    let ns = t.len();
-    assert_eq!(
-        flat.len(),
-        ns * nc,
-        "observe::sample and observe::signals disagree"
-    );
-    let columns = (0..nc)
-        .map(|c| (0..ns).map(|k| flat[k * nc + c]).collect())
-        .collect();
-    (
-        outcome,
-        History {
-            signals: sigs,
-            t,
-            columns,
-            stats,
-        },
-    )
+    (outcome, History::from_samples(sigs, t, &flat, stats))
 }

@@ -206,49 +206,18 @@ fn run_resolved(work: &Work<'_>, case: &Case, resolved: &crate::grid::Resolved) 
 /// Runs one case; a panic becomes a `failed` row with its message.
 fn run_one(work: &Work<'_>, case: &Case) -> Event {
     let plan = work.plan;
-    let res = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        let resolved = &plan.resolve(case);
-        let ran = match &plan.grid.stability {
-            Some(st) => {
-                runner::run_stability(resolved, st, work.cancel).map(|(r, s)| (r, Vec::new(), s))
-            }
-            None => runner::run_case(
-                resolved,
-                &plan.compare,
-                plan.reference_of
-                    .get(case.index)
-                    .and_then(|r| work.references.get(r)),
-                work.keep_hist,
-                work.hist_cols,
-                work.cancel,
-            ),
-        };
-        ran.map(|(metrics, history, status)| {
-            let row = full_row(plan, work.cols, case, Some(&resolved.scenario), metrics);
-            (row, history, status)
-        })
-    }));
-    match res {
-        Ok(Some((row, history, status))) => Event::Finished {
-            index: case.index,
-            row,
-            history,
-            status,
-        },
-        Ok(None) => Event::Abandoned { index: case.index },
-        Err(p) => {
-            let msg = p
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_else(|| "panic".into());
-            Event::Finished {
-                index: case.index,
-                row: full_row(plan, work.cols, case, None, failed_cells(plan, &msg)),
-                history: Vec::new(),
-                status: Status::Failed,
-            }
+    let resolved = match caught(|| plan.resolve(case)) {
+        Ok(r) => r,
+        Err(msg) => return failed_event(plan, work.cols, case, &msg),
+    };
+    match &plan.grid.stability {
+        Some(st) => {
+            let result = caught(|| {
+                runner::run_stability(&resolved, st, work.cancel).map(|(r, s)| (r, Vec::new(), s))
+            });
+            finished(work, case, Some(&resolved.scenario), result)
         }
+        None => run_resolved(work, case, &resolved),
     }
 }
 
