@@ -122,3 +122,41 @@ fn generalized_alpha_steps_do_not_allocate() {
         );
     }
 }
+
+/// The batch lanes allocate when a batch starts and when it ends, never per
+/// step: four lanes of 3 000 steps allocate as often as four of 1 000 (two
+/// samples each).
+#[test]
+fn batch_lane_steps_do_not_allocate() {
+    use flexlink_solver::batch::simulate_lanes;
+    use flexlink_solver::lanes::F4;
+    let count = |end: f64| {
+        let text = cantilever_toml(0.05, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, end);
+        let text: String = text
+            .lines()
+            .map(|l| {
+                if l.starts_with("sample_interval") {
+                    format!("sample_interval = {end:e}\n")
+                } else {
+                    format!("{l}\n")
+                }
+            })
+            .collect();
+        let m = model(&text);
+        let never = flexlink_solver::Cancel::never();
+        let before = allocations();
+        let out = simulate_lanes::<F4>(&[&m, &m, &m, &m], &never);
+        let n = allocations() - before;
+        assert!(
+            out.iter().all(
+                |(o, h)| matches!(o, flexlink_solver::Outcome::Completed { .. }) && h.t.len() == 2
+            ),
+            "{:?}",
+            out[0].0
+        );
+        n
+    };
+    let (short, long) = (count(1e-3), count(3e-3));
+    assert!(short > 0);
+    assert_eq!(long, short, "allocations grow with the steps");
+}
