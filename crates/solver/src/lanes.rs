@@ -235,9 +235,16 @@ impl Lanes for F2 {
 #[repr(transparent)]
 pub struct F4(std::arch::x86_64::__m256d);
 
+/// Four `f64` lanes (see the AVX definition).
+#[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+#[derive(Clone, Copy, Debug)]
+#[repr(align(32))]
+pub struct F4([f64; 4]);
+
+/// The arithmetic of [`F4`] on AVX registers.
 #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
-mod f4_avx {
-    use super::{Lane, Lanes, F4};
+mod f4_ops {
+    use super::F4;
     use std::arch::x86_64::*;
     use std::ops::{Add, Div, Mul, Neg, Sub};
 
@@ -254,18 +261,26 @@ mod f4_avx {
             // SAFETY: as in `to_array`
             F4(unsafe { std::mem::transmute::<[f64; 4], __m256d>(a) })
         }
-    }
-
-    impl Default for F4 {
         #[inline(always)]
-        fn default() -> F4 {
-            F4::from_array([0.0; 4])
+        pub(super) fn splat_lanes(v: f64) -> F4 {
+            // SAFETY: the build enables AVX (cfg above)
+            F4(unsafe { _mm256_set1_pd(v) })
         }
-    }
-
-    impl PartialEq for F4 {
-        fn eq(&self, o: &F4) -> bool {
-            self.to_array() == o.to_array()
+        /// Correctly rounded, as `f64::sqrt`.
+        #[inline(always)]
+        pub(super) fn sqrt_lanes(self) -> F4 {
+            // SAFETY: the build enables AVX
+            F4(unsafe { _mm256_sqrt_pd(self.0) })
+        }
+        #[inline(always)]
+        pub(super) fn abs_lanes(self) -> F4 {
+            // SAFETY: the build enables AVX
+            F4(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0) })
+        }
+        #[inline(always)]
+        pub(super) fn max_lanes(self, o: F4) -> F4 {
+            // SAFETY: the build enables AVX
+            F4(unsafe { _mm256_max_pd(self.0, o.0) })
         }
     }
 
@@ -275,7 +290,7 @@ mod f4_avx {
                 type Output = F4;
                 #[inline(always)]
                 fn $f(self, o: F4) -> F4 {
-                    // SAFETY: the build enables AVX (cfg above)
+                    // SAFETY: the build enables AVX
                     F4(unsafe { $intr(self.0, o.0) })
                 }
             }
@@ -295,63 +310,12 @@ mod f4_avx {
             F4(unsafe { _mm256_xor_pd(self.0, _mm256_set1_pd(-0.0)) })
         }
     }
-
-    impl Lane for F4 {
-        #[inline(always)]
-        fn splat(v: f64) -> F4 {
-            // SAFETY: the build enables AVX
-            F4(unsafe { _mm256_set1_pd(v) })
-        }
-        #[inline(always)]
-        fn sqrt(self) -> F4 {
-            // SAFETY: the build enables AVX; correctly rounded, as f64::sqrt
-            F4(unsafe { _mm256_sqrt_pd(self.0) })
-        }
-        #[inline(always)]
-        fn atan2(self, x: F4) -> F4 {
-            let (y, x) = (self.to_array(), x.to_array());
-            F4::from_array(std::array::from_fn(|l| y[l].atan2(x[l])))
-        }
-    }
-
-    impl Lanes for F4 {
-        const W: usize = 4;
-        #[inline(always)]
-        fn from_fn(f: impl FnMut(usize) -> f64) -> F4 {
-            F4::from_array(std::array::from_fn(f))
-        }
-        #[inline(always)]
-        fn get(&self, l: usize) -> f64 {
-            self.to_array()[l]
-        }
-        #[inline(always)]
-        fn set(&mut self, l: usize, v: f64) {
-            let mut a = self.to_array();
-            a[l] = v;
-            *self = F4::from_array(a);
-        }
-        #[inline(always)]
-        fn abs(self) -> F4 {
-            // SAFETY: the build enables AVX
-            F4(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0) })
-        }
-        #[inline(always)]
-        fn max(self, o: F4) -> F4 {
-            // SAFETY: the build enables AVX
-            F4(unsafe { _mm256_max_pd(self.0, o.0) })
-        }
-    }
 }
 
-/// Four `f64` lanes (see the AVX definition).
+/// The arithmetic of [`F4`] on arrays.
 #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[repr(align(32))]
-pub struct F4([f64; 4]);
-
-#[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
-mod f4_array {
-    use super::{Lane, Lanes, F4};
+mod f4_ops {
+    use super::F4;
     use std::ops::{Add, Div, Mul, Neg, Sub};
 
     impl F4 {
@@ -364,6 +328,22 @@ mod f4_array {
         #[inline(always)]
         pub fn from_array(a: [f64; 4]) -> F4 {
             F4(a)
+        }
+        #[inline(always)]
+        pub(super) fn splat_lanes(v: f64) -> F4 {
+            F4([v; 4])
+        }
+        #[inline(always)]
+        pub(super) fn sqrt_lanes(self) -> F4 {
+            F4(self.0.map(f64::sqrt))
+        }
+        #[inline(always)]
+        pub(super) fn abs_lanes(self) -> F4 {
+            F4(self.0.map(f64::abs))
+        }
+        #[inline(always)]
+        pub(super) fn max_lanes(self, o: F4) -> F4 {
+            F4(std::array::from_fn(|l| self.0[l].max(o.0[l])))
         }
     }
 
@@ -391,43 +371,59 @@ mod f4_array {
             F4(self.0.map(|v| -v))
         }
     }
+}
 
-    impl Lane for F4 {
-        #[inline(always)]
-        fn splat(v: f64) -> F4 {
-            F4([v; 4])
-        }
-        #[inline(always)]
-        fn sqrt(self) -> F4 {
-            F4(self.0.map(f64::sqrt))
-        }
-        #[inline(always)]
-        fn atan2(self, x: F4) -> F4 {
-            F4(std::array::from_fn(|l| self.0[l].atan2(x.0[l])))
-        }
+impl Default for F4 {
+    #[inline(always)]
+    fn default() -> F4 {
+        F4::splat_lanes(0.0)
     }
+}
 
-    impl Lanes for F4 {
-        const W: usize = 4;
-        #[inline(always)]
-        fn from_fn(f: impl FnMut(usize) -> f64) -> F4 {
-            F4(std::array::from_fn(f))
-        }
-        #[inline(always)]
-        fn get(&self, l: usize) -> f64 {
-            self.0[l]
-        }
-        #[inline(always)]
-        fn set(&mut self, l: usize, v: f64) {
-            self.0[l] = v;
-        }
-        #[inline(always)]
-        fn abs(self) -> F4 {
-            F4(self.0.map(f64::abs))
-        }
-        #[inline(always)]
-        fn max(self, o: F4) -> F4 {
-            F4(std::array::from_fn(|l| self.0[l].max(o.0[l])))
-        }
+impl PartialEq for F4 {
+    fn eq(&self, o: &F4) -> bool {
+        self.to_array() == o.to_array()
+    }
+}
+
+impl Lane for F4 {
+    #[inline(always)]
+    fn splat(v: f64) -> F4 {
+        F4::splat_lanes(v)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> F4 {
+        self.sqrt_lanes()
+    }
+    #[inline(always)]
+    fn atan2(self, x: F4) -> F4 {
+        let (y, x) = (self.to_array(), x.to_array());
+        F4::from_array(std::array::from_fn(|l| y[l].atan2(x[l])))
+    }
+}
+
+impl Lanes for F4 {
+    const W: usize = 4;
+    #[inline(always)]
+    fn from_fn(f: impl FnMut(usize) -> f64) -> F4 {
+        F4::from_array(std::array::from_fn(f))
+    }
+    #[inline(always)]
+    fn get(&self, l: usize) -> f64 {
+        self.to_array()[l]
+    }
+    #[inline(always)]
+    fn set(&mut self, l: usize, v: f64) {
+        let mut a = self.to_array();
+        a[l] = v;
+        *self = F4::from_array(a);
+    }
+    #[inline(always)]
+    fn abs(self) -> F4 {
+        self.abs_lanes()
+    }
+    #[inline(always)]
+    fn max(self, o: F4) -> F4 {
+        self.max_lanes(o)
     }
 }
