@@ -66,7 +66,7 @@ pub fn run_all(pool: &rayon::ThreadPool, work: &Work<'_>, tx: SyncSender<Event>)
         .todo
         .iter()
         .enumerate()
-        .map(|(k, c)| (cost(work.plan, c), k))
+        .map(|(k, c)| (c.cost, k))
         .collect();
     order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     let next = AtomicUsize::new(0);
@@ -203,35 +203,13 @@ fn run_resolved(work: &Work<'_>, case: &Case, resolved: &crate::grid::Resolved) 
     finished(work, case, Some(&resolved.scenario), result)
 }
 
-/// Runs one case; a panic becomes a `failed` row with its message.
+/// Runs one case of an ordinary grid; a panic becomes a `failed` row with
+/// its message.
 fn run_one(work: &Work<'_>, case: &Case) -> Event {
-    let plan = work.plan;
-    let resolved = match caught(|| plan.resolve(case)) {
-        Ok(r) => r,
-        Err(msg) => return failed_event(plan, work.cols, case, &msg),
-    };
-    match &plan.grid.stability {
-        Some(st) => {
-            let result = caught(|| {
-                runner::run_stability(&resolved, st, work.cancel).map(|(r, s)| (r, Vec::new(), s))
-            });
-            finished(work, case, Some(&resolved.scenario), result)
-        }
-        None => run_resolved(work, case, &resolved),
+    match caught(|| work.plan.resolve(case)) {
+        Ok(resolved) => run_resolved(work, case, &resolved),
+        Err(msg) => failed_event(work.plan, work.cols, case, &msg),
     }
-}
-
-/// Estimated cost of a case (RK4 steps × reduced DOF), for scheduling only.
-fn cost(plan: &Plan, case: &Case) -> f64 {
-    if !plan.is_stability() {
-        return case.cost;
-    }
-    let r = plan.resolve(case);
-    let m = &r.model;
-    let steps = flexlink_solver::stability::predict(m)
-        .map(|p| r.scenario.simulation.end_time / p.dt)
-        .unwrap_or(0.0);
-    steps * m.n_red() as f64
 }
 
 /// The reference signals of the cases in `todo` (recomputed in every shard:
