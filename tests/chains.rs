@@ -334,18 +334,7 @@ fn the_energy_balance_closes_with_prescribed_motions() {
     );
     let (out, h) = simulate(&model(&text));
     assert!(matches!(out, Outcome::Completed { .. }), "{out:?}");
-    let c = |n: &str| h.column(n).unwrap();
-    let (ke, u, w, d, wm) = (
-        c("kinetic_energy"),
-        c("strain_energy"),
-        c("external_work"),
-        c("dissipated_energy"),
-        c("neglected_inertia_work"),
-    );
-    let emax = (0..h.t.len()).map(|k| ke[k] + u[k]).fold(0.0, f64::max);
-    let bal = (0..h.t.len())
-        .map(|k| (ke[k] + u[k] - w[k] + d[k] - wm[k]).abs())
-        .fold(0.0, f64::max);
+    let (bal, emax) = crate::common::energy_balance(&h);
     eprintln!("prescribed motions: max |KE + U − W + D − W_M| = {bal:.3e} J of max KE + U = {emax:.3e} J ({:.2e})", bal / emax);
     assert!(emax > 1e-3);
     assert!(bal < 1e-6 * emax, "energy balance {bal} of {emax}");

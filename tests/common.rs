@@ -3,6 +3,26 @@
 
 use flexlink_solver::{Model, Scenario};
 
+/// The energy balance of a history: the largest |KE + U − W + D − W_M| and
+/// the largest KE + U over its samples (J).
+pub fn energy_balance(h: &flexlink_solver::History) -> (f64, f64) {
+    let c = |n: &str| h.column(n).unwrap();
+    let (ke, u, w, d, wm) = (
+        c("kinetic_energy"),
+        c("strain_energy"),
+        c("external_work"),
+        c("dissipated_energy"),
+        c("neglected_inertia_work"),
+    );
+    let mut bal: f64 = 0.0;
+    let mut emax: f64 = 0.0;
+    for k in 0..ke.len() {
+        bal = bal.max((ke[k] + u[k] - w[k] + d[k] - wm[k]).abs());
+        emax = emax.max(ke[k] + u[k]);
+    }
+    (bal, emax)
+}
+
 /// xorshift64* — deterministic, seeded.
 pub struct Rng(u64);
 

@@ -59,20 +59,7 @@ fn diff(a: &History, b: &History, sig: &str) -> (f64, f64) {
 
 /// Largest |KE + U − W + D − W_M| over a history, relative to max(KE + U).
 fn energy_balance(h: &History) -> f64 {
-    let c = |n: &str| h.column(n).unwrap();
-    let (ke, u, w, d, wm) = (
-        c("kinetic_energy"),
-        c("strain_energy"),
-        c("external_work"),
-        c("dissipated_energy"),
-        c("neglected_inertia_work"),
-    );
-    let mut bal: f64 = 0.0;
-    let mut emax: f64 = 0.0;
-    for k in 0..ke.len() {
-        bal = bal.max((ke[k] + u[k] - w[k] + d[k] - wm[k]).abs());
-        emax = emax.max(ke[k] + u[k]);
-    }
+    let (bal, emax) = crate::common::energy_balance(h);
     bal / emax
 }
 

@@ -577,24 +577,35 @@ fn the_relative_equilibrium_is_the_centrifugally_stretched_link() {
     assert!(worst < 1e-3, "{worst}");
 }
 
+/// The measured error of the cell of row `r` in `table` (μ, elements, error).
+fn measured(table: &[(f64, u32, f64)], r: &Row) -> f64 {
+    table
+        .iter()
+        .find(|m| m.0 == r.mu && m.1 == r.elements)
+        .expect("a measured row")
+        .2
+}
+
+/// Row `r`'s error, asserted within 1 % of its measured value in `table`.
+fn assert_measured(r: &Row, table: &[(f64, u32, f64)], what: &str) -> f64 {
+    let m = measured(table, r);
+    let e = r.error().expect("stable at every cell of the table");
+    assert!(
+        (e - m).abs() <= 0.01 * m.abs(),
+        "{what}, μ = {}, {} elements: {e:e} vs measured {m:e}",
+        r.mu,
+        r.elements
+    );
+    e
+}
+
 #[test]
 fn spinning_link_against_the_rotating_beam() {
     let rows = validation_table("");
     // every cell within 1 % of its measured value (the last digit of the
     // table, and the ~3e-10 of the linearization at 16 elements)
     for r in &rows {
-        let m = MEASURED
-            .iter()
-            .find(|m| m.0 == r.mu && m.1 == r.elements)
-            .expect("a measured row")
-            .2;
-        let e = r.error().expect("stable at every cell of the table");
-        assert!(
-            (e - m).abs() <= 0.01 * m.abs(),
-            "μ = {}, {} elements: {e:e} vs measured {m:e}",
-            r.mu,
-            r.elements
-        );
+        assert_measured(r, &MEASURED, "paper");
     }
     // the meshing rule n ≥ 2.7·μ keeps the error within 1 %
     for (mu, n) in [(2.0, 6u32), (4.0, 11), (10.0, 27)] {
@@ -924,23 +935,8 @@ const MEASURED_CHORD: &[(f64, u32, f64)] = &[
 fn chord_element_against_the_rotating_beam() {
     let rows = validation_table("axial_strain = \"chord\"\n");
     for r in &rows {
-        let m = MEASURED_CHORD
-            .iter()
-            .find(|m| m.0 == r.mu && m.1 == r.elements)
-            .expect("a measured row")
-            .2;
-        let e = r.error().expect("stable at every cell of the table");
-        assert!(
-            (e - m).abs() <= 0.01 * m.abs(),
-            "chord, μ = {}, {} elements: {e:e} vs measured {m:e}",
-            r.mu,
-            r.elements
-        );
-        let paper = MEASURED
-            .iter()
-            .find(|p| p.0 == r.mu && p.1 == r.elements)
-            .expect("a measured row")
-            .2;
+        let e = assert_measured(r, MEASURED_CHORD, "chord");
+        let paper = measured(&MEASURED, r);
         if r.mu > 0.0 {
             assert!(
                 e.abs() * 15.0 < paper.abs(),

@@ -57,19 +57,13 @@ fn chord_energy_balance_closes_with_damping_and_a_torque() {
     );
     let (out, h) = simulate(&model(&text));
     assert!(matches!(out, Outcome::Completed { .. }), "{out:?}");
-    let c = |n: &str| h.column(n).unwrap();
-    let (ke, u, w, d, wm) = (
-        c("kinetic_energy"),
-        c("strain_energy"),
-        c("external_work"),
-        c("dissipated_energy"),
-        c("neglected_inertia_work"),
-    );
-    let emax = (0..h.t.len()).map(|k| ke[k] + u[k]).fold(0.0, f64::max);
-    let bal = (0..h.t.len())
-        .map(|k| (ke[k] + u[k] - w[k] + d[k] - wm[k]).abs())
+    let (bal, emax) = crate::common::energy_balance(&h);
+    let dmax = h
+        .column("dissipated_energy")
+        .unwrap()
+        .iter()
+        .cloned()
         .fold(0.0, f64::max);
-    let dmax = d.iter().cloned().fold(0.0, f64::max);
     eprintln!("chord, damped, torque: |KE + U − W + D − W_M| ≤ {bal:.3e} J of {emax:.3e} J; dissipated {dmax:.3e} J");
     assert!(emax > 1e-2 && dmax > 1e-4 * emax);
     // measured: 2.4e-14 of the energy
