@@ -223,8 +223,10 @@ fn run_prints_progress_lines_when_stderr_is_not_a_terminal() {
         out.to_str().unwrap(),
         "--threads",
         "1",
+        "--lanes",
+        "1",
         "--progress-interval",
-        "0.2",
+        "0.05",
     ]);
     assert_eq!(code, 0, "{err}");
     let lines: Vec<&str> = err.lines().collect();
@@ -237,7 +239,8 @@ fn run_prints_progress_lines_when_stderr_is_not_a_terminal() {
         .copied()
         .filter(|l| l.starts_with("progress: "))
         .collect();
-    // the run takes about 0.6 s: lines while it runs, and the last one
+    // each case alone, the run takes about 0.6 s: lines while it runs, and
+    // the last one
     assert!(progress.len() >= 2, "{err}");
     let done: Vec<usize> = progress.iter().map(|l| done_of(l, 6)).collect();
     assert!(done.windows(2).all(|w| w[0] <= w[1]), "{err}");
