@@ -1,8 +1,9 @@
 //! Throughput of the batch lanes (`flexlink_solver::batch`): case·steps per
 //! second on one core for Table I cantilevers of 4 and 12 elements, each
 //! case with its own rigid zones, run alone on the scalar path (one lane),
-//! two at a time on `F2` and four at a time on `F4`, measured side by side
-//! (alternating rounds, median of 7).
+//! two at a time on 128-bit lanes (SSE2 / NEON) and four at a time on AVX
+//! lanes where the processor has them, measured side by side (alternating
+//! rounds, median of 7).
 //!
 //! Run: `cargo bench --bench lanes` (prints a table; no assertions);
 //! `-- --lanes N` times only N lanes (for a profiler).
@@ -11,7 +12,7 @@
 mod common;
 
 use flexlink_solver::batch::simulate_lanes;
-use flexlink_solver::lanes::{F2, F4};
+use flexlink_solver::lanes::Isa;
 use flexlink_solver::{simulate_until, Cancel, Model, Scenario};
 use std::time::Instant;
 
@@ -36,10 +37,8 @@ fn round(models: &[Model], lanes: usize) -> f64 {
     let t = Instant::now();
     match lanes {
         1 => refs.iter().for_each(|m| drop(simulate_until(m, &never))),
-        2 => refs
-            .chunks(2)
-            .for_each(|c| drop(simulate_lanes::<F2>(c, &never))),
-        _ => drop(simulate_lanes::<F4>(&refs, &never)),
+        2 => drop(simulate_lanes(Isa::Vec128, &refs, &never)),
+        _ => drop(simulate_lanes(Isa::Avx, &refs, &never)),
     }
     t.elapsed().as_secs_f64()
 }
@@ -58,15 +57,21 @@ fn main() {
         }
         return;
     }
+    let lanes: Vec<usize> = if Isa::Avx.is_available() {
+        vec![1, 2, 4]
+    } else {
+        vec![1, 2]
+    };
+    println!("instruction set: {}", Isa::detect().describe());
     println!("| elements | lanes | case·steps/s | µs per case·step | vs 1 lane |");
     println!("|---|---|---|---|---|");
     for n in [4, 12] {
         let models = cases(n);
         let steps: u64 = models.iter().map(|m| m.settings.n_steps).sum();
-        let mut t = [Vec::new(), Vec::new(), Vec::new()];
+        let mut t = vec![Vec::new(); lanes.len()];
         for _ in 0..7 {
-            for (i, lanes) in [1, 2, 4].into_iter().enumerate() {
-                t[i].push(round(&models, lanes));
+            for (i, &w) in lanes.iter().enumerate() {
+                t[i].push(round(&models, w));
             }
         }
         let med = |v: &mut Vec<f64>| {
@@ -74,10 +79,10 @@ fn main() {
             v[v.len() / 2]
         };
         let base = med(&mut t[0].clone());
-        for (i, lanes) in [1, 2, 4].into_iter().enumerate() {
+        for (i, &w) in lanes.iter().enumerate() {
             let s = med(&mut t[i]);
             println!(
-                "| {n} | {lanes} | {:.3e} | {:.3} | {:.2}× |",
+                "| {n} | {w} | {:.3e} | {:.3} | {:.2}× |",
                 steps as f64 / s,
                 s / steps as f64 * 1e6,
                 base / s

@@ -129,7 +129,7 @@ fn generalized_alpha_steps_do_not_allocate() {
 #[test]
 fn batch_lane_steps_do_not_allocate() {
     use flexlink_solver::batch::simulate_lanes;
-    use flexlink_solver::lanes::F4;
+    use flexlink_solver::lanes::Isa;
     let count = |end: f64| {
         let text = cantilever_toml(0.05, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, end);
         let text: String = text
@@ -145,7 +145,7 @@ fn batch_lane_steps_do_not_allocate() {
         let m = model(&text);
         let never = flexlink_solver::Cancel::never();
         let before = allocations();
-        let out = simulate_lanes::<F4>(&[&m, &m, &m, &m], &never);
+        let out = simulate_lanes(Isa::detect(), &[&m, &m, &m, &m], &never);
         let n = allocations() - before;
         assert!(
             out.iter().all(

@@ -1,10 +1,11 @@
 //! Batch lanes (`flexlink_solver::batch`): a run's outcome and history are
 //! those of the scalar path, bit for bit, in every lane beside any
-//! neighbours; the topologies the lanes take and refuse.
+//! neighbours, on either instruction set, and when its lane is refilled;
+//! the topologies the lanes take and refuse.
 
 use crate::common::{cantilever_toml, model};
 use flexlink_solver::batch::{simulate_batch, simulate_lanes, topology};
-use flexlink_solver::lanes::{Lanes, F2, F4};
+use flexlink_solver::lanes::Isa;
 use flexlink_solver::{simulate_until, Cancel, History, Model, Outcome};
 
 /// Cantilevers of one topology (4 elements, eq. (6)) that differ in every
@@ -41,13 +42,22 @@ fn assert_same(a: &(Outcome, History), b: &(Outcome, History), what: &str) {
     }
 }
 
-/// Each run alone on the scalar path, then in every lane of batches of `L`
-/// beside each choice of neighbours (a rotation of the others).
-fn check_lanes<L: Lanes>(models: &[Model]) {
-    let alone: Vec<_> = models
+/// Each model alone on the scalar path.
+fn alone(models: &[Model]) -> Vec<(Outcome, History)> {
+    models
         .iter()
         .map(|m| simulate_until(m, &Cancel::never()))
-        .collect();
+        .collect()
+}
+
+/// Each run alone on the scalar path, then in every lane of batches on
+/// `isa` beside each choice of neighbours (a rotation of the others).
+fn check_lanes(isa: Isa, models: &[Model]) {
+    if !isa.is_available() {
+        eprintln!("{isa:?} is not available on this processor: not checked");
+        return;
+    }
+    let alone = alone(models);
     assert!(
         alone
             .iter()
@@ -59,31 +69,75 @@ fn check_lanes<L: Lanes>(models: &[Model]) {
         .any(|r| matches!(r.0, Outcome::Completed { .. })));
     let n = models.len();
     for shift in 0..n {
-        let batch: Vec<&Model> = (0..L::W).map(|l| &models[(shift + l) % n]).collect();
-        let got = simulate_lanes::<L>(&batch, &Cancel::never());
+        let w = isa.lanes();
+        let batch: Vec<&Model> = (0..w).map(|l| &models[(shift + l) % n]).collect();
+        let got = simulate_lanes(isa, &batch, &Cancel::never());
         for (l, r) in got.iter().enumerate() {
             let i = (shift + l) % n;
-            assert_same(r, &alone[i], &format!("model {i} in lane {l} of {}", L::W));
+            assert_same(r, &alone[i], &format!("model {i} in lane {l} of {w}"));
         }
     }
     // fewer runs than lanes
-    let got = simulate_lanes::<L>(&[&models[1]], &Cancel::never());
+    let got = simulate_lanes(isa, &[&models[1]], &Cancel::never());
     assert_same(&got[0], &alone[1], "one run on its own lanes");
 }
 
 #[test]
 fn two_lanes_reproduce_the_scalar_runs_bit_for_bit() {
-    check_lanes::<F2>(&varied("paper"));
+    check_lanes(Isa::Vec128, &varied("paper"));
 }
 
 #[test]
 fn four_lanes_reproduce_the_scalar_runs_bit_for_bit() {
-    check_lanes::<F4>(&varied("paper"));
+    check_lanes(Isa::Avx, &varied("paper"));
 }
 
 #[test]
 fn lanes_of_chord_elements_reproduce_the_scalar_runs() {
-    check_lanes::<F4>(&varied("chord"));
+    check_lanes(Isa::Avx, &varied("chord"));
+    check_lanes(Isa::Vec128, &varied("chord"));
+}
+
+/// More runs than lanes, of different lengths (one blows up early): each
+/// lane takes the next run when its own ends.
+fn check_refill(isa: Isa) {
+    let mut models = varied("paper");
+    let more = varied("paper");
+    models.extend(more.into_iter().rev());
+    models.push(model(&cantilever_toml(
+        0.01, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 2e-6,
+    )));
+    let refs: Vec<&Model> = models.iter().collect();
+    let alone = alone(&models);
+    let got = simulate_lanes(isa, &refs, &Cancel::never());
+    assert_eq!(got.len(), models.len());
+    for (i, (r, a)) in got.iter().zip(&alone).enumerate() {
+        assert_same(r, a, &format!("run {i} of a refilled {isa:?} batch"));
+    }
+}
+
+#[test]
+fn refilled_lanes_reproduce_the_scalar_runs() {
+    check_refill(Isa::Vec128);
+    if Isa::Avx.is_available() {
+        check_refill(Isa::Avx);
+    }
+}
+
+/// The lanes' instruction set is chosen when the program runs: AVX exactly
+/// where the processor reports it (Linux's `/proc/cpuinfo`).
+#[test]
+fn the_instruction_set_is_the_processors() {
+    let Ok(info) = std::fs::read_to_string("/proc/cpuinfo") else {
+        return;
+    };
+    let Some(flags) = info.lines().find(|l| l.starts_with("flags")) else {
+        return;
+    };
+    let avx = cfg!(target_arch = "x86_64") && flags.split_whitespace().any(|f| f == "avx");
+    assert_eq!(Isa::detect() == Isa::Avx, avx, "{flags}");
+    assert_eq!(Isa::detect().lanes(), if avx { 4 } else { 2 });
+    assert!(Isa::Vec128.is_available());
 }
 
 #[test]
@@ -112,7 +166,7 @@ fn a_cancelled_batch_stops_where_a_scalar_run_stops() {
         "{:?}",
         alone.0
     );
-    let got = simulate_lanes::<F2>(&[&m, &m], &cancel);
+    let got = simulate_lanes(Isa::Vec128, &[&m, &m], &cancel);
     assert_same(&got[0], &alone, "cancelled lane 0");
     assert_same(&got[1], &alone, "cancelled lane 1");
 }

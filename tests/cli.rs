@@ -524,7 +524,7 @@ fn version_prints_the_package_version() {
         format!(
             "sweep {} (batch lanes: {})",
             env!("CARGO_PKG_VERSION"),
-            flexlink_solver::batch::INSTRUCTION_SET
+            flexlink_solver::batch::instruction_set()
         )
     );
 }

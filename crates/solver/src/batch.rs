@@ -15,17 +15,19 @@
 //! order, and Rust never contracts `a * b + c` into a fused multiply-add: a
 //! run's history and outcome are those of [`crate::simulate_until`], bit for
 //! bit, whatever its lane and its neighbours (tested in `tests/batch.rs`).
-//! The element kernel is the scalar one ([`stage_kernel`], generic over the
+//! The element kernel is the scalar one ([`crate::element::stage_kernel`], generic over the
 //! number type); the block factorization is [`factor_lanes`], the scalar
 //! `BlockTri::factor3`'s operations on lanes.
 
 use crate::dynamics::{sin_cos_near, Powers, Workspace, NEAR_ANGLE};
 use crate::element::{
-    rotated_block, stage_kernel, ChordStrain, KernelConsts, PaperStrain, StageTerms, StrainMeasure,
+    rotated_block, ChordStrain, KernelConsts, PaperStrain, StageTerms, KERNEL_MASS_ENTRIES,
 };
 use crate::error::SolverError;
 use crate::integrate::{Method, State, Stats};
-use crate::lanes::{Lanes, F2, F4};
+#[cfg(target_arch = "x86_64")]
+use crate::lanes::F4;
+use crate::lanes::{Isa, Lanes, F2};
 use crate::model::{Model, FIXED};
 use crate::observe::{sample, signals};
 use crate::scenario::{AxialStrain, Formulation};
@@ -34,19 +36,10 @@ use crate::simulate::{
 };
 use crate::system::{aux_rates, Aux, N_AUX};
 
-/// The instruction set of the batch lanes, chosen when the program is
-/// built: four lanes on AVX registers, or arrays in SSE2 (NEON on aarch64)
-/// registers. Neither uses fused multiply-adds, so results are the same
-/// bits on every machine.
-#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
-pub const INSTRUCTION_SET: &str = "AVX, 4 lanes of f64 per register, no FMA";
-/// See the AVX definition.
-#[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
-pub const INSTRUCTION_SET: &str = "128-bit vectors, 2 lanes of f64 per register, no FMA";
-
-/// [`INSTRUCTION_SET`].
+/// The lanes' instruction set on this processor ([`Isa::detect`]'s
+/// description).
 pub fn instruction_set() -> &'static str {
-    INSTRUCTION_SET
+    Isa::detect().describe()
 }
 
 /// What runs of one batch share: the number of elements of the clamped
@@ -97,64 +90,110 @@ pub fn topology(model: &Model) -> Option<Topology> {
 }
 
 /// Runs `models` (of one [`topology`]) to their end times, as
-/// [`crate::simulate_until`] runs each: `W` at a time on the widest lanes
-/// that pay ([`F4`] for three or four runs, [`F2`] for two), alone on the
-/// scalar path for one. Returns each model's outcome and history, in order.
+/// [`crate::simulate_until`] runs each, on the widest lanes of this
+/// processor ([`simulate_batch_of`] with 4 lanes).
 pub fn simulate_batch(models: &[&Model], cancel: &Cancel) -> Vec<(Outcome, History)> {
     simulate_batch_of(models, 4, cancel)
 }
 
-/// [`simulate_batch`] on at most `lanes` lanes (1: every run alone on the
-/// scalar path; 2: on [`F2`]; 3 or more: on [`F4`]).
+/// [`simulate_batch`] on at most `lanes` lanes: 1 runs every model alone on
+/// the scalar path; 2 runs them on [`Isa::Vec128`]; 4 on [`Isa::Avx`] where
+/// the processor has it, else on [`Isa::Vec128`]. A single model, or two
+/// where four lanes would be half idle, take the narrower path. Returns
+/// each model's outcome and history, in order.
 pub fn simulate_batch_of(
     models: &[&Model],
     lanes: usize,
     cancel: &Cancel,
 ) -> Vec<(Outcome, History)> {
-    let mut out = Vec::with_capacity(models.len());
-    for chunk in models.chunks(lanes.clamp(1, 4)) {
-        match chunk.len() {
-            1 => out.push(crate::simulate_until(chunk[0], cancel)),
-            2 => out.extend(simulate_lanes::<F2>(chunk, cancel)),
-            _ => out.extend(simulate_lanes::<F4>(chunk, cancel)),
-        }
+    let isa = if lanes >= 4 && models.len() > 2 {
+        Isa::detect()
+    } else {
+        Isa::Vec128
+    };
+    if lanes <= 1 || models.len() <= 1 {
+        return models
+            .iter()
+            .map(|m| crate::simulate_until(m, cancel))
+            .collect();
     }
-    out
+    simulate_lanes(isa, models, cancel)
 }
 
-/// Runs up to `L::W` models of one [`topology`] in lockstep on lanes `L`
-/// (missing lanes repeat the first model and are discarded); each model's
-/// outcome and history, in order.
+/// Runs `models` (of one [`topology`]) on lanes of `isa`, `isa.lanes()` at
+/// a time in lockstep: when a run ends, its lane takes the next model, so
+/// that lanes stay busy until the last models; a lane with none left is
+/// parked. Each model's outcome and history, in order.
 ///
 /// # Panics
-/// When `models` is empty, holds more than `L::W` models, or models of
-/// different or no topology.
-pub fn simulate_lanes<L: Lanes>(models: &[&Model], cancel: &Cancel) -> Vec<(Outcome, History)> {
-    assert!(
-        !models.is_empty() && models.len() <= L::W && L::W <= 8,
-        "1 to {} models",
-        L::W
-    );
+/// When `models` is empty, of different or no topology, or `isa` is not
+/// available here ([`Isa::is_available`]).
+pub fn simulate_lanes(isa: Isa, models: &[&Model], cancel: &Cancel) -> Vec<(Outcome, History)> {
+    assert!(isa.is_available(), "{isa:?} is not available here");
+    match isa {
+        Isa::Vec128 => run_on::<F2>(models, cancel),
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx => run_on::<F4>(models, cancel),
+        #[cfg(not(target_arch = "x86_64"))]
+        Isa::Avx => unreachable!("AVX is never available off x86-64"),
+    }
+}
+
+/// [`simulate_lanes`] on lanes `L`.
+fn run_on<L: Drive>(models: &[&Model], cancel: &Cancel) -> Vec<(Outcome, History)> {
+    assert!(!models.is_empty(), "no models");
     let top = topology(models[0]).expect("a batch topology");
     assert!(
         models.iter().all(|m| topology(m).as_ref() == Some(&top)),
         "one topology"
     );
-    let lanes: Vec<&Model> = (0..L::W).map(|l| models[l.min(models.len() - 1)]).collect();
-    let mut batch = Batch::<L>::new(&lanes, &top);
-    batch.run(cancel);
-    batch.lanes.truncate(models.len());
+    let mut batch = Batch::<L>::new(models, &top);
+    L::drive(&mut batch, cancel);
     batch
-        .lanes
+        .out
         .into_iter()
-        .map(|l| (l.outcome.expect("every lane ends"), l.history))
+        .map(|r| r.expect("every run ends"))
         .collect()
 }
 
-/// One lane's run: its model, scalar state (written at samples), history
-/// and bookkeeping.
+/// Lanes and the code that drives their batches, compiled for their
+/// instruction set.
+trait Drive: Lanes {
+    /// Runs `batch` to its end.
+    fn drive(batch: &mut Batch<'_, Self>, cancel: &Cancel);
+}
+
+impl Drive for F2 {
+    fn drive(batch: &mut Batch<'_, F2>, cancel: &Cancel) {
+        batch.run(cancel);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Drive for F4 {
+    fn drive(batch: &mut Batch<'_, F4>, cancel: &Cancel) {
+        // SAFETY: an F4 batch is made only where AVX is available
+        // (`simulate_lanes` asserts it)
+        unsafe { drive_avx(batch, cancel) }
+    }
+}
+
+/// [`Batch::run`] compiled with AVX: the run loop and everything it calls
+/// on lanes are `#[inline(always)]`, so that they are compiled here, with
+/// `F4`'s operations as single AVX instructions.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn drive_avx(batch: &mut Batch<'_, F4>, cancel: &Cancel) {
+    batch.run(cancel);
+}
+
+/// One lane's run: its model and its index among the batch's, scalar state
+/// (written at samples), history and bookkeeping.
 struct LaneRun<'m> {
     model: &'m Model,
+    /// The model's index in the batch (`None`: a parked lane that never
+    /// ran one, holding the first model's values).
+    index: Option<usize>,
     state: State,
     observe_ws: Workspace,
     reference: Vec<f64>,
@@ -165,11 +204,12 @@ struct LaneRun<'m> {
 }
 
 impl<'m> LaneRun<'m> {
-    fn new(model: &'m Model) -> LaneRun<'m> {
+    fn new(model: &'m Model, index: Option<usize>) -> LaneRun<'m> {
         let mut observe_ws = Workspace::new(model);
         let state = initial_state(model, &mut observe_ws);
         LaneRun {
             model,
+            index,
             reference: state.q.clone(),
             translational: translational(model),
             state,
@@ -183,6 +223,11 @@ impl<'m> LaneRun<'m> {
             flat: Vec::new(),
             outcome: None,
         }
+    }
+
+    /// Whether the lane is running a model.
+    fn active(&self) -> bool {
+        self.index.is_some() && self.outcome.is_none()
     }
 
     /// Records a sample of the state, with the sine/cosine bases `base` of
@@ -215,9 +260,16 @@ impl<'m> LaneRun<'m> {
     }
 }
 
-/// The lanes' physics and RK4 buffers.
+/// The lanes' runs, physics and RK4 buffers.
 struct Batch<'m, L: Lanes> {
+    models: &'m [&'m Model],
+    /// The next model to load into a lane that ends its run.
+    next: usize,
+    /// Each model's outcome and history, once its run has ended.
+    out: Vec<Option<(Outcome, History)>>,
     lanes: Vec<LaneRun<'m>>,
+    /// Each lane's steps taken.
+    k: [u64; 8],
     /// Reduced coordinates and rates, lane by lane.
     q: Vec<L>,
     qd: Vec<L>,
@@ -251,7 +303,7 @@ struct LaneSystem<L: Lanes> {
     /// `(θ_b, cos θ_b, sin θ_b)` ([`sin_cos_near`]).
     cs: Vec<(L, L)>,
     base: Vec<(L, L, L)>,
-    /// The reduced coordinates some lane's loads act on, and the index of
+    /// The reduced coordinates some model's loads act on, and the index of
     /// each reduced coordinate among them (`u32::MAX`: none).
     load_rows: Vec<usize>,
     load_slot: Vec<u32>,
@@ -273,62 +325,108 @@ struct LanePowers<L> {
 }
 
 impl<'m, L: Lanes> Batch<'m, L> {
-    fn new(models: &[&'m Model], top: &Topology) -> Batch<'m, L> {
-        let lanes: Vec<LaneRun<'m>> = models.iter().map(|m| LaneRun::new(m)).collect();
+    /// The batch of `models`, its lanes loaded with the first ones (lanes
+    /// beyond the models hold the first model, parked).
+    fn new(models: &'m [&'m Model], top: &Topology) -> Batch<'m, L> {
         let n = 3 * top.elements;
-        let gather = |f: &dyn Fn(&LaneRun) -> f64| L::from_fn(|l| f(&lanes[l]));
-        let q = (0..n).map(|i| gather(&|r| r.state.q[i])).collect();
-        let qd: Vec<L> = (0..n).map(|i| gather(&|r| r.state.qd[i])).collect();
-        let aux: Vec<Aux> = lanes.iter().map(|r| r.state.aux).collect();
-        let h = gather(&|r| r.model.settings.dt);
-        let reference = (0..n).map(|i| gather(&|r| r.reference[i])).collect();
-        let translational = (0..n).map(|i| gather(&|r| r.translational[i])).collect();
-        let bound = gather(&|r| r.model.settings.blowup_bound);
-        let sys = LaneSystem::new(models, top);
         let z = || vec![L::default(); n];
-        Batch {
-            lanes,
-            q,
-            qd0: qd.clone(),
-            qd,
-            aux0: aux.clone(),
-            aux,
-            h,
-            reference,
-            translational,
-            bound,
-            sys,
+        let mut batch = Batch {
+            models,
+            next: 0,
+            out: (0..models.len()).map(|_| None).collect(),
+            lanes: Vec::with_capacity(L::W),
+            k: [0; 8],
+            q: z(),
+            qd: z(),
+            aux: vec![[0.0; N_AUX]; L::W],
+            h: L::default(),
+            reference: z(),
+            translational: z(),
+            bound: L::default(),
+            qd0: z(),
+            aux0: vec![[0.0; N_AUX]; L::W],
+            sys: LaneSystem::new(models, top),
             qs: z(),
             kq: [z(), z(), z(), z()],
             kv: [z(), z(), z(), z()],
+        };
+        for l in 0..L::W {
+            batch.lanes.push(LaneRun::new(models[0], None));
+            batch.refill(l);
+        }
+        batch
+    }
+
+    /// Loads lane `l` with the next model, if any is left, else parks it.
+    /// A run of no steps ends at once, and the lane takes the next.
+    fn refill(&mut self, l: usize) {
+        while self.next < self.models.len() {
+            let i = self.next;
+            self.next += 1;
+            self.load(l, i);
+            self.sample(l);
+            if self.models[i].settings.n_steps > 0 {
+                return;
+            }
+            self.lanes[l].end(Outcome::Completed { steps: 0 }, 0);
+            self.collect(l);
+        }
+        if self.lanes[l].index.is_none() {
+            // a lane beyond the models: the first model's values, never run
+            self.load(l, 0);
+            self.lanes[l].index = None;
+        }
+        self.retire(l);
+    }
+
+    /// Lane `l` starts the run of model `i` at its initial state.
+    fn load(&mut self, l: usize, i: usize) {
+        let model = self.models[i];
+        let run = LaneRun::new(model, Some(i));
+        for j in 0..self.q.len() {
+            self.q[j].set(l, run.state.q[j]);
+            self.qd[j].set(l, run.state.qd[j]);
+            self.qd0[j].set(l, run.state.qd[j]);
+            self.reference[j].set(l, run.reference[j]);
+            self.translational[j].set(l, run.translational[j]);
+        }
+        self.aux[l] = run.state.aux;
+        self.aux0[l] = run.state.aux;
+        self.h.set(l, model.settings.dt);
+        self.bound.set(l, model.settings.blowup_bound);
+        self.sys.set_lane(l, model);
+        self.k[l] = 0;
+        self.lanes[l] = run;
+    }
+
+    /// Moves lane `l`'s ended run to the batch's results.
+    fn collect(&mut self, l: usize) {
+        let r = &mut self.lanes[l];
+        if let (Some(i), Some(o)) = (r.index, r.outcome.clone()) {
+            self.out[i] = Some((o, std::mem::take(&mut r.history)));
         }
     }
 
     /// The run loop of [`crate::simulate::Run::run_with`], every lane at its
     /// own step, sample interval and end.
+    #[inline(always)]
     fn run(&mut self, cancel: &Cancel) {
         let w = self.lanes.len();
-        for l in 0..w {
-            self.sample(l);
-            if self.lanes[l].model.settings.n_steps == 0 {
-                self.lanes[l].end(Outcome::Completed { steps: 0 }, 0);
-            }
-        }
         let mut scratch = (Vec::new(), Vec::new());
-        let mut k: u64 = 0;
-        while self.lanes.iter().any(|r| r.outcome.is_none()) {
-            let t = L::from_fn(|l| k as f64 * self.lanes[l].model.settings.dt);
+        while self.lanes.iter().any(LaneRun::active) {
+            let t = L::from_fn(|l| self.k[l] as f64 * self.lanes[l].model.settings.dt);
             let failed = self.advance(t);
             let calm = self.calm();
             for l in 0..w {
-                if self.lanes[l].outcome.is_none() {
-                    self.after_step(l, k, failed[l], calm[l], cancel, &mut scratch);
+                if self.lanes[l].active() {
+                    self.after_step(l, failed[l], calm[l], cancel, &mut scratch);
+                    self.k[l] += 1;
                     if self.lanes[l].outcome.is_some() {
-                        self.retire(l);
+                        self.collect(l);
+                        self.refill(l);
                     }
                 }
             }
-            k += 1;
         }
     }
 
@@ -337,12 +435,12 @@ impl<'m, L: Lanes> Batch<'m, L> {
     fn after_step(
         &mut self,
         l: usize,
-        k: u64,
         failed: Option<usize>,
         calm: bool,
         cancel: &Cancel,
         scratch: &mut (Vec<f64>, Vec<f64>),
     ) {
+        let k = self.k[l];
         let settings = &self.lanes[l].model.settings;
         let (dt, n_steps, every) = (settings.dt, settings.n_steps, settings.sample_every);
         if let Some(index) = failed {
@@ -382,9 +480,9 @@ impl<'m, L: Lanes> Batch<'m, L> {
         }
     }
 
-    /// Parks lane `l`, whose run has ended: back at its initial state with
-    /// a zero step, so that it stays finite and calm (a blown-up lane would
-    /// otherwise send every stage down the lane-by-lane paths).
+    /// Parks lane `l`, which has no run left: back at its initial state
+    /// with a zero step, so that it stays finite and calm (a blown-up lane
+    /// would otherwise send every stage down the lane-by-lane paths).
     fn retire(&mut self, l: usize) {
         for i in 0..self.q.len() {
             self.q[i].set(l, self.reference[i].get(l));
@@ -398,6 +496,7 @@ impl<'m, L: Lanes> Batch<'m, L> {
     /// value finite and below 1e300 in magnitude (so that no sum of them
     /// overflows) and every translation within the bound. Lanes that are not
     /// calm get the scalar path's check ([`blown_up`]), which alone decides.
+    #[inline(always)]
     fn calm(&self) -> [bool; 8] {
         let zero = L::splat(0.0);
         let (mut sum, mut big, mut worst) = (zero, zero, zero);
@@ -453,6 +552,7 @@ impl<'m, L: Lanes> Batch<'m, L> {
     /// One RK4 step of every lane from its time `t` by its step `h`
     /// ([`crate::integrate::Rk4`]'s `advance`, lane by lane); the first
     /// failed block of each lane's evaluations.
+    #[inline(always)]
     fn advance(&mut self, t: L) -> [Option<usize>; 8] {
         let h = self.h;
         let n = self.q.len();
@@ -534,37 +634,11 @@ impl<'m, L: Lanes> Batch<'m, L> {
 }
 
 impl<L: Lanes> LaneSystem<L> {
+    /// The buffers of `top`'s chain, with the rows the loads of any of
+    /// `models` act on; every lane's values are zero until
+    /// [`LaneSystem::set_lane`].
     fn new(models: &[&Model], top: &Topology) -> LaneSystem<L> {
         let n_el = top.elements;
-        let wss: Vec<Workspace> = models.iter().map(|m| Workspace::new(m)).collect();
-        let lane = |f: &dyn Fn(usize) -> f64| L::from_fn(f);
-        let consts = (0..n_el)
-            .map(|e| {
-                let k: Vec<KernelConsts<f64>> = models
-                    .iter()
-                    .map(|m| KernelConsts::of(&m.mesh.elements[e].props, &m.local_mass[e]))
-                    .collect();
-                KernelConsts {
-                    leo: lane(&|l| k[l].leo),
-                    lrr: lane(&|l| k[l].lrr),
-                    lf: lane(&|l| k[l].lf),
-                    ka: lane(&|l| k[l].ka),
-                    kb1: lane(&|l| k[l].kb1),
-                    kb2: lane(&|l| k[l].kb2),
-                    kb3: lane(&|l| k[l].kb3),
-                    alpha: lane(&|l| k[l].alpha),
-                    beta: lane(&|l| k[l].beta),
-                    me: std::array::from_fn(|i| lane(&|l| k[l].me[i])),
-                }
-            })
-            .collect();
-        let local_mass = (0..n_el)
-            .map(|e| {
-                std::array::from_fn(|a| {
-                    std::array::from_fn(|b| lane(&|l| models[l].local_mass[e][a][b]))
-                })
-            })
-            .collect();
         let mut load_rows: Vec<usize> = models
             .iter()
             .flat_map(|m| {
@@ -580,33 +654,85 @@ impl<L: Lanes> LaneSystem<L> {
         for (i, &r) in load_rows.iter().enumerate() {
             load_slot[r] = i as u32;
         }
-        let blk = || vec![[[L::default(); 3]; 3]; 2 * n_el];
+        let zero = L::default();
+        let blk = |n| vec![[[zero; 3]; 3]; n];
+        let k0 = KernelConsts {
+            leo: zero,
+            lrr: zero,
+            lf: zero,
+            ka: zero,
+            kb1: zero,
+            kb2: zero,
+            kb3: zero,
+            alpha: zero,
+            beta: zero,
+            me: [zero; KERNEL_MASS_ENTRIES.len()],
+        };
         LaneSystem {
             strain: top.strain.clone(),
-            consts,
-            local_mass,
-            x0: std::array::from_fn(|d| lane(&|l| wss[l].x[d])),
-            xd0: std::array::from_fn(|d| lane(&|l| wss[l].xd[d])),
-            cs: (0..=n_el)
-                .map(|k| (lane(&|l| wss[l].cs[k].0), lane(&|l| wss[l].cs[k].1)))
-                .collect(),
-            base: (0..=n_el)
-                .map(|k| {
-                    let b = |f: fn(&(f64, f64, f64)) -> f64| lane(&|l| f(&wss[l].cs_base[k]));
-                    (b(|b| b.0), b(|b| b.1), b(|b| b.2))
-                })
-                .collect(),
+            consts: vec![k0; n_el],
+            local_mass: vec![[[zero; 6]; 6]; n_el],
+            x0: [zero; 3],
+            xd0: [zero; 3],
+            cs: vec![(zero, zero); n_el + 1],
+            base: vec![(zero, zero, zero); n_el + 1],
             load_buf: vec![[0.0; 8]; load_rows.len()],
             load_slot,
             load_rows,
-            a: blk(),
-            w: vec![[[L::default(); 3]; 3]; n_el],
-            sinv: vec![[[L::default(); 3]; 3]; n_el],
+            a: blk(2 * n_el),
+            w: blk(n_el),
+            sinv: blk(n_el),
+        }
+    }
+
+    /// Lane `l`'s values from `model`: its element constants and local
+    /// masses, and the clamp's state and every node's angle functions at
+    /// the start (as [`Workspace::new`] has them).
+    fn set_lane(&mut self, l: usize, model: &Model) {
+        let ws = Workspace::new(model);
+        for (e, c) in self.consts.iter_mut().enumerate() {
+            let k = KernelConsts::of(&model.mesh.elements[e].props, &model.local_mass[e]);
+            let pairs = [
+                (&mut c.leo, k.leo),
+                (&mut c.lrr, k.lrr),
+                (&mut c.lf, k.lf),
+                (&mut c.ka, k.ka),
+                (&mut c.kb1, k.kb1),
+                (&mut c.kb2, k.kb2),
+                (&mut c.kb3, k.kb3),
+                (&mut c.alpha, k.alpha),
+                (&mut c.beta, k.beta),
+            ];
+            for (dst, v) in pairs {
+                dst.set(l, v);
+            }
+            for (dst, v) in c.me.iter_mut().zip(k.me) {
+                dst.set(l, v);
+            }
+        }
+        for (dst, src) in self.local_mass.iter_mut().zip(&model.local_mass) {
+            for a in 0..6 {
+                for b in 0..6 {
+                    dst[a][b].set(l, src[a][b]);
+                }
+            }
+        }
+        for d in 0..3 {
+            self.x0[d].set(l, ws.x[d]);
+            self.xd0[d].set(l, ws.xd[d]);
+        }
+        for (k, (cs, base)) in self.cs.iter_mut().zip(&mut self.base).enumerate() {
+            cs.0.set(l, ws.cs[k].0);
+            cs.1.set(l, ws.cs[k].1);
+            base.0.set(l, ws.cs_base[k].0);
+            base.1.set(l, ws.cs_base[k].1);
+            base.2.set(l, ws.cs_base[k].2);
         }
     }
 
     /// Reduced accelerations `q̈` of every lane at its time `t`: the clamped
     /// chain path of [`crate::dynamics::accelerations`], lane by lane.
+    #[inline(always)]
     fn accelerations(
         &mut self,
         lanes: &[LaneRun],
@@ -663,6 +789,7 @@ impl<L: Lanes> LaneSystem<L> {
     /// Each lane's nodal loads into `qdd` ([`crate::dynamics::applied_forces`]
     /// lane by lane, in its order); their powers. The rows loads act on are
     /// read into arrays once, so that no lane is written alone.
+    #[inline(always)]
     fn loads(&mut self, lanes: &[LaneRun], t: L, q: &[L], qd: &[L], qdd: &mut [L]) -> L {
         let mut rows = std::mem::take(&mut self.load_buf);
         for (row, &r) in rows.iter_mut().zip(&self.load_rows) {
@@ -701,6 +828,7 @@ impl<L: Lanes> LaneSystem<L> {
 
     /// Eqs. (2)–(4) into the chain's blocks, in the order of
     /// `BlockTri::assemble_chain` (one block live at a time).
+    #[inline(always)]
     fn assemble_chain(&mut self) {
         let n_el = self.consts.len();
         let (cs, lm, a) = (&self.cs, &self.local_mass, &mut self.a);
@@ -761,7 +889,7 @@ fn sin_cos_lanes<L: Lanes>(theta: L, base: &mut (L, L, L)) -> (L, L) {
     (L::from_fn(|l| c[l]), L::from_fn(|l| s[l]))
 }
 
-/// The element kernel of measure `strain` on lanes.
+/// The element kernel of measure `strain` on lanes ([`Lanes::element_terms`]).
 #[inline(always)]
 fn element_terms<L: Lanes>(
     strain: AxialStrain,
@@ -772,22 +900,9 @@ fn element_terms<L: Lanes>(
     csj: (L, L),
 ) -> StageTerms<L> {
     match strain {
-        AxialStrain::Paper => element_terms_of::<L, PaperStrain>(k, q, qd, csi, csj),
-        AxialStrain::Chord => element_terms_of::<L, ChordStrain>(k, q, qd, csi, csj),
+        AxialStrain::Paper => L::element_terms::<PaperStrain>(k, q, qd, csi, csj),
+        AxialStrain::Chord => L::element_terms::<ChordStrain>(k, q, qd, csi, csj),
     }
-}
-
-/// [`stage_kernel`] of measure `S` on lanes; out of line, as the scalar
-/// path's pair kernel.
-#[inline(never)]
-fn element_terms_of<L: Lanes, S: StrainMeasure>(
-    k: &KernelConsts<L>,
-    q: &[L; 6],
-    qd: &[L; 6],
-    csi: (L, L),
-    csj: (L, L),
-) -> StageTerms<L> {
-    stage_kernel::<L, S>(k, q, qd, csi, csj)
 }
 
 /// Block LDLᵀ of the block-tridiagonal `a` (diagonal blocks at `2k`,
@@ -796,6 +911,7 @@ fn element_terms_of<L: Lanes, S: StrainMeasure>(
 /// adjugate times the reciprocal of its determinant. Returns, for each lane,
 /// the first block whose complement is not positive definite (whose lane
 /// values are then meaningless).
+#[inline(always)]
 pub fn factor_lanes<L: Lanes>(
     a: &[[[L; 3]; 3]],
     w: &mut [[[L; 3]; 3]],
@@ -819,14 +935,12 @@ pub fn factor_lanes<L: Lanes>(
                     la[i][c] = (l[i][0] * adj[0][c] + l[i][1] * adj[1][c]) + l[i][2] * adj[2][c];
                 }
             }
-            let dot =
-                |i: usize, j: usize| (la[i][0] * l[j][0] + la[i][1] * l[j][1]) + la[i][2] * l[j][2];
-            s00 = s00 - dot(0, 0) * r;
-            s10 = s10 - dot(1, 0) * r;
-            s11 = s11 - dot(1, 1) * r;
-            s20 = s20 - dot(2, 0) * r;
-            s21 = s21 - dot(2, 1) * r;
-            s22 = s22 - dot(2, 2) * r;
+            s00 = s00 - row_dot(&la[0], &l[0]) * r;
+            s10 = s10 - row_dot(&la[1], &l[0]) * r;
+            s11 = s11 - row_dot(&la[1], &l[1]) * r;
+            s20 = s20 - row_dot(&la[2], &l[0]) * r;
+            s21 = s21 - row_dot(&la[2], &l[1]) * r;
+            s22 = s22 - row_dot(&la[2], &l[2]) * r;
             scale(&la, r, &mut w[k]);
         }
         let c00 = s11 * s22 - s21 * s21;
@@ -848,6 +962,26 @@ pub fn factor_lanes<L: Lanes>(
     failed
 }
 
+/// `(a₀b₀ + a₁b₁) + a₂b₂`. Lane arithmetic lives in `#[inline(always)]`
+/// functions, not closures: a closure that is not inlined would not inherit
+/// the AVX of the function the lanes run in ([`crate::lanes::F4`]).
+#[inline(always)]
+fn row_dot<L: Lanes>(a: &[L; 3], b: &[L; 3]) -> L {
+    (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]
+}
+
+/// `((−0 + a₀v₀) + a₁v₁) + a₂v₂`, as the scalar sweep sums.
+#[inline(always)]
+fn sum_dot<L: Lanes>(a: &[L; 3], v: &[L; 3]) -> L {
+    ((L::splat(-0.0) + a[0] * v[0]) + a[1] * v[1]) + a[2] * v[2]
+}
+
+/// `m·v` by [`sum_dot`].
+#[inline(always)]
+fn matvec<L: Lanes>(m: &[[L; 3]; 3], v: &[L; 3]) -> [L; 3] {
+    [sum_dot(&m[0], v), sum_dot(&m[1], v), sum_dot(&m[2], v)]
+}
+
 /// `out = m·r`.
 #[inline(always)]
 fn scale<L: Lanes>(m: &[[L; 3]; 3], r: L, out: &mut [[L; 3]; 3]) {
@@ -860,17 +994,16 @@ fn scale<L: Lanes>(m: &[[L; 3]; 3], r: L, out: &mut [[L; 3]; 3]) {
 
 /// Solves `M·x = b` in place after [`factor_lanes`]: `BlockTri::sweep`'s
 /// forward and backward substitution, lane by lane.
+#[inline(always)]
 pub fn solve_lanes<L: Lanes>(w: &[[[L; 3]; 3]], sinv: &[[[L; 3]; 3]], x: &mut [L]) {
     let nb = w.len();
     let (zb, _) = x.as_chunks_mut::<3>();
     let zb = &mut zb[..nb];
-    let dot = |a: &[L; 3], v: &[L; 3]| ((L::splat(-0.0) + a[0] * v[0]) + a[1] * v[1]) + a[2] * v[2];
-    let matvec = |m: &[[L; 3]; 3], v: &[L; 3]| [dot(&m[0], v), dot(&m[1], v), dot(&m[2], v)];
     let mut prev = zb[0];
     for k in 1..nb {
         let mut cur = zb[k];
         for i in 0..3 {
-            cur[i] = cur[i] - dot(&w[k][i], &prev);
+            cur[i] = cur[i] - sum_dot(&w[k][i], &prev);
         }
         zb[k] = cur;
         prev = cur;
@@ -882,7 +1015,7 @@ pub fn solve_lanes<L: Lanes>(w: &[[[L; 3]; 3]], sinv: &[[[L; 3]; 3]], x: &mut [L
         let mut t = matvec(&sinv[k], &zb[k]);
         for i in 0..3 {
             let col = [wn[0][i], wn[1][i], wn[2][i]];
-            t[i] = t[i] - dot(&col, &next);
+            t[i] = t[i] - sum_dot(&col, &next);
         }
         next = t;
         zb[k] = next;

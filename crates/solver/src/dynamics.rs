@@ -110,8 +110,19 @@ pub fn element_coords(node_i: usize, node_j: usize, x: &[f64]) -> [f64; 6] {
 /// `x = T·q + x_fixed + g(t)`, `ẋ = T·q̇ + ġ(t)` (`g` from prescribed motions).
 /// The fixed coordinates and the angles that never change were written when
 /// the workspace was made; only the free and driven ones are written here.
+/// Compiled for AVX where the processor has it
+/// ([`crate::lanes::avx_if_available`]).
 #[inline]
 pub fn expand_state(model: &Model, ws: &mut Workspace, t: f64, q: &[f64], qd: &[f64]) {
+    crate::lanes::avx_if_available(
+        #[inline(always)]
+        |_| expand_state_any(model, ws, t, q, qd),
+    )
+}
+
+/// [`expand_state`]'s body.
+#[inline(always)]
+fn expand_state_any(model: &Model, ws: &mut Workspace, t: f64, q: &[f64], qd: &[f64]) {
     let red = &model.reduction;
     // free nodes' three coordinates, and their angles' (cos, sin), in one
     // pass over each run of nodes (value by value: no library copy of a few
@@ -203,6 +214,9 @@ fn fill_gdd(model: &Model, ws: &mut Workspace, t: f64) {
 /// factorization is a serial chain of dependent operations, and the force
 /// kernels, which do not depend on it, then fill the processor's pipeline
 /// while it runs.
+///
+/// Compiled for AVX where the processor has it
+/// ([`crate::lanes::avx_if_available`]), as its hot callees are.
 pub fn accelerations(
     model: &Model,
     ws: &mut Workspace,
@@ -210,6 +224,23 @@ pub fn accelerations(
     q: &[f64],
     qd: &[f64],
     qdd: &mut [f64],
+) -> Result<Powers, SolverError> {
+    crate::lanes::avx_if_available(
+        #[inline(always)]
+        |avx| accelerations_any(model, ws, t, q, qd, qdd, avx),
+    )
+}
+
+/// [`accelerations`]' body; `avx`: whether this is its AVX copy.
+#[inline(always)]
+fn accelerations_any(
+    model: &Model,
+    ws: &mut Workspace,
+    t: f64,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &mut [f64],
+    avx: bool,
 ) -> Result<Powers, SolverError> {
     expand_state(model, ws, t, q, qd);
     let driven = !model.reduction.driven.is_empty();
@@ -250,7 +281,7 @@ pub fn accelerations(
         // element k + 1, in that order, as the general scatter adds them
         let mut pending = [0.0; 3];
         for pair in &model.pairs {
-            let terms = pair_stage_terms(pair, xn, vn, cs);
+            let terms = pair_stage_terms(pair, xn, vn, cs, avx);
             for l in 0..pair.count {
                 let e = pair.element[l] as usize;
                 let f: [f64; 6] = std::array::from_fn(|a| terms.force[a].0[l]);
@@ -270,7 +301,7 @@ pub fn accelerations(
     } else {
         qdd.iter_mut().for_each(|v| *v = 0.0);
         for pair in &model.pairs {
-            let terms = pair_stage_terms(pair, xn, vn, cs);
+            let terms = pair_stage_terms(pair, xn, vn, cs, avx);
             for l in 0..pair.count {
                 let e = pair.element[l] as usize;
                 let dofs = &model.reduction.element_dofs[e];
@@ -348,7 +379,7 @@ pub fn force_residual(
     let (mut dissipated, mut neglected_inertia) = (0.0, 0.0);
     let (xn, vn) = (ws.x.as_chunks::<3>().0, ws.xd.as_chunks::<3>().0);
     for pair in &model.pairs {
-        let terms = pair_stage_terms(pair, xn, vn, &ws.cs);
+        let terms = pair_stage_terms(pair, xn, vn, &ws.cs, false);
         for l in 0..pair.count {
             let e = pair.element[l] as usize;
             let el = &model.mesh.elements[e];
@@ -425,16 +456,51 @@ fn assemble(model: &Model, ws: &mut Workspace, driven: bool) {
 /// strain measure: one call of the kernel of that measure, each its own
 /// function, so that eq. (6)'s kernel is compiled as it is alone.
 #[inline(always)]
+///
+/// With `avx` (only in code compiled for AVX, see
+/// [`crate::lanes::avx_if_available`]) the kernel's AVX copy.
 fn pair_stage_terms(
     pair: &ElementPair,
     xn: &[[f64; 3]],
     vn: &[[f64; 3]],
     cs: &[(f64, f64)],
+    avx: bool,
 ) -> StageTerms<F2> {
     match pair.strain {
-        AxialStrain::Paper => pair_stage_terms_of::<PaperStrain>(pair, xn, vn, cs),
-        AxialStrain::Chord => pair_stage_terms_of::<ChordStrain>(pair, xn, vn, cs),
+        AxialStrain::Paper => pair_kernel::<PaperStrain>(pair, xn, vn, cs, avx),
+        AxialStrain::Chord => pair_kernel::<ChordStrain>(pair, xn, vn, cs, avx),
     }
+}
+
+/// [`pair_stage_terms_of`], or with `avx` its AVX copy.
+#[inline(always)]
+fn pair_kernel<S: StrainMeasure>(
+    pair: &ElementPair,
+    xn: &[[f64; 3]],
+    vn: &[[f64; 3]],
+    cs: &[(f64, f64)],
+    avx: bool,
+) -> StageTerms<F2> {
+    #[cfg(target_arch = "x86_64")]
+    if avx {
+        // SAFETY: `avx` holds only where AVX was detected
+        return unsafe { pair_stage_terms_avx::<S>(pair, xn, vn, cs) };
+    }
+    let _ = avx;
+    pair_stage_terms_of::<S>(pair, xn, vn, cs)
+}
+
+/// [`pair_stage_terms_of`] compiled for AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline(never)]
+fn pair_stage_terms_avx<S: StrainMeasure>(
+    pair: &ElementPair,
+    xn: &[[f64; 3]],
+    vn: &[[f64; 3]],
+    cs: &[(f64, f64)],
+) -> StageTerms<F2> {
+    pair_stage_terms_any::<S>(pair, xn, vn, cs)
 }
 
 /// [`pair_stage_terms`] for measure `S`.
@@ -446,6 +512,17 @@ fn pair_stage_terms(
 /// (two sets of 41 alternating pairs), bit-identical.
 #[inline(never)]
 fn pair_stage_terms_of<S: StrainMeasure>(
+    pair: &ElementPair,
+    xn: &[[f64; 3]],
+    vn: &[[f64; 3]],
+    cs: &[(f64, f64)],
+) -> StageTerms<F2> {
+    pair_stage_terms_any::<S>(pair, xn, vn, cs)
+}
+
+/// [`pair_stage_terms_of`]'s body.
+#[inline(always)]
+fn pair_stage_terms_any<S: StrainMeasure>(
     pair: &ElementPair,
     xn: &[[f64; 3]],
     vn: &[[f64; 3]],
@@ -598,7 +675,7 @@ fn add_full(model: &Model, f: &mut [f64], d: usize, v: f64) {
 /// `Δr = r_b − r_a` (they coincide at rest). A torque or PD actuator applies
 /// `+τ` to the rotor's θ and `−τ` to the stator's θ (section 2); a motion
 /// actuator applies nothing here (its torque is the constraint reaction).
-#[inline]
+#[inline(always)]
 pub fn external_forces(
     model: &Model,
     x: &[f64],
@@ -612,7 +689,7 @@ pub fn external_forces(
 }
 
 /// Loads and torque/PD actuator torques; returns their power (W).
-#[inline]
+#[inline(always)]
 pub fn applied_forces(
     model: &Model,
     x: &[f64],

@@ -790,12 +790,22 @@ impl StrainMeasure for ChordStrain {
     #[inline(always)]
     fn local<T: Lane>(k: &KernelConsts<T>, d: &[T; 3], dd: &[T; 3]) -> ([T; 3], T) {
         let (dc, phi) = chord_map(k.lf, d);
-        let ddc: [T; 3] =
-            std::array::from_fn(|r| phi[r][0] * dd[0] + phi[r][1] * dd[1] + phi[r][2] * dd[2]);
+        let ddc: [T; 3] = std::array::from_fn(
+            #[inline(always)]
+            |r| phi[r][0] * dd[0] + phi[r][1] * dd[1] + phi[r][2] * dd[2],
+        );
         let ge = kernel_forces(k, &dc);
         let gd = kernel_forces(k, &ddc);
-        let gc: [T; 3] = std::array::from_fn(|r| ge[r] + k.beta * gd[r]);
-        let g = std::array::from_fn(|c| phi[0][c] * gc[0] + phi[1][c] * gc[1] + phi[2][c] * gc[2]);
+        // closures on lanes are inlined: they would not inherit the AVX of
+        // the function the lanes run in (crate::lanes::F4)
+        let gc: [T; 3] = std::array::from_fn(
+            #[inline(always)]
+            |r| ge[r] + k.beta * gd[r],
+        );
+        let g = std::array::from_fn(
+            #[inline(always)]
+            |c| phi[0][c] * gc[0] + phi[1][c] * gc[1] + phi[2][c] * gc[2],
+        );
         let pbeta = k.beta * (ddc[0] * gd[0] + ddc[1] * gd[1] + ddc[2] * gd[2]);
         (g, pbeta)
     }

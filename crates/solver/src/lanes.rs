@@ -201,6 +201,18 @@ pub trait Lanes: Lane + Default + std::fmt::Debug + Send + Sync + 'static {
     fn abs(self) -> Self;
     /// The larger of `self` and `o`, lane by lane (either when one is NaN).
     fn max(self, o: Self) -> Self;
+    /// [`stage_kernel`] of measure `S` on these lanes, out of line (as the
+    /// scalar path's pair kernel), compiled for the lanes' instruction set.
+    #[inline(never)]
+    fn element_terms<S: StrainMeasure>(
+        k: &KernelConsts<Self>,
+        q: &[Self; 6],
+        qd: &[Self; 6],
+        csi: (Self, Self),
+        csj: (Self, Self),
+    ) -> StageTerms<Self> {
+        stage_kernel::<Self, S>(k, q, qd, csi, csj)
+    }
 }
 
 impl Lanes for F2 {
@@ -227,60 +239,133 @@ impl Lanes for F2 {
     }
 }
 
-/// Four `f64` lanes: one AVX register (`__m256d`) where the build has
-/// AVX, else an array that the compiler packs into SSE2 registers. Every
-/// operation is the IEEE operation of each lane (no fused multiply-add).
-#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+/// The instruction sets the batch lanes run on, chosen when the program
+/// runs ([`Isa::detect`]), not when it is built: one binary runs on every
+/// x86-64 (SSE2 is part of it) and on aarch64 (NEON is part of it), and
+/// uses AVX where the processor and the operating system have it.
+///
+/// Neither uses fused multiply–adds, and every lane performs the scalar
+/// path's IEEE operations in its order, so a run gives the same bits on
+/// either instruction set, on any lane and on the scalar path.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Isa {
+    /// Four lanes per 256-bit AVX register (x86-64 with AVX).
+    Avx,
+    /// Two lanes per 128-bit register: SSE2 on x86-64, NEON on aarch64
+    /// (plain pairs of `f64` elsewhere).
+    Vec128,
+}
+
+impl Isa {
+    /// The widest instruction set this processor has.
+    pub fn detect() -> Isa {
+        if Isa::Avx.is_available() {
+            Isa::Avx
+        } else {
+            Isa::Vec128
+        }
+    }
+
+    /// Whether this processor (and its operating system) has `self`.
+    pub fn is_available(self) -> bool {
+        match self {
+            Isa::Vec128 => true,
+            Isa::Avx => avx_detected(),
+        }
+    }
+
+    /// Runs per batch: 4 on AVX, 2 on 128-bit vectors.
+    pub const fn lanes(self) -> usize {
+        match self {
+            Isa::Avx => 4,
+            Isa::Vec128 => 2,
+        }
+    }
+
+    /// A line for `sweep --version`, `sweep check` and the results'
+    /// metadata, e.g. "AVX, 4 lanes of f64 per register, no FMA".
+    pub fn describe(self) -> &'static str {
+        match self {
+            Isa::Avx => "AVX, 4 lanes of f64 per register, no FMA",
+            Isa::Vec128 if cfg!(target_arch = "x86_64") => {
+                "SSE2, 2 lanes of f64 per register, no FMA"
+            }
+            Isa::Vec128 if cfg!(target_arch = "aarch64") => {
+                "NEON, 2 lanes of f64 per register, no FMA"
+            }
+            Isa::Vec128 => "2 lanes of f64, no FMA",
+        }
+    }
+}
+
+/// `f(avx)`, compiled with AVX's three-operand (VEX) encoding where the
+/// processor has AVX (`avx` = true), else for the build's target (SSE2 on
+/// x86-64; `avx` = false): the scalar path's hot functions run their bodies
+/// through this, so that one binary has both. `f` and what it inlines are
+/// compiled twice; `avx` lets the AVX copy call other functions' AVX
+/// copies directly. Results are the same bits either way (the same IEEE
+/// operations, no fused multiply–add). The check is one load of a cached
+/// flag.
+#[inline(always)]
+pub(crate) fn avx_if_available<R>(f: impl FnOnce(bool) -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    if avx_detected() {
+        #[target_feature(enable = "avx")]
+        fn with_avx<R>(f: impl FnOnce(bool) -> R) -> R {
+            f(true)
+        }
+        // SAFETY: the processor and the operating system have AVX
+        return unsafe { with_avx(f) };
+    }
+    f(false)
+}
+
+/// Whether AVX can run here (`is_x86_feature_detected!` checks the
+/// processor's and the operating system's support, once).
+fn avx_detected() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Four `f64` lanes in one AVX register (`__m256d`), x86-64 only.
+///
+/// Its arithmetic is AVX instructions, so an `F4` may only be operated on
+/// once [`Isa::Avx`] is available: the type is private to the crate, and
+/// [`crate::batch`] makes one only behind that check. Its operations are
+/// `#[inline(always)]` so that they compile to single instructions inside
+/// the `#[target_feature(enable = "avx")]` functions the batch runs in.
+#[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy, Debug)]
 #[repr(transparent)]
-pub struct F4(std::arch::x86_64::__m256d);
+pub(crate) struct F4(std::arch::x86_64::__m256d);
 
-/// Four `f64` lanes (see the AVX definition).
-#[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
-#[derive(Clone, Copy, Debug)]
-#[repr(align(32))]
-pub struct F4([f64; 4]);
-
-/// The arithmetic of [`F4`] on AVX registers.
-#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+/// The arithmetic of [`F4`]: one AVX instruction per operation, each the
+/// IEEE operation of every lane (no fused multiply–add).
+#[cfg(target_arch = "x86_64")]
 mod f4_ops {
-    use super::F4;
+    use super::{Lane, Lanes, F4};
+    use crate::element::{stage_kernel, KernelConsts, StageTerms, StrainMeasure};
     use std::arch::x86_64::*;
     use std::ops::{Add, Div, Mul, Neg, Sub};
 
     impl F4 {
         /// The four lanes.
         #[inline(always)]
-        pub fn to_array(self) -> [f64; 4] {
+        pub(crate) fn to_array(self) -> [f64; 4] {
             // SAFETY: __m256d and [f64; 4] have the same size, any bits are valid
             unsafe { std::mem::transmute::<__m256d, [f64; 4]>(self.0) }
         }
         /// Lanes `a`.
         #[inline(always)]
-        pub fn from_array(a: [f64; 4]) -> F4 {
+        pub(crate) fn from_array(a: [f64; 4]) -> F4 {
             // SAFETY: as in `to_array`
             F4(unsafe { std::mem::transmute::<[f64; 4], __m256d>(a) })
-        }
-        #[inline(always)]
-        pub(super) fn splat_lanes(v: f64) -> F4 {
-            // SAFETY: the build enables AVX (cfg above)
-            F4(unsafe { _mm256_set1_pd(v) })
-        }
-        /// Correctly rounded, as `f64::sqrt`.
-        #[inline(always)]
-        pub(super) fn sqrt_lanes(self) -> F4 {
-            // SAFETY: the build enables AVX
-            F4(unsafe { _mm256_sqrt_pd(self.0) })
-        }
-        #[inline(always)]
-        pub(super) fn abs_lanes(self) -> F4 {
-            // SAFETY: the build enables AVX
-            F4(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0) })
-        }
-        #[inline(always)]
-        pub(super) fn max_lanes(self, o: F4) -> F4 {
-            // SAFETY: the build enables AVX
-            F4(unsafe { _mm256_max_pd(self.0, o.0) })
         }
     }
 
@@ -290,7 +375,8 @@ mod f4_ops {
                 type Output = F4;
                 #[inline(always)]
                 fn $f(self, o: F4) -> F4 {
-                    // SAFETY: the build enables AVX
+                    // SAFETY: F4 values are operated on only where AVX is
+                    // available (see the type)
                     F4(unsafe { $intr(self.0, o.0) })
                 }
             }
@@ -306,124 +392,91 @@ mod f4_ops {
         #[inline(always)]
         fn neg(self) -> F4 {
             // the sign bit flipped, as scalar negation does
-            // SAFETY: the build enables AVX
+            // SAFETY: as for the other operations
             F4(unsafe { _mm256_xor_pd(self.0, _mm256_set1_pd(-0.0)) })
         }
     }
-}
 
-/// The arithmetic of [`F4`] on arrays.
-#[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
-mod f4_ops {
-    use super::F4;
-    use std::ops::{Add, Div, Mul, Neg, Sub};
-
-    impl F4 {
-        /// The four lanes.
+    impl Default for F4 {
         #[inline(always)]
-        pub fn to_array(self) -> [f64; 4] {
-            self.0
-        }
-        /// Lanes `a`.
-        #[inline(always)]
-        pub fn from_array(a: [f64; 4]) -> F4 {
-            F4(a)
-        }
-        #[inline(always)]
-        pub(super) fn splat_lanes(v: f64) -> F4 {
-            F4([v; 4])
-        }
-        #[inline(always)]
-        pub(super) fn sqrt_lanes(self) -> F4 {
-            F4(self.0.map(f64::sqrt))
-        }
-        #[inline(always)]
-        pub(super) fn abs_lanes(self) -> F4 {
-            F4(self.0.map(f64::abs))
-        }
-        #[inline(always)]
-        pub(super) fn max_lanes(self, o: F4) -> F4 {
-            F4(std::array::from_fn(|l| self.0[l].max(o.0[l])))
+        fn default() -> F4 {
+            F4::from_array([0.0; 4])
         }
     }
 
-    macro_rules! lanewise4 {
-        ($tr:ident, $f:ident, $op:tt) => {
-            impl $tr for F4 {
-                type Output = F4;
-                #[inline(always)]
-                fn $f(self, o: F4) -> F4 {
-                    let (a, b) = (self.0, o.0);
-                    F4([a[0] $op b[0], a[1] $op b[1], a[2] $op b[2], a[3] $op b[3]])
-                }
-            }
-        };
-    }
-    lanewise4!(Add, add, +);
-    lanewise4!(Sub, sub, -);
-    lanewise4!(Mul, mul, *);
-    lanewise4!(Div, div, /);
-
-    impl Neg for F4 {
-        type Output = F4;
-        #[inline(always)]
-        fn neg(self) -> F4 {
-            F4(self.0.map(|v| -v))
+    impl PartialEq for F4 {
+        fn eq(&self, o: &F4) -> bool {
+            self.to_array() == o.to_array()
         }
     }
-}
 
-impl Default for F4 {
-    #[inline(always)]
-    fn default() -> F4 {
-        F4::splat_lanes(0.0)
+    impl Lane for F4 {
+        #[inline(always)]
+        fn splat(v: f64) -> F4 {
+            F4::from_array([v; 4])
+        }
+        /// Correctly rounded, as `f64::sqrt`.
+        #[inline(always)]
+        fn sqrt(self) -> F4 {
+            // SAFETY: as for the other operations
+            F4(unsafe { _mm256_sqrt_pd(self.0) })
+        }
+        #[inline(always)]
+        fn atan2(self, x: F4) -> F4 {
+            let (y, x) = (self.to_array(), x.to_array());
+            F4::from_array(std::array::from_fn(|l| y[l].atan2(x[l])))
+        }
     }
-}
 
-impl PartialEq for F4 {
-    fn eq(&self, o: &F4) -> bool {
-        self.to_array() == o.to_array()
+    impl Lanes for F4 {
+        const W: usize = 4;
+        #[inline(always)]
+        fn from_fn(f: impl FnMut(usize) -> f64) -> F4 {
+            F4::from_array(std::array::from_fn(f))
+        }
+        #[inline(always)]
+        fn get(&self, l: usize) -> f64 {
+            self.to_array()[l]
+        }
+        #[inline(always)]
+        fn set(&mut self, l: usize, v: f64) {
+            let mut a = self.to_array();
+            a[l] = v;
+            *self = F4::from_array(a);
+        }
+        #[inline(always)]
+        fn abs(self) -> F4 {
+            // SAFETY: as for the other operations
+            F4(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0) })
+        }
+        #[inline(always)]
+        fn max(self, o: F4) -> F4 {
+            // SAFETY: as for the other operations
+            F4(unsafe { _mm256_max_pd(self.0, o.0) })
+        }
+        #[inline(always)]
+        fn element_terms<S: StrainMeasure>(
+            k: &KernelConsts<F4>,
+            q: &[F4; 6],
+            qd: &[F4; 6],
+            csi: (F4, F4),
+            csj: (F4, F4),
+        ) -> StageTerms<F4> {
+            // SAFETY: as for the other operations
+            unsafe { kernel_avx::<S>(k, q, qd, csi, csj) }
+        }
     }
-}
 
-impl Lane for F4 {
-    #[inline(always)]
-    fn splat(v: f64) -> F4 {
-        F4::splat_lanes(v)
-    }
-    #[inline(always)]
-    fn sqrt(self) -> F4 {
-        self.sqrt_lanes()
-    }
-    #[inline(always)]
-    fn atan2(self, x: F4) -> F4 {
-        let (y, x) = (self.to_array(), x.to_array());
-        F4::from_array(std::array::from_fn(|l| y[l].atan2(x[l])))
-    }
-}
-
-impl Lanes for F4 {
-    const W: usize = 4;
-    #[inline(always)]
-    fn from_fn(f: impl FnMut(usize) -> f64) -> F4 {
-        F4::from_array(std::array::from_fn(f))
-    }
-    #[inline(always)]
-    fn get(&self, l: usize) -> f64 {
-        self.to_array()[l]
-    }
-    #[inline(always)]
-    fn set(&mut self, l: usize, v: f64) {
-        let mut a = self.to_array();
-        a[l] = v;
-        *self = F4::from_array(a);
-    }
-    #[inline(always)]
-    fn abs(self) -> F4 {
-        self.abs_lanes()
-    }
-    #[inline(always)]
-    fn max(self, o: F4) -> F4 {
-        self.max_lanes(o)
+    /// The element kernel on AVX lanes, out of line as the scalar path's.
+    #[target_feature(enable = "avx")]
+    #[inline(never)]
+    fn kernel_avx<S: StrainMeasure>(
+        k: &KernelConsts<F4>,
+        q: &[F4; 6],
+        qd: &[F4; 6],
+        csi: (F4, F4),
+        csj: (F4, F4),
+    ) -> StageTerms<F4> {
+        stage_kernel::<F4, S>(k, q, qd, csi, csj)
     }
 }

@@ -145,7 +145,7 @@ impl Outcome {
 }
 
 /// Sampled time history, column-major.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct History {
     /// Signals (names, units), in column order.
     pub signals: Vec<Signal>,

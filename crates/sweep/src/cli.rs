@@ -55,7 +55,7 @@ fn version() -> &'static str {
         format!(
             "{} (batch lanes: {})",
             env!("CARGO_PKG_VERSION"),
-            flexlink_solver::batch::INSTRUCTION_SET
+            flexlink_solver::batch::instruction_set()
         )
     })
 }

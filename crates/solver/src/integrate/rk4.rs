@@ -75,7 +75,24 @@ impl Rk4 {
 
     /// One RK4 step of `h` from `s` (which moves to `s.t + h`); with `left`
     /// the last stage takes the forces' limits from the left of `s.t + h`.
+    /// Compiled for AVX where the processor has it
+    /// ([`crate::lanes::avx_if_available`]).
     fn advance<S: SecondOrderSystem>(
+        &mut self,
+        sys: &mut S,
+        s: &mut State,
+        h: f64,
+        left: bool,
+    ) -> Result<(), SolverError> {
+        crate::lanes::avx_if_available(
+            #[inline(always)]
+            |_| self.advance_any(sys, s, h, left),
+        )
+    }
+
+    /// [`Rk4::advance`]'s body.
+    #[inline(always)]
+    fn advance_any<S: SecondOrderSystem>(
         &mut self,
         sys: &mut S,
         s: &mut State,

@@ -354,8 +354,20 @@ impl<const B: usize> BlockTri<B> {
     /// (1.5 KB for blocks of 3) instead of a part of `MassMatrix::factor`
     /// holding every kind's code (15 KB); 0.98 of the step's time in two
     /// sets of 21 and 31 alternating runs, for 0.7 % more instructions.
+    ///
+    /// Compiled for AVX where the processor has it
+    /// ([`crate::lanes::avx_if_available`]).
     #[inline(never)]
     pub fn factor(&mut self) -> Result<(), SolverError> {
+        crate::lanes::avx_if_available(
+            #[inline(always)]
+            |_| self.factor_any(),
+        )
+    }
+
+    /// [`BlockTri::factor`]'s body.
+    #[inline(always)]
+    fn factor_any(&mut self) -> Result<(), SolverError> {
         if B == 3 {
             return self.factor3();
         }
@@ -453,6 +465,7 @@ impl<const B: usize> BlockTri<B> {
     }
 
     /// Solves `M·x = b` in place (after [`BlockTri::factor`]).
+    #[inline(always)]
     pub fn solve_in_place(&mut self, x: &mut [f64]) {
         if self.nb == 0 {
             return;

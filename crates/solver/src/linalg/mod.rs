@@ -249,15 +249,19 @@ impl MassMatrix {
         }
     }
 
-    /// Solves `M·x = b` in place (after [`MassMatrix::factor`]).
+    /// Solves `M·x = b` in place (after [`MassMatrix::factor`]); compiled
+    /// for AVX where the processor has it ([`crate::lanes::avx_if_available`]).
     pub fn solve_in_place(&mut self, rhs: &mut [f64]) {
-        match self {
-            MassMatrix::Dense(d) => d.solve_in_place(rhs),
-            MassMatrix::Banded(b, _) => b.solve_in_place(rhs),
-            MassMatrix::Block3(b, _) => b.solve_in_place(rhs),
-            MassMatrix::Block4(b, _) => b.solve_in_place(rhs),
-            MassMatrix::Block6(b, _) => b.solve_in_place(rhs),
-        }
+        crate::lanes::avx_if_available(
+            #[inline(always)]
+            |_| match self {
+                MassMatrix::Dense(d) => d.solve_in_place(rhs),
+                MassMatrix::Banded(b, _) => b.solve_in_place(rhs),
+                MassMatrix::Block3(b, _) => b.solve_in_place(rhs),
+                MassMatrix::Block4(b, _) => b.solve_in_place(rhs),
+                MassMatrix::Block6(b, _) => b.solve_in_place(rhs),
+            },
+        )
     }
 
     /// Copies the stored matrix of `other` (same kind and size) into `self`,

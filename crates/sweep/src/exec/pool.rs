@@ -311,10 +311,11 @@ pub fn run_stability_all(
         pool,
         batches.len(),
         |b| {
-            batches[b]
-                .iter()
-                .map(|&r| run_cost(&runs[r].2))
-                .fold(0.0, f64::max)
+            // a refilled batch lasts about its runs' total over its lanes,
+            // and at least its longest run
+            let costs = batches[b].iter().map(|&r| run_cost(&runs[r].2));
+            let (sum, max) = costs.fold((0.0, 0.0f64), |(s, m), c| (s + c, m.max(c)));
+            max.max(sum / lanes as f64)
         },
         |b| {
             caught(|| {
@@ -424,30 +425,29 @@ fn run_cost(m: &flexlink_solver::Model) -> f64 {
 }
 
 /// The runs `runs` (cell, verification run, model) grouped into batches of
-/// up to `lanes` runs of one batch topology and one side of the prediction
-/// (the runs above it mostly blow up early, and a lane whose run has ended
-/// idles until its batch ends), the costliest together; runs without a
-/// topology alone.
-/// A lockstep batch lasts as long as its longest run at the cost of a batch
-/// step (about `lanes / 2.5` times a run's step, for `lanes` times the
-/// work), so a run that alone costs more than a `lanes × threads`-th of all
-/// runs would set the wall time in a batch: it runs alone, on the scalar
-/// path, while the others share lanes.
+/// one batch topology, the costliest first within each; runs without a
+/// topology alone. A batch keeps `lanes` runs in lockstep and refills a
+/// lane when its run ends ([`flexlink_solver::batch::simulate_lanes`]), so
+/// a batch may hold more runs than lanes: each topology's runs are split
+/// into about two batches per thread (at least `lanes` runs each), so that
+/// the threads share them.
+/// A batch step costs about `lanes / 2.5` times a run's step, for `lanes`
+/// times the work, so a run that alone costs more than a
+/// `lanes × threads`-th of all runs would set the wall time in a batch: it
+/// runs alone, on the scalar path, while the others share lanes.
 fn batches_of(
     runs: &[(usize, usize, flexlink_solver::Model)],
     lanes: usize,
     threads: usize,
 ) -> Vec<Vec<usize>> {
+    let threads = threads.max(1);
     let total: f64 = runs.iter().map(|(_, _, m)| run_cost(m)).sum();
-    let long = total / (lanes * threads.max(1)) as f64;
-    let mut groups: Vec<((flexlink_solver::batch::Topology, usize), Vec<usize>)> = Vec::new();
+    let long = total / (lanes * threads) as f64;
+    let mut groups: Vec<(flexlink_solver::batch::Topology, Vec<usize>)> = Vec::new();
     let mut out = Vec::new();
-    for (r, (_, j, m)) in runs.iter().enumerate() {
+    for (r, (_, _, m)) in runs.iter().enumerate() {
         let alone = lanes == 1 || run_cost(m) > long;
-        match flexlink_solver::batch::topology(m)
-            .filter(|_| !alone)
-            .map(|t| (t, *j))
-        {
+        match flexlink_solver::batch::topology(m).filter(|_| !alone) {
             None => out.push(vec![r]),
             Some(t) => match groups.iter_mut().find(|(g, _)| *g == t) {
                 Some((_, v)) => v.push(r),
@@ -461,7 +461,10 @@ fn batches_of(
                 .total_cmp(&run_cost(&runs[a].2))
                 .then(a.cmp(&b))
         });
-        out.extend(v.chunks(lanes).map(|c| c.to_vec()));
+        let size = v.len().div_ceil(2 * threads).max(lanes);
+        // batch k takes runs k, k + n, k + 2n, …: batches of similar cost
+        let n = v.len().div_ceil(size);
+        out.extend((0..n).map(|k| v.iter().skip(k).step_by(n).copied().collect()));
     }
     out
 }
