@@ -8,18 +8,22 @@ use flexlink_solver::batch::{simulate_batch, simulate_lanes, topology};
 use flexlink_solver::lanes::Isa;
 use flexlink_solver::{simulate_until, Cancel, History, Model, Outcome};
 
-/// Cantilevers of one topology (4 elements, eq. (6)) that differ in every
-/// number the lanes keep apart: rigid zones, EA, damping, load, time step,
-/// end time, sample interval; one steps above its RK4 limit and blows up.
-fn varied(strain: &str) -> Vec<Model> {
-    let texts = [
+/// The scenarios of [`varied`].
+fn texts() -> [String; 5] {
+    [
         cantilever_toml(0.05, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 0.01),
         cantilever_toml(0.0, 4, 1.8e7, 0.2, 1.6e-4, 2e-6, 0.012),
         cantilever_toml(0.02, 4, 1.8e7, 0.1, 1.6e-4, 6e-6, 0.01),
         cantilever_toml(0.03, 4, 3.0e7, 0.0, 0.0, 1.5e-6, 0.008).replace("fy = 1.0", "fy = -2.5"),
         cantilever_toml(0.04, 4, 1.8e7, 0.1, 1.0e-4, 1.25e-6, 0.0113),
-    ];
-    texts
+    ]
+}
+
+/// Cantilevers of one topology (4 elements, eq. (6)) that differ in every
+/// number the lanes keep apart: rigid zones, EA, damping, load, time step,
+/// end time, sample interval; one steps above its RK4 limit and blows up.
+fn varied(strain: &str) -> Vec<Model> {
+    texts()
         .iter()
         .map(|t| {
             model(&t.replace(
@@ -98,15 +102,43 @@ fn lanes_of_chord_elements_reproduce_the_scalar_runs() {
     check_lanes(Isa::Vec128, &varied("chord"));
 }
 
+/// [`varied`]'s cantilevers with rigid zones in the conventional
+/// formulation: the zones are rigid bodies on the chain's end nodes.
+fn conventional() -> Vec<Model> {
+    texts()
+        .iter()
+        .filter(|t| !t.contains("rigid_left = 0e0"))
+        .map(|t| {
+            model(&t.replace(
+                "[simulation]",
+                "formulation = \"conventional\"\n[simulation]",
+            ))
+        })
+        .collect()
+}
+
+#[test]
+fn lanes_of_the_conventional_formulation_reproduce_the_scalar_runs() {
+    let models = conventional();
+    assert_eq!(models.len(), 4);
+    assert!(
+        models.iter().all(|m| m.conventional.bodies.len() == 2),
+        "rigid bodies at both ends"
+    );
+    check_lanes(Isa::Avx, &models);
+    check_lanes(Isa::Vec128, &models);
+    check_refill(Isa::Vec128, conventional());
+}
+
 /// More runs than lanes, of different lengths (one blows up early): each
 /// lane takes the next run when its own ends.
-fn check_refill(isa: Isa) {
-    let mut models = varied("paper");
-    let more = varied("paper");
-    models.extend(more.into_iter().rev());
-    models.push(model(&cantilever_toml(
-        0.01, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 2e-6,
-    )));
+fn check_refill(isa: Isa, mut models: Vec<Model>) {
+    let more: Vec<Model> = models.iter().rev().cloned().collect();
+    let short = model(&cantilever_toml(0.01, 4, 1.8e7, 0.1, 1.6e-4, 1e-6, 2e-6));
+    models.extend(more);
+    if topology(&short) == topology(&models[0]) {
+        models.push(short);
+    }
     let refs: Vec<&Model> = models.iter().collect();
     let alone = alone(&models);
     let got = simulate_lanes(isa, &refs, &Cancel::never());
@@ -118,9 +150,9 @@ fn check_refill(isa: Isa) {
 
 #[test]
 fn refilled_lanes_reproduce_the_scalar_runs() {
-    check_refill(Isa::Vec128);
+    check_refill(Isa::Vec128, varied("paper"));
     if Isa::Avx.is_available() {
-        check_refill(Isa::Avx);
+        check_refill(Isa::Avx, varied("paper"));
     }
 }
 
@@ -178,6 +210,13 @@ fn lanes_take_clamped_chains_under_loads_only() {
     assert_eq!(top.elements, 4);
     let eight = topology(&model(&base.replace("elements = 4", "elements = 8"))).unwrap();
     assert_ne!(top, eight, "the number of elements is part of the topology");
+    let conventional = base.replace(
+        "[simulation]",
+        "formulation = \"conventional\"\n[simulation]",
+    );
+    let conv = topology(&model(&conventional)).expect("a conventional cantilever takes lanes");
+    assert_ne!(top, conv, "the formulation is part of the topology");
+    assert_eq!(conv.bodies.len(), 2, "its two rigid zones: {conv:?}");
     let scalar = [
         (
             "a pinned base",
@@ -188,13 +227,6 @@ fn lanes_take_clamped_chains_under_loads_only() {
             base.replace(
                 "[simulation]",
                 "[simulation]\nintegrator = \"generalized_alpha\"",
-            ),
-        ),
-        (
-            "the conventional formulation",
-            base.replace(
-                "[simulation]",
-                "formulation = \"conventional\"\n[simulation]",
             ),
         ),
         (

@@ -19,7 +19,9 @@
 //! number type); the block factorization is [`factor_lanes`], the scalar
 //! `BlockTri::factor3`'s operations on lanes.
 
-use crate::dynamics::{sin_cos_near, Powers, Workspace, NEAR_ANGLE};
+use crate::dynamics::{
+    body_node_forces, body_state_at, sin_cos_near, Powers, Workspace, NEAR_ANGLE,
+};
 use crate::element::{
     rotated_block, ChordStrain, KernelConsts, PaperStrain, StageTerms, KERNEL_MASS_ENTRIES,
 };
@@ -42,32 +44,43 @@ pub fn instruction_set() -> &'static str {
     Isa::detect().describe()
 }
 
-/// What runs of one batch share: the number of elements of the clamped
-/// chain and each element's strain measure.
+/// What runs of one batch share: the formulation, the number of elements
+/// of the clamped chain, each element's strain measure and the nodes of the
+/// conventional formulation's rigid bodies.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Topology {
+    /// The formulation.
+    pub formulation: Formulation,
     /// Elements, node `e` to node `e + 1`, node 0 clamped.
     pub elements: usize,
     /// Each element's strain measure.
     pub strain: Vec<AxialStrain>,
+    /// The node of each rigid body (the conventional formulation's rigid
+    /// zones), in order.
+    pub bodies: Vec<usize>,
 }
 
 /// The batch topology of `model`, or `None` when its runs take the scalar
-/// path: only RK4 runs of the proposed formulation on a clamped chain (one
-/// link, node 0 clamped, every other node free, blocks in order) with nodal
-/// loads only, no joints, actuators, prescribed motions or jumps of the
-/// forcing.
+/// path: only RK4 runs on a clamped chain (one link, node 0 clamped, every
+/// other node free, blocks in order) with nodal loads only, no joints,
+/// actuators, prescribed motions or jumps of the forcing; in the proposed
+/// formulation, or in the conventional one (its rigid zones as rigid bodies
+/// on the chain's nodes, no constraint equations).
 pub fn topology(model: &Model) -> Option<Topology> {
     let red = &model.reduction;
     let n_el = model.mesh.elements.len();
-    let plain = model.formulation == Formulation::Proposed
+    let formulation_ok = match model.formulation {
+        Formulation::Proposed => model.conventional.bodies.is_empty(),
+        Formulation::Conventional => model.conventional.angles.is_empty(),
+    };
+    let plain = formulation_ok
         && model.settings.method == Method::Rk4
         && model.jumps.is_empty()
         && red.driven.is_empty()
         && model.actuators.is_empty()
         && model.joints.is_empty()
         && model.flexible_joints.is_empty()
-        && model.conventional.bodies.is_empty()
+        && model.conventional.bodies.iter().all(|b| b.node <= n_el)
         && !model.constrained()
         && red.free_runs.is_empty()
         && red.varying_angles.is_empty()
@@ -84,8 +97,10 @@ pub fn topology(model: &Model) -> Option<Topology> {
         return None;
     }
     Some(Topology {
+        formulation: model.formulation,
         elements: n_el,
         strain: model.mesh.elements.iter().map(|e| e.props.strain).collect(),
+        bodies: model.conventional.bodies.iter().map(|b| b.node).collect(),
     })
 }
 
@@ -294,6 +309,8 @@ struct Batch<'m, L: Lanes> {
 /// coordinates and the mass matrix's blocks, lane by lane.
 struct LaneSystem<L: Lanes> {
     strain: Vec<AxialStrain>,
+    /// Whether the runs have rigid bodies (the conventional formulation).
+    has_bodies: bool,
     consts: Vec<KernelConsts<L>>,
     local_mass: Vec<[[L; 6]; 6]>,
     /// Node 0's coordinates and rates (the clamp's).
@@ -670,6 +687,7 @@ impl<L: Lanes> LaneSystem<L> {
         };
         LaneSystem {
             strain: top.strain.clone(),
+            has_bodies: !top.bodies.is_empty(),
             consts: vec![k0; n_el],
             local_mass: vec![[[zero; 6]; 6]; n_el],
             x0: [zero; 3],
@@ -749,6 +767,9 @@ impl<L: Lanes> LaneSystem<L> {
             self.cs[k] = sin_cos_lanes(q[3 * k - 1], &mut self.base[k]);
         }
         self.assemble_chain();
+        if self.has_bodies {
+            self.add_body_masses(lanes);
+        }
         let failed = factor_lanes(&self.a, &mut self.w, &mut self.sinv);
         let zero = L::splat(0.0);
         let (mut dissipated, mut neglected) = (zero, zero);
@@ -775,6 +796,9 @@ impl<L: Lanes> LaneSystem<L> {
         qdd[n - 2] = pending[1];
         qdd[n - 1] = pending[2];
         let external = self.loads(lanes, t, q, qd, qdd);
+        if self.has_bodies {
+            dissipated = dissipated + self.body_forces(lanes, qd, qdd);
+        }
         solve_lanes(&self.w, &self.sinv, &mut qdd[..n]);
         LanePowers {
             external,
@@ -823,6 +847,53 @@ impl<L: Lanes> LaneSystem<L> {
             qdd[r] = L::from_fn(|l| row[l]);
         }
         self.load_buf = rows;
+        L::from_fn(|l| power[l])
+    }
+
+    /// The rigid bodies' mass matrices added to their nodes' diagonal
+    /// blocks (`dynamics::add_body_masses` lane by lane; a body on the
+    /// clamped node 0 adds nothing).
+    fn add_body_masses(&mut self, lanes: &[LaneRun]) {
+        for (l, r) in lanes.iter().enumerate() {
+            for body in r.model.conventional.bodies.iter().filter(|b| b.node > 0) {
+                let (c, s) = (self.cs[body.node].0.get(l), self.cs[body.node].1.get(l));
+                let mb = body.mass_matrix(c, s);
+                let blk = &mut self.a[2 * (body.node - 1)];
+                for a in 0..3 {
+                    for b in 0..=a {
+                        blk[a][b].set(l, blk[a][b].get(l) + mb[a][b]);
+                        if b < a {
+                            blk[b][a].set(l, blk[b][a].get(l) + mb[a][b]);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The rigid bodies' forces into `qdd` (`dynamics::body_forces` lane by
+    /// lane, after the loads); their damping power.
+    fn body_forces(&self, lanes: &[LaneRun], qd: &[L], qdd: &mut [L]) -> L {
+        let mut power = [0.0f64; 8];
+        for (l, r) in lanes.iter().enumerate() {
+            let mut dissipated = 0.0;
+            for body in &r.model.conventional.bodies {
+                let k = body.node;
+                let v: [f64; 3] = std::array::from_fn(|a| match k {
+                    0 => self.xd0[a].get(l),
+                    _ => qd[3 * (k - 1) + a].get(l),
+                });
+                let cs = (self.cs[k].0.get(l), self.cs[k].1.get(l));
+                let state = body_state_at(body, cs, &v);
+                dissipated = body_node_forces(body, &state, &v, &[0.0; 3], dissipated, |a, f| {
+                    if k > 0 {
+                        let d = &mut qdd[3 * (k - 1) + a];
+                        d.set(l, d.get(l) + f);
+                    }
+                });
+            }
+            power[l] = dissipated;
+        }
         L::from_fn(|l| power[l])
     }
 

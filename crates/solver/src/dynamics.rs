@@ -807,13 +807,42 @@ fn add_body_masses(model: &Model, ws: &mut Workspace) {
 #[inline]
 fn body_state(body: &crate::model::RigidBody, ws: &Workspace) -> ([[f64; 3]; 3], [f64; 3]) {
     let n = body.node;
-    let (c, s) = ws.cs[n];
+    body_state_at(body, ws.cs[n], &ws.xd[3 * n..3 * n + 3])
+}
+
+/// [`body_state`] at the node's `(cos θ, sin θ)` and velocity `v`.
+#[inline]
+pub(crate) fn body_state_at(
+    body: &crate::model::RigidBody,
+    (c, s): (f64, f64),
+    v: &[f64],
+) -> ([[f64; 3]; 3], [f64; 3]) {
     let mb = body.mass_matrix(c, s);
-    let v = &ws.xd[3 * n..3 * n + 3];
     let fc = body.centripetal(c, s, v[2]);
     let f =
         std::array::from_fn(|a| fc[a] - body.alpha * (0..3).map(|b| mb[a][b] * v[b]).sum::<f64>());
     (mb, f)
+}
+
+/// One body's forces `f − m_b·g̈` on its node's three coordinates, handed
+/// to `add(0..3, force)`; returns the damping power `α·ẋᵀ·m_b·ẋ` summed onto
+/// `dissipated` (W), in [`body_forces`]' order.
+#[inline]
+pub(crate) fn body_node_forces(
+    body: &crate::model::RigidBody,
+    (mb, f): &([[f64; 3]; 3], [f64; 3]),
+    v: &[f64],
+    g: &[f64],
+    mut dissipated: f64,
+    mut add: impl FnMut(usize, f64),
+) -> f64 {
+    for a in 0..3 {
+        let mv: f64 = (0..3).map(|b| mb[a][b] * v[b]).sum();
+        let mg: f64 = (0..3).map(|b| mb[a][b] * g[b]).sum();
+        dissipated += body.alpha * v[a] * mv;
+        add(a, f[a] - mg);
+    }
+    dissipated
 }
 
 /// The rigid bodies' forces on their nodes (conventional formulation),
@@ -823,14 +852,9 @@ fn body_forces(model: &Model, ws: &Workspace, mut add: impl FnMut(usize, f64)) -
     let mut dissipated = 0.0;
     for body in &model.conventional.bodies {
         let n = body.node;
-        let (mb, f) = body_state(body, ws);
+        let state = body_state(body, ws);
         let (v, g) = (&ws.xd[3 * n..3 * n + 3], &ws.gdd[3 * n..3 * n + 3]);
-        for a in 0..3 {
-            let mv: f64 = (0..3).map(|b| mb[a][b] * v[b]).sum();
-            let mg: f64 = (0..3).map(|b| mb[a][b] * g[b]).sum();
-            dissipated += body.alpha * v[a] * mv;
-            add(3 * n + a, f[a] - mg);
-        }
+        dissipated = body_node_forces(body, &state, v, g, dissipated, |a, f| add(3 * n + a, f));
     }
     dissipated
 }
