@@ -1,13 +1,16 @@
-//! Batch lanes: up to `W` runs of models of one topology advanced by RK4 in
-//! lockstep, one run per SIMD lane ([`Lanes`]: [`F2`] or [`F4`]), after
-//! heyoka's batch mode.
+//! Batch lanes: runs of models of one topology advanced by RK4 in lockstep,
+//! one run per SIMD lane ([`Lanes`]: [`F2`], or `F4` on AVX where the
+//! processor has it, [`Isa`]), after heyoka's batch mode; a lane whose run
+//! ends takes the batch's next run.
 //!
-//! The lanes take the proposed formulation's clamped chains without joints,
-//! actuators or jumps of the forcing ([`topology`]): a cantilever under
-//! nodal loads, as in Example 1 and Table III. The runs of a batch share the
-//! number of elements and each element's strain measure; everything else is
-//! their own: element properties, loads, time step, end time, sampling,
-//! initial state and outcome.
+//! The lanes take clamped chains without joints, actuators or jumps of the
+//! forcing ([`topology`]): a cantilever under nodal loads, as in Example 1
+//! and Table III, in the proposed formulation or in the conventional one
+//! (its rigid zones as rigid bodies on the chain's nodes). The runs of a
+//! batch share the formulation, the number of elements, each element's
+//! strain measure and the bodies' nodes; everything else is their own:
+//! element properties, loads, time step, end time, sampling, initial state
+//! and outcome.
 //!
 //! Every lane performs, on its own values only, the IEEE operations of the
 //! scalar path ([`crate::dynamics::accelerations`] on a clamped chain,

@@ -111,13 +111,23 @@ pub fn element_coords(node_i: usize, node_j: usize, x: &[f64]) -> [f64; 6] {
 /// The fixed coordinates and the angles that never change were written when
 /// the workspace was made; only the free and driven ones are written here.
 /// Compiled for AVX where the processor has it
-/// ([`crate::lanes::avx_if_available`]).
-#[inline]
+/// (`lanes::avx_detected`).
+#[inline(always)]
 pub fn expand_state(model: &Model, ws: &mut Workspace, t: f64, q: &[f64], qd: &[f64]) {
-    crate::lanes::avx_if_available(
-        #[inline(always)]
-        |_| expand_state_any(model, ws, t, q, qd),
-    )
+    #[cfg(target_arch = "x86_64")]
+    if crate::lanes::avx_detected() {
+        // SAFETY: the processor has AVX
+        return unsafe { expand_state_avx(model, ws, t, q, qd) };
+    }
+    expand_state_any(model, ws, t, q, qd)
+}
+
+/// [`expand_state`] compiled for AVX (out of line, as before the twins).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline(never)]
+fn expand_state_avx(model: &Model, ws: &mut Workspace, t: f64, q: &[f64], qd: &[f64]) {
+    expand_state_any(model, ws, t, q, qd)
 }
 
 /// [`expand_state`]'s body.
@@ -216,7 +226,8 @@ fn fill_gdd(model: &Model, ws: &mut Workspace, t: f64) {
 /// while it runs.
 ///
 /// Compiled for AVX where the processor has it
-/// ([`crate::lanes::avx_if_available`]), as its hot callees are.
+/// (`lanes::avx_detected`), as its hot callees are.
+#[inline(always)]
 pub fn accelerations(
     model: &Model,
     ws: &mut Workspace,
@@ -225,10 +236,26 @@ pub fn accelerations(
     qd: &[f64],
     qdd: &mut [f64],
 ) -> Result<Powers, SolverError> {
-    crate::lanes::avx_if_available(
-        #[inline(always)]
-        |avx| accelerations_any(model, ws, t, q, qd, qdd, avx),
-    )
+    #[cfg(target_arch = "x86_64")]
+    if crate::lanes::avx_detected() {
+        // SAFETY: the processor has AVX
+        return unsafe { accelerations_avx(model, ws, t, q, qd, qdd) };
+    }
+    accelerations_any(model, ws, t, q, qd, qdd, false)
+}
+
+/// [`accelerations`] compiled for AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn accelerations_avx(
+    model: &Model,
+    ws: &mut Workspace,
+    t: f64,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &mut [f64],
+) -> Result<Powers, SolverError> {
+    accelerations_any(model, ws, t, q, qd, qdd, true)
 }
 
 /// [`accelerations`]' body; `avx`: whether this is its AVX copy.
@@ -242,7 +269,15 @@ fn accelerations_any(
     qdd: &mut [f64],
     avx: bool,
 ) -> Result<Powers, SolverError> {
-    expand_state(model, ws, t, q, qd);
+    #[cfg(target_arch = "x86_64")]
+    if avx {
+        // SAFETY: `avx` holds only in the AVX copy
+        unsafe { expand_state_avx(model, ws, t, q, qd) };
+    } else {
+        expand_state_any(model, ws, t, q, qd);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    expand_state_any(model, ws, t, q, qd);
     let driven = !model.reduction.driven.is_empty();
     if driven {
         fill_gdd(model, ws, t);
@@ -455,10 +490,10 @@ fn assemble(model: &Model, ws: &mut Workspace, driven: bool) {
 /// coordinates `xn`, velocities `vn` and (cos θ, sin θ) `cs`, in the pair's
 /// strain measure: one call of the kernel of that measure, each its own
 /// function, so that eq. (6)'s kernel is compiled as it is alone.
-#[inline(always)]
 ///
 /// With `avx` (only in code compiled for AVX, see
-/// [`crate::lanes::avx_if_available`]) the kernel's AVX copy.
+/// `lanes::avx_detected`) the kernel's AVX copy.
+#[inline(always)]
 fn pair_stage_terms(
     pair: &ElementPair,
     xn: &[[f64; 3]],

@@ -298,31 +298,19 @@ impl Isa {
     }
 }
 
-/// `f(avx)`, compiled with AVX's three-operand (VEX) encoding where the
-/// processor has AVX (`avx` = true), else for the build's target (SSE2 on
-/// x86-64; `avx` = false): the scalar path's hot functions run their bodies
-/// through this, so that one binary has both. `f` and what it inlines are
-/// compiled twice; `avx` lets the AVX copy call other functions' AVX
-/// copies directly. Results are the same bits either way (the same IEEE
-/// operations, no fused multiply–add). The check is one load of a cached
-/// flag.
-#[inline(always)]
-pub(crate) fn avx_if_available<R>(f: impl FnOnce(bool) -> R) -> R {
-    #[cfg(target_arch = "x86_64")]
-    if avx_detected() {
-        #[target_feature(enable = "avx")]
-        fn with_avx<R>(f: impl FnOnce(bool) -> R) -> R {
-            f(true)
-        }
-        // SAFETY: the processor and the operating system have AVX
-        return unsafe { with_avx(f) };
-    }
-    f(false)
-}
-
 /// Whether AVX can run here (`is_x86_feature_detected!` checks the
-/// processor's and the operating system's support, once).
-fn avx_detected() -> bool {
+/// processor's and the operating system's support once, then reads a cached
+/// flag).
+///
+/// The scalar path's hot functions (the RK4 update, the accelerations, the
+/// expansion of the state, the element-pair kernel, the block factorization
+/// and solve) each have a twin compiled with AVX's three-operand (VEX)
+/// encoding (`#[target_feature(enable = "avx")]`, the same body inlined),
+/// called where this holds: one binary has both. The twins take the same
+/// arguments as the function (not a closure, which would hide from the
+/// compiler that they do not alias). Results are the same bits either way
+/// (the same IEEE operations, no fused multiply–add).
+pub(crate) fn avx_detected() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         std::arch::is_x86_feature_detected!("avx")

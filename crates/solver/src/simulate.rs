@@ -1,4 +1,4 @@
-//! The run: a [`Run`] advances a [`SecondOrderSystem`] with an
+//! The run: a [`Run`] advances a [`SecondOrderSystem`](crate::system::SecondOrderSystem) with an
 //! [`Integrator`] from the model's initial state to its end time, samples the
 //! observables, watches for blow-up and returns an [`Outcome`] with the
 //! sampled [`History`]. A run is generic over the system and the integrator;

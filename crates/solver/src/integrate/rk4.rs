@@ -76,7 +76,7 @@ impl Rk4 {
     /// One RK4 step of `h` from `s` (which moves to `s.t + h`); with `left`
     /// the last stage takes the forces' limits from the left of `s.t + h`.
     /// Compiled for AVX where the processor has it
-    /// ([`crate::lanes::avx_if_available`]).
+    /// (`lanes::avx_detected`).
     fn advance<S: SecondOrderSystem>(
         &mut self,
         sys: &mut S,
@@ -84,10 +84,25 @@ impl Rk4 {
         h: f64,
         left: bool,
     ) -> Result<(), SolverError> {
-        crate::lanes::avx_if_available(
-            #[inline(always)]
-            |_| self.advance_any(sys, s, h, left),
-        )
+        #[cfg(target_arch = "x86_64")]
+        if crate::lanes::avx_detected() {
+            // SAFETY: the processor has AVX
+            return unsafe { self.advance_avx(sys, s, h, left) };
+        }
+        self.advance_any(sys, s, h, left)
+    }
+
+    /// [`Rk4::advance`] compiled for AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn advance_avx<S: SecondOrderSystem>(
+        &mut self,
+        sys: &mut S,
+        s: &mut State,
+        h: f64,
+        left: bool,
+    ) -> Result<(), SolverError> {
+        self.advance_any(sys, s, h, left)
     }
 
     /// [`Rk4::advance`]'s body.

@@ -356,13 +356,22 @@ impl<const B: usize> BlockTri<B> {
     /// sets of 21 and 31 alternating runs, for 0.7 % more instructions.
     ///
     /// Compiled for AVX where the processor has it
-    /// ([`crate::lanes::avx_if_available`]).
+    /// (`lanes::avx_detected`).
     #[inline(never)]
     pub fn factor(&mut self) -> Result<(), SolverError> {
-        crate::lanes::avx_if_available(
-            #[inline(always)]
-            |_| self.factor_any(),
-        )
+        #[cfg(target_arch = "x86_64")]
+        if crate::lanes::avx_detected() {
+            // SAFETY: the processor has AVX
+            return unsafe { self.factor_avx() };
+        }
+        self.factor_any()
+    }
+
+    /// [`BlockTri::factor`] compiled for AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn factor_avx(&mut self) -> Result<(), SolverError> {
+        self.factor_any()
     }
 
     /// [`BlockTri::factor`]'s body.

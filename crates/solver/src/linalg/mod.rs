@@ -250,18 +250,34 @@ impl MassMatrix {
     }
 
     /// Solves `M·x = b` in place (after [`MassMatrix::factor`]); compiled
-    /// for AVX where the processor has it ([`crate::lanes::avx_if_available`]).
+    /// for AVX where the processor has it (`lanes::avx_detected`).
+    #[inline(always)]
     pub fn solve_in_place(&mut self, rhs: &mut [f64]) {
-        crate::lanes::avx_if_available(
-            #[inline(always)]
-            |_| match self {
-                MassMatrix::Dense(d) => d.solve_in_place(rhs),
-                MassMatrix::Banded(b, _) => b.solve_in_place(rhs),
-                MassMatrix::Block3(b, _) => b.solve_in_place(rhs),
-                MassMatrix::Block4(b, _) => b.solve_in_place(rhs),
-                MassMatrix::Block6(b, _) => b.solve_in_place(rhs),
-            },
-        )
+        #[cfg(target_arch = "x86_64")]
+        if crate::lanes::avx_detected() {
+            // SAFETY: the processor has AVX
+            return unsafe { self.solve_avx(rhs) };
+        }
+        self.solve_any(rhs)
+    }
+
+    /// [`MassMatrix::solve_in_place`] compiled for AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn solve_avx(&mut self, rhs: &mut [f64]) {
+        self.solve_any(rhs)
+    }
+
+    /// [`MassMatrix::solve_in_place`]'s body.
+    #[inline(always)]
+    fn solve_any(&mut self, rhs: &mut [f64]) {
+        match self {
+            MassMatrix::Dense(d) => d.solve_in_place(rhs),
+            MassMatrix::Banded(b, _) => b.solve_in_place(rhs),
+            MassMatrix::Block3(b, _) => b.solve_in_place(rhs),
+            MassMatrix::Block4(b, _) => b.solve_in_place(rhs),
+            MassMatrix::Block6(b, _) => b.solve_in_place(rhs),
+        }
     }
 
     /// Copies the stored matrix of `other` (same kind and size) into `self`,

@@ -425,12 +425,12 @@ fn run_cost(m: &flexlink_solver::Model) -> f64 {
 }
 
 /// The runs `runs` (cell, verification run, model) grouped into batches of
-/// one batch topology, the costliest first within each; runs without a
-/// topology alone. A batch keeps `lanes` runs in lockstep and refills a
-/// lane when its run ends ([`flexlink_solver::batch::simulate_lanes`]), so
-/// a batch may hold more runs than lanes: each topology's runs are split
-/// into about two batches per thread (at least `lanes` runs each), so that
-/// the threads share them.
+/// one batch topology and one side of the prediction (the runs above it
+/// mostly blow up early), the costliest together; runs without a topology
+/// alone. A batch keeps `lanes` runs in lockstep and refills a lane when its
+/// run ends ([`flexlink_solver::batch::simulate_lanes`]), so a group of many
+/// runs makes batches of more runs than lanes: about two per thread, of at
+/// least `lanes` runs, consecutive in cost.
 /// A batch step costs about `lanes / 2.5` times a run's step, for `lanes`
 /// times the work, so a run that alone costs more than a
 /// `lanes × threads`-th of all runs would set the wall time in a batch: it
@@ -443,11 +443,14 @@ fn batches_of(
     let threads = threads.max(1);
     let total: f64 = runs.iter().map(|(_, _, m)| run_cost(m)).sum();
     let long = total / (lanes * threads) as f64;
-    let mut groups: Vec<(flexlink_solver::batch::Topology, Vec<usize>)> = Vec::new();
+    let mut groups: Vec<((flexlink_solver::batch::Topology, usize), Vec<usize>)> = Vec::new();
     let mut out = Vec::new();
-    for (r, (_, _, m)) in runs.iter().enumerate() {
+    for (r, (_, j, m)) in runs.iter().enumerate() {
         let alone = lanes == 1 || run_cost(m) > long;
-        match flexlink_solver::batch::topology(m).filter(|_| !alone) {
+        match flexlink_solver::batch::topology(m)
+            .filter(|_| !alone)
+            .map(|t| (t, *j))
+        {
             None => out.push(vec![r]),
             Some(t) => match groups.iter_mut().find(|(g, _)| *g == t) {
                 Some((_, v)) => v.push(r),
@@ -462,9 +465,7 @@ fn batches_of(
                 .then(a.cmp(&b))
         });
         let size = v.len().div_ceil(2 * threads).max(lanes);
-        // batch k takes runs k, k + n, k + 2n, …: batches of similar cost
-        let n = v.len().div_ceil(size);
-        out.extend((0..n).map(|k| v.iter().skip(k).step_by(n).copied().collect()));
+        out.extend(v.chunks(size).map(|c| c.to_vec()));
     }
     out
 }
