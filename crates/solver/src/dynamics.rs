@@ -758,7 +758,7 @@ pub fn applied_forces(
 }
 
 /// Flexible-joint spring and damper forces; returns the damping power (W).
-#[inline]
+#[inline(always)]
 pub fn joint_forces(model: &Model, x: &[f64], xd: &[f64], mut add: impl FnMut(usize, f64)) -> f64 {
     let mut dissipated = 0.0;
     for fj in &model.flexible_joints {

@@ -304,8 +304,39 @@ impl<'m, S: ModelSystem, I: Integrator> Run<'m, S, I> {
 
 /// `Some(reason)` when the state `(q, q̇)` has blown up: not finite, or a
 /// translation more than `bound` (m) from `reference` (`translational` is 1
-/// for a translational coordinate, 0 for an angle).
+/// for a translational coordinate, 0 for an angle). Compiled for AVX where
+/// the processor has it (`lanes::avx_detected`).
 pub(crate) fn blown_up(
+    bound: f64,
+    q: &[f64],
+    qd: &[f64],
+    reference: &[f64],
+    translational: &[f64],
+) -> Option<String> {
+    #[cfg(target_arch = "x86_64")]
+    if crate::lanes::avx_detected() {
+        // SAFETY: the processor has AVX
+        return unsafe { blown_up_avx(bound, q, qd, reference, translational) };
+    }
+    blown_up_any(bound, q, qd, reference, translational)
+}
+
+/// [`blown_up`] compiled for AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn blown_up_avx(
+    bound: f64,
+    q: &[f64],
+    qd: &[f64],
+    reference: &[f64],
+    translational: &[f64],
+) -> Option<String> {
+    blown_up_any(bound, q, qd, reference, translational)
+}
+
+/// [`blown_up`]'s body.
+#[inline(always)]
+fn blown_up_any(
     bound: f64,
     q: &[f64],
     qd: &[f64],

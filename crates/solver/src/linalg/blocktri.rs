@@ -356,21 +356,29 @@ impl<const B: usize> BlockTri<B> {
     /// sets of 21 and 31 alternating runs, for 0.7 % more instructions.
     ///
     /// Compiled for AVX where the processor has it
-    /// (`lanes::avx_detected`).
-    #[inline(never)]
+    /// (`lanes::avx_detected`): the check is inlined where the factorization
+    /// is called, each version is out of line.
+    #[inline(always)]
     pub fn factor(&mut self) -> Result<(), SolverError> {
         #[cfg(target_arch = "x86_64")]
         if crate::lanes::avx_detected() {
             // SAFETY: the processor has AVX
             return unsafe { self.factor_avx() };
         }
-        self.factor_any()
+        self.factor_plain()
     }
 
     /// [`BlockTri::factor`] compiled for AVX.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
+    #[inline(never)]
     fn factor_avx(&mut self) -> Result<(), SolverError> {
+        self.factor_any()
+    }
+
+    /// [`BlockTri::factor`] compiled for the build's target.
+    #[inline(never)]
+    fn factor_plain(&mut self) -> Result<(), SolverError> {
         self.factor_any()
     }
 

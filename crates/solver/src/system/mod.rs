@@ -164,7 +164,7 @@ impl<'m> Core<'m> {
 
     /// Eq. (1) through [`crate::dynamics::accelerations`], and eq. (15)'s
     /// rigid system `J·θ̈ = T_hub(t) − α·J·θ̇` beside it.
-    #[inline]
+    #[inline(always)]
     fn accelerations(
         &mut self,
         t: f64,

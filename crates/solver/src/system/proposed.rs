@@ -32,7 +32,7 @@ impl SecondOrderSystem for Proposed<'_> {
         self.core.scale.len()
     }
 
-    #[inline]
+    #[inline(always)]
     fn accelerations(
         &mut self,
         t: f64,
