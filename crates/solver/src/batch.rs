@@ -1024,9 +1024,13 @@ pub fn factor_lanes<L: Lanes>(
         let c21 = s10 * s20 - s00 * s21;
         let c22 = s00 * s11 - s10 * s10;
         let det = s00 * c00 + s10 * c10 + s20 * c20;
-        for (l, f) in failed.iter_mut().enumerate().take(L::W) {
-            if f.is_none() && !(s00.get(l) > 0.0 && c22.get(l) > 0.0 && det.get(l) > 0.0) {
-                *f = Some(3 * k);
+        // lanes where s00, c22 and det are all > 0 (as the scalar check)
+        let ok = s00.positive_mask() & c22.positive_mask() & det.positive_mask();
+        if ok != (1 << L::W) - 1 {
+            for (l, f) in failed.iter_mut().enumerate().take(L::W) {
+                if f.is_none() && ok & (1 << l) == 0 {
+                    *f = Some(3 * k);
+                }
             }
         }
         r = L::splat(1.0) / det;

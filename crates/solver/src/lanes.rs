@@ -201,6 +201,12 @@ pub trait Lanes: Lane + Default + std::fmt::Debug + Send + Sync + 'static {
     fn abs(self) -> Self;
     /// The larger of `self` and `o`, lane by lane (either when one is NaN).
     fn max(self, o: Self) -> Self;
+    /// Bit `l` set where lane `l` is greater than zero (not where it is zero,
+    /// negative or NaN).
+    #[inline(always)]
+    fn positive_mask(self) -> u32 {
+        (0..Self::W).fold(0, |m, l| m | (u32::from(self.get(l) > 0.0) << l))
+    }
     /// [`stage_kernel`] of measure `S` on these lanes, out of line (as the
     /// scalar path's pair kernel), compiled for the lanes' instruction set.
     #[inline(never)]
@@ -443,6 +449,14 @@ mod f4_ops {
             F4(unsafe { _mm256_max_pd(self.0, o.0) })
         }
         #[inline(always)]
+        fn positive_mask(self) -> u32 {
+            // SAFETY: as for the other operations
+            unsafe {
+                let gt = _mm256_cmp_pd::<_CMP_GT_OQ>(self.0, _mm256_setzero_pd());
+                _mm256_movemask_pd(gt) as u32
+            }
+        }
+        #[inline(always)]
         fn element_terms<S: StrainMeasure>(
             k: &KernelConsts<F4>,
             q: &[F4; 6],
@@ -466,5 +480,41 @@ mod f4_ops {
         csj: (F4, F4),
     ) -> StageTerms<F4> {
         stage_kernel::<F4, S>(k, q, qd, csi, csj)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The AVX comparison marks the lanes the scalar `x > 0.0` marks: not
+    /// zero, −0, negative or NaN.
+    #[test]
+    fn positive_masks_agree_with_the_scalar_comparison() {
+        let values = [
+            1.0,
+            0.0,
+            -0.0,
+            -1.0,
+            f64::NAN,
+            f64::INFINITY,
+            1e-300,
+            f64::MIN,
+        ];
+        let scalar = |v: &[f64]| {
+            v.iter()
+                .enumerate()
+                .fold(0u32, |m, (l, x)| m | (u32::from(*x > 0.0) << l))
+        };
+        for w in values.windows(2) {
+            assert_eq!(F2([w[0], w[1]]).positive_mask(), scalar(w), "{w:?}");
+        }
+        #[cfg(target_arch = "x86_64")]
+        if Isa::Avx.is_available() {
+            for w in values.windows(4) {
+                let v = F4::from_array([w[0], w[1], w[2], w[3]]);
+                assert_eq!(v.positive_mask(), scalar(w), "{w:?}");
+            }
+        }
     }
 }
