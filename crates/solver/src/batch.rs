@@ -124,17 +124,17 @@ pub fn simulate_batch_of(
     lanes: usize,
     cancel: &Cancel,
 ) -> Vec<(Outcome, History)> {
-    let isa = if lanes >= 4 && models.len() > 2 {
-        Isa::detect()
-    } else {
-        Isa::Vec128
-    };
     if lanes <= 1 || models.len() <= 1 {
         return models
             .iter()
             .map(|m| crate::simulate_until(m, cancel))
             .collect();
     }
+    let isa = if lanes >= 4 && models.len() > 2 {
+        Isa::detect()
+    } else {
+        Isa::Vec128
+    };
     simulate_lanes(isa, models, cancel)
 }
 

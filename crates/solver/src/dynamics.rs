@@ -122,7 +122,7 @@ pub fn expand_state(model: &Model, ws: &mut Workspace, t: f64, q: &[f64], qd: &[
     expand_state_any(model, ws, t, q, qd)
 }
 
-/// [`expand_state`] compiled for AVX (out of line, as before the twins).
+/// [`expand_state`] compiled for AVX, out of line.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
 #[inline(never)]

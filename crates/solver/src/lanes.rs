@@ -288,8 +288,8 @@ impl Isa {
         }
     }
 
-    /// A line for `sweep --version`, `sweep check` and the results'
-    /// metadata, e.g. "AVX, 4 lanes of f64 per register, no FMA".
+    /// A line for `sweep --version` and `sweep check`, e.g. "AVX, 4 lanes
+    /// of f64 per register, no FMA".
     pub fn describe(self) -> &'static str {
         match self {
             Isa::Avx => "AVX, 4 lanes of f64 per register, no FMA",
@@ -310,7 +310,7 @@ impl Isa {
 ///
 /// The scalar path's hot functions (the RK4 update, the accelerations, the
 /// expansion of the state, the element-pair kernel, the block factorization
-/// and solve) each have a twin compiled with AVX's three-operand (VEX)
+/// and solve, the blow-up check) each have a twin compiled with AVX's three-operand (VEX)
 /// encoding (`#[target_feature(enable = "avx")]`, the same body inlined),
 /// called where this holds: one binary has both. The twins take the same
 /// arguments as the function (not a closure, which would hide from the
